@@ -1,0 +1,7 @@
+"""``python -m livesketch`` runs the CLI."""
+
+import sys
+
+from livesketch.cli import main
+
+sys.exit(main())

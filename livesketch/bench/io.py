@@ -1,0 +1,5 @@
+"""Benchmark: io (being written)."""
+
+
+def register(subparsers) -> None:
+    """Add this benchmark."""

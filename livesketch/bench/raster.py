@@ -1,0 +1,5 @@
+"""Benchmark: raster (being written)."""
+
+
+def register(subparsers) -> None:
+    """Add this benchmark."""

@@ -1,0 +1,5 @@
+"""Benchmark: sds (being written)."""
+
+
+def register(subparsers) -> None:
+    """Add this benchmark."""

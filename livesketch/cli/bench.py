@@ -1,0 +1,15 @@
+"""``livesketch bench ...``: benchmarks that print one JSON line of what they measured."""
+
+from __future__ import annotations
+
+import argparse
+
+from livesketch.bench import io, raster, sds
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``bench`` and its benchmarks (each benchmark module registers its own)."""
+    parser = subparsers.add_parser("bench", help="run a benchmark and print one JSON line")
+    inner = parser.add_subparsers(dest="bench", required=True, metavar="BENCHMARK")
+    for module in (io, raster, sds):
+        module.register(inner)

@@ -1,0 +1,5 @@
+"""livesketch CLI: render commands (being written)."""
+
+
+def register(subparsers) -> None:
+    """Add this module's sub-commands."""

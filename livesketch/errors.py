@@ -1,0 +1,21 @@
+"""Errors a user can act on.
+
+Every expected failure raises a subclass of :class:`LiveSketchError` whose message is one line:
+what is wrong and what to do. The CLI prints that line and exits with status 2.
+"""
+
+
+class LiveSketchError(Exception):
+    """Base class of the errors the project expects and explains in one line."""
+
+
+class SketchError(LiveSketchError):
+    """The input sketch cannot be read or used (bad SVG, no strokes, too large...)."""
+
+
+class PriorError(LiveSketchError):
+    """The text-to-video prior cannot be loaded or used (weights missing, offline...)."""
+
+
+class AnimationError(LiveSketchError):
+    """An animation or reference video is invalid, or an optimisation run failed."""

@@ -1,0 +1,60 @@
+"""The interface the optimiser needs from a text-to-video prior, independent of diffusers.
+
+A prior turns rendered frames into a score-distillation loss: a scalar whose gradient with respect
+to the frames is the SDS gradient. Anything that implements :class:`Prior` can drive the animator
+(a diffusers checkpoint, a test prior with a known answer, a future video model).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import torch
+
+
+@dataclass(frozen=True)
+class SDSConfig:
+    """Score-distillation settings.
+
+    Attributes:
+        t_min: smallest diffusion timestep drawn (inclusive), of the scheduler's 1000.
+        t_max: largest diffusion timestep drawn (exclusive).
+        weighting: ``"1-alpha_bar"`` (the paper's w(t) = 1 - alpha_bar_t) or ``"uniform"``.
+    """
+
+    t_min: int = 50
+    t_max: int = 950
+    weighting: str = "1-alpha_bar"
+
+
+@dataclass
+class PromptEmbedding:
+    """A prompt encoded once: conditional and unconditional (empty or negative) embeddings."""
+
+    cond: torch.Tensor
+    uncond: torch.Tensor
+
+
+@runtime_checkable
+class Prior(Protocol):
+    """What the animator calls on a text-to-video prior."""
+
+    #: name or path the prior was loaded from, recorded in run.json
+    name: str
+    #: (height, width) the frames are scored at
+    resolution: tuple[int, int]
+
+    def encode_prompt(self, prompt: str, negative_prompt: str = "") -> PromptEmbedding:
+        """Encode a prompt (and its negative) once, for every later SDS step."""
+        ...
+
+    def sds_loss(
+        self,
+        frames: torch.Tensor,
+        prompt: PromptEmbedding,
+        guidance_scale: float,
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
+        """A scalar whose gradient w.r.t. ``frames`` (F, 3, H, W) in [0, 1] is the SDS gradient."""
+        ...
