@@ -6,7 +6,13 @@ export.
 
 from livesketch.errors import AnimationError, LiveSketchError, PriorError, SketchError
 from livesketch.sketch import Sketch, ViewBox
+from livesketch.svg_import import load_svg
+from livesketch.animation import Animation, load_animation, static_animation
+from livesketch.raster import render
+from livesketch.prior import Prior, PromptEmbedding, SDSConfig, load_prior
 
 __version__ = "0.1.0"
 
-__all__ = ["AnimationError", "LiveSketchError", "PriorError", "Sketch", "SketchError", "ViewBox", "__version__"]
+__all__ = ["render", "AnimationError", "LiveSketchError", "PriorError", "Sketch", "SketchError", "ViewBox", "__version__"]
+__all__ += ["Animation", "load_animation", "load_svg", "static_animation"]
+__all__ += ["Prior", "PromptEmbedding", "SDSConfig", "load_prior"]

@@ -21,6 +21,8 @@ class ViewBox:
 
     ``x, y, width, height`` is the user's viewBox; ``doc_width``/``doc_height`` the document size
     in CSS px. Canvas pixels map to user units by ``user = canvas * scale + (offset_x, offset_y)``.
+    ``preserve_aspect_ratio`` is the document's validated viewBox-to-viewport rule, written back
+    on export so the browser places the drawing exactly as the source did.
     """
 
     x: float
@@ -32,6 +34,7 @@ class ViewBox:
     scale: float
     offset_x: float
     offset_y: float
+    preserve_aspect_ratio: str = "xMidYMid meet"
 
     @classmethod
     def identity(cls, size: float = DEFAULT_CANVAS) -> "ViewBox":

@@ -1,0 +1,203 @@
+"""An animated sketch: a :class:`~livesketch.sketch.Sketch` plus per-frame control points.
+
+Writes the project's outputs (one animated SVG, per-frame SVGs, GIF, MP4), reads an animated SVG
+back (:func:`load_animation`), and resamples in time with a periodic Catmull-Rom spline so slow
+motion and higher frame rates stay smooth and vector-native.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from livesketch import svg_export, video
+from livesketch.errors import AnimationError, SketchError
+from livesketch.sketch import DEFAULT_CANVAS, Sketch
+from livesketch.svg_import import parse_document, read_strokes, sketch_from_strokes
+
+
+@dataclass
+class Animation:
+    """A sketch moving through ``frames``.
+
+    Attributes:
+        sketch: the still sketch (stroke structure, style, viewBox mapping).
+        frames: (F, N, 2) control points of every frame in canvas pixels.
+        fps: playback rate; the loop lasts ``F / fps`` seconds.
+        info: free-form facts about how the animation was made (prompt, steps, cancelled...).
+    """
+
+    sketch: Sketch
+    frames: np.ndarray
+    fps: float = 8.0
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        frames = self.frames
+        if hasattr(frames, "detach"):  # a torch tensor straight from the optimiser
+            frames = frames.detach().cpu().numpy()
+        frames = np.asarray(frames, dtype=np.float64)
+        if frames.ndim != 3 or frames.shape[0] < 1 or frames.shape[1:] != self.sketch.points.shape:
+            raise AnimationError(f"frames must have shape (F, {self.sketch.num_points}, 2) for this sketch; got {frames.shape}")
+        if not np.all(np.isfinite(frames)):
+            raise AnimationError("frames contain NaN or infinite coordinates; the optimisation diverged, lower the learning rate")
+        if not (isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and self.fps > 0):
+            raise AnimationError("fps must be a positive number")
+        self.frames = frames
+        self.fps = float(self.fps)
+
+    @property
+    def num_frames(self) -> int:
+        """Number of frames F."""
+        return int(self.frames.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Length of one loop in seconds."""
+        return self.num_frames / self.fps
+
+    def resample(self, num_frames: int) -> "Animation":
+        """The same loop with ``num_frames`` frames over the same duration (fps scales).
+
+        Control points are interpolated in time with a uniform Catmull-Rom spline that is periodic
+        (the loop's last frame leads back to its first), so the motion stays smooth and passes
+        through every original frame that falls on the new time grid.
+        """
+        if not isinstance(num_frames, (int, np.integer)) or num_frames < 1:
+            raise AnimationError("num_frames must be a positive whole number")
+        f = self.num_frames
+        t = np.arange(num_frames) * (f / num_frames)
+        k = np.floor(t).astype(np.int64)
+        u = (t - k)[:, None, None]
+        p0, p1, p2, p3 = (self.frames[(k + d) % f] for d in (-1, 0, 1, 2))
+        frames = 0.5 * (
+            2 * p1 + (p2 - p0) * u + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u**2 + (3 * p1 - p0 - 3 * p2 + p3) * u**3
+        )
+        return replace(self, frames=frames, fps=self.fps * num_frames / f, info=dict(self.info))
+
+    def frame_sketch(self, i: int) -> Sketch:
+        """Frame ``i`` as a still :class:`Sketch`."""
+        return self.sketch.with_points(self.frames[i])
+
+    def to_svg(self, precision: int = 2, calc_mode: str = "linear") -> str:
+        """The animated SVG text (see :func:`livesketch.svg_export.animated_svg`)."""
+        return svg_export.animated_svg(self.sketch, self.frames, self.fps, precision, calc_mode)
+
+    def frame_svg(self, i: int, precision: int = 2) -> str:
+        """Static SVG text of frame ``i``."""
+        if not -self.num_frames <= i < self.num_frames:
+            raise AnimationError(f"frame {i} does not exist; the animation has {self.num_frames} frames")
+        return svg_export.frame_svg(self.sketch, self.frames[i], precision)
+
+    def write_svg(self, path: str | Path, precision: int = 2, calc_mode: str = "linear") -> Path:
+        """Write the animated SVG to ``path``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.to_svg(precision, calc_mode), encoding="utf-8")
+        return path
+
+    def write_frames(self, directory: str | Path, precision: int = 2) -> list[Path]:
+        """Write ``directory/frame_000.svg`` ... one static SVG per frame."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for i in range(self.num_frames):
+            path = directory / f"frame_{i:03d}.svg"
+            path.write_text(self.frame_svg(i, precision), encoding="utf-8")
+            paths.append(path)
+        return paths
+
+    def write_gif(self, path: str | Path, size: int = 512) -> Path:
+        """Write a looping GIF, frames rasterised at ``size`` px on white."""
+        return video.write_gif(self, path, size)
+
+    def write_mp4(self, path: str | Path, size: int = 512) -> Path:
+        """Write an H.264 MP4, frames rasterised at ``size`` px on white."""
+        return video.write_mp4(self, path, size)
+
+    def save(self, out_dir: str | Path, *, frames: bool = True, gif: bool = True, mp4: bool = True, size: int = 512) -> dict[str, Path]:
+        """Write ``animation.svg`` (always) and optionally ``frames/``, ``animation.gif``, ``animation.mp4``.
+
+        Returns the written paths keyed ``svg``, ``frames`` (the folder), ``gif``, ``mp4``.
+        """
+        out_dir = Path(out_dir)
+        out = {"svg": self.write_svg(out_dir / "animation.svg")}
+        if frames:
+            self.write_frames(out_dir / "frames")
+            out["frames"] = out_dir / "frames"
+        if gif or mp4:
+            rasters = video.raster_frames(self, size)
+            if gif:
+                out["gif"] = video.write_gif(self, out_dir / "animation.gif", size, rasters)
+            if mp4:
+                out["mp4"] = video.write_mp4(self, out_dir / "animation.mp4", size, rasters)
+        return out
+
+
+def static_animation(sketch: Sketch, num_frames: int = 24) -> Animation:
+    """An animation whose ``num_frames`` frames all equal the sketch (8 fps)."""
+    if not isinstance(num_frames, (int, np.integer)) or num_frames < 1:
+        raise AnimationError("num_frames must be a positive whole number")
+    return Animation(sketch, np.repeat(sketch.points[None], num_frames, axis=0))
+
+
+_CLOCK = re.compile(r"(?:(\d+):)?(\d+):(\d+(?:\.\d+)?)")
+_TIMECOUNT = re.compile(r"(\d+(?:\.\d+)?)\s*(h|min|s|ms)?")
+
+
+def parse_clock(text: str | None) -> float | None:
+    """A SMIL clock value (``3s``, ``2500ms``, ``0:03``, ``00:00:03.5``) in seconds, or None."""
+    if not text:
+        return None
+    text = text.strip()
+    if match := _CLOCK.fullmatch(text):
+        hours = float(match.group(1) or 0)
+        return hours * 3600 + float(match.group(2)) * 60 + float(match.group(3))
+    if match := _TIMECOUNT.fullmatch(text):
+        scale = {"h": 3600.0, "min": 60.0, "s": 1.0, "ms": 0.001, None: 1.0}[match.group(2)]
+        return float(match.group(1)) * scale
+    return None
+
+
+def load_animation(
+    source: str | Path | bytes,
+    *,
+    canvas: int = DEFAULT_CANVAS,
+    max_bytes: int = 5_000_000,
+    max_elements: int = 20_000,
+) -> Animation:
+    """Read an animated SVG (SMIL ``<animate attributeName="d" values=...>`` per path) back.
+
+    The stroke structure and style come from each path's ``d``; a linear loop's closing repeat of
+    the first frame is dropped; paths without keyframes stay still. fps is derived from ``dur``
+    (8 when absent). Raises :class:`SketchError` when keyframes disagree with each other.
+    """
+    root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
+    strokes, viewbox, warnings, timings = read_strokes(root, canvas, animated=True)
+    sketch = sketch_from_strokes(strokes, viewbox, warnings, canvas)
+    animated = [s for s in strokes if s.keyframes is not None]
+    if not animated:
+        return static_animation(sketch, 1)
+    counts = {len(s.keyframes) for s in animated}
+    if len(counts) != 1:
+        raise SketchError("the animated paths have different numbers of keyframes; export them with one frame count")
+    count = counts.pop()
+    timing = timings[0]
+    first = np.concatenate([s.keyframes[0] for s in animated])
+    last = np.concatenate([s.keyframes[-1] for s in animated])
+    loops = timing.calc_mode == "linear" and count > 1 and np.allclose(first, last, atol=1e-9)
+    num_frames = count - 1 if loops else count
+    intervals = count - 1 if timing.calc_mode == "linear" else count
+    dur = parse_clock(timing.dur)
+    fps = intervals / dur if dur and dur > 0 and intervals > 0 else 8.0
+    frames = np.stack(
+        [
+            np.concatenate([s.keyframes[k] if s.keyframes is not None else s.points for s in strokes])
+            for k in range(num_frames)
+        ]
+    )
+    return Animation(sketch, frames, fps=fps)

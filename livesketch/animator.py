@@ -1,0 +1,574 @@
+"""The animator: optimise a displacement field so the rendered video satisfies a loss.
+
+One loop serves both commands. ``animate`` drives it with score distillation from a text-to-video
+prior; ``fit`` (livesketch.fit) with an image loss against a reference video. Each step runs one or
+more *passes*: render every frame -> (loop: circular shift) -> (augment) -> loss -> backward -> one
+optimiser step. Gradients of the whole field are zeroed before each pass (the reference code never
+zeroes its global optimiser, so its global gradients pile up forever).
+
+SDS passes (the paper's): pass A scores with guidance 30 and steps the local optimiser (shared +
+local parameters), pass B with guidance 40 steps the global optimiser (shared + global
+parameters); each draws its own augmentation, timestep and noise. With a path switched off its pass
+is skipped; the "no network" ablation has one pass over the free offsets.
+
+Learning rates (documented choice). The paper's text gives local 1e-4 / global 5e-3, the authors'
+code local 5e-3 / global 1e-4, and the supplement recommends a local rate in [1e-3, 5e-3] as the
+motion-versus-fidelity compromise (higher = more motion, less fidelity). The text's pair looks
+swapped (its local rate is below the supplement's range), so the local rate follows the code and the
+supplement: the ``motion`` knob in [0, 1] maps log-linearly onto exactly that range,
+``lr_local = 1e-3 * 5 ** motion`` (0 -> 1e-3, 0.5 -> 2.2e-3 (default), 1 -> 5e-3 = the code's).
+The global rate is 1e-3: the code's 1e-4 relied on its random initialisation already moving the
+sketch by up to ~9 px, while this field starts at exactly the identity and at 1e-4 its heads could
+travel only a few pixels in a whole run; 1e-3 lets the translation reach tens of pixels over 1000
+steps without the text's 5e-3 letting noisy SDS gradients throw the sketch around.
+Both rates follow :func:`livesketch.schedule.lr_multiplier`. Adam with betas (0.9, 0.9), eps 1e-6.
+
+Loop option: the field's frame encoding becomes periodic and every pass shows the prior the video
+circularly shifted by a random number of frames, so the seam from the last frame back to the first
+(where the exporter repeats frame 0) is judged like any other transition.
+
+Robustness: a checkpoint (``checkpoint.pt``: field, optimisers, random generators, losses) is
+written atomically every ``checkpoint_every`` steps, at the end and on cancel; ``resume`` continues
+from it and gives exactly the uninterrupted result. A NaN or inf in a loss or a gradient stops the
+run with :class:`~livesketch.errors.AnimationError` naming the step; the last good checkpoint is
+left untouched. The same seed on the same device gives the same result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import platform
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from livesketch.augment import augment as augment_frames
+from livesketch.errors import AnimationError
+from livesketch.field import DIRECT_LR_SCALE, DirectField, DisplacementField, GlobalWeights, count_parameters
+from livesketch.schedule import lr_multiplier
+
+if TYPE_CHECKING:
+    from livesketch.prior.base import Prior
+    from livesketch.sketch import Sketch
+
+CHECKPOINT = "checkpoint.pt"
+RUN_JSON = "run.json"
+_CHECKPOINT_VERSION = 1
+#: the supplement's recommended range of local learning rates, spanned by motion 0 .. 1
+MOTION_LR_RANGE = (1e-3, 5e-3)
+
+
+@dataclass
+class RunSettings:
+    """Settings shared by ``animate`` and ``fit``.
+
+    Attributes:
+        steps: optimisation steps.
+        frames: frames F of the animation.
+        fps: playback rate of the outputs.
+        size: render size (pixels) the loss sees.
+        seed: seeds the field's initialisation, the augmentations and the prior's noise.
+        lr_local: base learning rate of the shared + local parameters.
+        lr_global: base learning rate of the global parameters.
+        translation, rotation, scale, shear: weights of the global transform's parts.
+        local, global_path: keep the local / global path of the field (ablations).
+        net: False optimises every frame's points directly (the "no network" ablation).
+        loop: make the motion loop seamlessly (periodic frame encoding; SDS also sees the seam).
+        preview_every: call the progress callback every this many steps (and at the end).
+        checkpoint_every: write ``checkpoint.pt`` every this many steps (needs ``out_dir``).
+        device: ``"auto"`` (CUDA when available), ``"cpu"`` or ``"cuda"``.
+        betas, eps: Adam's.
+    """
+
+    steps: int = 1000
+    frames: int = 24
+    fps: float = 8.0
+    size: int = 256
+    seed: int = 1000
+    lr_local: float | None = None
+    lr_global: float = 1e-3
+    translation: float = 1.0
+    rotation: float = 0.01
+    scale: float = 0.05
+    shear: float = 0.1
+    local: bool = True
+    global_path: bool = True
+    net: bool = True
+    loop: bool = False
+    preview_every: int = 10
+    checkpoint_every: int = 100
+    device: str = "auto"
+    betas: tuple[float, float] = (0.9, 0.9)
+    eps: float = 1e-6
+
+    def validate(self) -> None:
+        """Raise AnimationError (one line) on settings that cannot run."""
+        if self.steps < 1 or self.frames < 1 or self.size < 8:
+            raise AnimationError("steps and frames must be at least 1 and size at least 8; pass sensible values")
+        if self.preview_every < 1 or self.checkpoint_every < 1:
+            raise AnimationError("preview_every and checkpoint_every must be at least 1")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise AnimationError(f"device must be auto, cpu or cuda, not {self.device!r}")
+        if self.device == "cuda" and not torch.cuda.is_available():
+            raise AnimationError("device cuda was asked for but no CUDA GPU is available; use --device cpu or auto")
+        if not self.net and not (self.local and self.global_path):
+            raise AnimationError("--no-net replaces both paths; do not combine it with --no-local or --no-global")
+        if not (self.local or self.global_path):
+            raise AnimationError("--no-local and --no-global together leave nothing to optimise; drop one of them")
+        for name in ("translation", "rotation", "scale", "shear", "lr_global"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise AnimationError(f"{name} must be a finite number >= 0, not {value}")
+
+    def resolved_device(self) -> torch.device:
+        """The torch device this run uses."""
+        if self.device == "auto":
+            return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+        return torch.device(self.device)
+
+    def weights(self) -> GlobalWeights:
+        """The global transform's part weights."""
+        return GlobalWeights(self.translation, self.rotation, self.scale, self.shear)
+
+
+@dataclass
+class AnimateConfig(RunSettings):
+    """Settings of :func:`animate` (text prompt + video prior). See RunSettings for the rest.
+
+    Attributes:
+        motion: motion vs fidelity in [0, 1], mapped to ``lr_local = 1e-3 * 5 ** motion`` (the
+            supplement's range; 1.0 is the authors' code's 5e-3). Ignored when ``lr_local`` is set.
+        guidance_local, guidance_global: classifier-free guidance of the local and global passes.
+        augment: score randomly warped renderings (the paper's); off only for tests and studies.
+    """
+
+    motion: float = 0.5
+    guidance_local: float = 30.0
+    guidance_global: float = 40.0
+    augment: bool = True
+
+    #: steps of the ``--fast`` preset
+    FAST_STEPS = 500
+
+    @classmethod
+    def fast(cls, **overrides: Any) -> "AnimateConfig":
+        """The fast preset: 500 steps instead of 1000."""
+        return cls(**{"steps": cls.FAST_STEPS, **overrides})
+
+    def local_lr(self) -> float:
+        """The base local learning rate: ``lr_local`` if set, else the motion knob's."""
+        if self.lr_local is not None:
+            return float(self.lr_local)
+        lo, hi = MOTION_LR_RANGE
+        return lo * (hi / lo) ** self.motion
+
+    def validate(self) -> None:
+        """Raise AnimationError (one line) on settings that cannot run."""
+        super().validate()
+        if not 0.0 <= self.motion <= 1.0:
+            raise AnimationError(f"motion must be between 0 and 1, not {self.motion}")
+        if self.lr_local is not None and not (math.isfinite(self.lr_local) and self.lr_local > 0):
+            raise AnimationError(f"lr_local must be a positive number, not {self.lr_local}")
+
+
+@dataclass
+class Progress:
+    """What the progress callback receives every ``preview_every`` steps."""
+
+    step: int
+    total: int
+    loss: float
+    eta_s: float
+    animation: Any
+
+
+#: (frames (F, 3, H, W), step index) -> scalar loss
+LossFn = Callable[[torch.Tensor, int], torch.Tensor]
+
+
+@dataclass
+class Pass:
+    """One render -> loss -> backward -> optimiser step within a step.
+
+    Attributes:
+        name: label of its losses in the loss curve (``local``, ``global``, ``image``).
+        groups: Adam parameter groups as (parameters, base learning rate).
+        loss: (frames (F, 3, H, W), step index) -> scalar loss.
+        augment: warp the frames before the loss.
+        roll: circularly shift the frames by a random amount before the loss (loop seams).
+        timing: label of the loss's time in the timings (``prior`` or ``loss``).
+    """
+
+    name: str
+    groups: list[tuple[list[torch.nn.Parameter], float]]
+    loss: LossFn
+    augment: bool = False
+    roll: bool = False
+    timing: str = "loss"
+    optimizer: torch.optim.Optimizer | None = field(default=None, repr=False)
+
+
+def build_field(sketch: "Sketch", settings: RunSettings) -> torch.nn.Module:
+    """The field for these settings, initialised from ``settings.seed`` (the same on every device)."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(settings.seed)
+        if not settings.net:
+            return DirectField(sketch.points, sketch.centre(), sketch.canvas, settings.frames)
+        return DisplacementField(
+            sketch.points,
+            sketch.centre(),
+            sketch.canvas,
+            settings.frames,
+            local=settings.local,
+            global_=settings.global_path,
+            weights=settings.weights(),
+            loop=settings.loop,
+        )
+
+
+def field_groups(field_: torch.nn.Module, lr_local: float, lr_global: float) -> dict[str, list[tuple[list, float]]]:
+    """Adam groups as (parameters, base lr): ``local`` and ``global`` for the two SDS optimisers
+    (empty where that path is off; the shared parameters join both) and ``joint`` for one
+    optimiser over everything (fit). The "no network" offsets get ``lr_local * DIRECT_LR_SCALE``.
+    """
+    g = field_.parameter_groups()
+    local_lr = lr_local * (DIRECT_LR_SCALE if isinstance(field_, DirectField) else 1.0)
+    return {
+        "local": [(g["shared"] + g["local"], local_lr)] if g["local"] else [],
+        "global": [(g["shared"] + g["global"], lr_global)] if g["global"] else [],
+        "joint": [(ps, lr) for ps, lr in ((g["shared"] + g["local"], local_lr), (g["global"], lr_global)) if ps],
+    }
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of what shapes a run's result, for run.json."""
+    import importlib.metadata as md
+
+    versions = {"python": platform.python_version(), "platform": platform.platform()}
+    for name in ("livesketch", "torch", "numpy", "diffusers", "transformers"):
+        try:
+            versions[name] = md.version(name)
+        except md.PackageNotFoundError:
+            versions[name] = "not installed"
+    versions["cuda"] = torch.version.cuda or "none"
+    return versions
+
+
+def sketch_digest(sketch: "Sketch") -> str:
+    """A short hash of the sketch's geometry and structure (checkpoints must match it)."""
+    h = hashlib.sha256()
+    for arr in (sketch.points, sketch.offsets, sketch.closed, sketch.widths):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()[:16]
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def _save_checkpoint(path: Path, state: dict) -> None:
+    # Atomic: a crash mid-write must never replace the last good checkpoint with a broken one.
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(path: Path, fingerprint: dict) -> dict:
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # any unreadable file is the same problem for the user
+        raise AnimationError(f"cannot read {path} ({type(exc).__name__}); delete it or rerun without --resume") from None
+    if state.get("version") != _CHECKPOINT_VERSION:
+        raise AnimationError(f"{path} is from another livesketch version; rerun without --resume")
+    saved = state.get("fingerprint", {})
+    differ = sorted(k for k in set(saved) | set(fingerprint) if saved.get(k) != fingerprint.get(k))
+    if differ:
+        raise AnimationError(
+            f"{path} was made with different settings ({', '.join(differ)}); rerun with the same settings or without --resume"
+        )
+    return state
+
+
+def run_passes(
+    sketch: "Sketch",
+    field_: torch.nn.Module,
+    passes: list[Pass],
+    settings: RunSettings,
+    *,
+    fingerprint: dict,
+    info: dict,
+    callback: Callable[[Progress], None] | None = None,
+    cancel: threading.Event | None = None,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    generators: dict[str, torch.Generator],
+) -> Any:
+    """The optimisation loop shared by animate and fit; returns the Animation.
+
+    ``generators["augment"]`` (CPU) draws warps and loop shifts; every generator's state is saved
+    in checkpoints so a resumed run replays exactly. ``info`` is extended and becomes
+    ``animation.info`` (and run.json when ``out_dir`` is given).
+    """
+    import livesketch
+    from livesketch.raster import Rasterizer
+
+    device = settings.resolved_device()
+    field_.to(device)
+    rasterizer = Rasterizer(sketch, size=settings.size)
+    for p in passes:
+        p.optimizer = torch.optim.Adam(
+            [{"params": params, "lr": lr, "base_lr": lr} for params, lr in p.groups], betas=settings.betas, eps=settings.eps
+        )
+    out = Path(out_dir) if out_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    ckpt_path = out / CHECKPOINT if out is not None else None
+    losses: dict[str, list[float]] = {p.name: [] for p in passes}
+    timings: dict[str, list[float]] = {}
+    start_step = 0
+    last_good: int | None = None
+    if resume and ckpt_path is not None and ckpt_path.exists():
+        state = _load_checkpoint(ckpt_path, fingerprint)
+        field_.load_state_dict(state["field"])
+        for p, opt_state in zip(passes, state["optimizers"]):
+            p.optimizer.load_state_dict(opt_state)
+        for name, gen_state in state["generators"].items():
+            generators[name].set_state(gen_state)
+        losses = {k: list(v) for k, v in state["losses"].items()}
+        timings = {k: list(v) for k, v in state["timings"].items()}
+        start_step = last_good = int(state["steps_done"])
+    info.update(resumed_from=start_step if start_step else None)
+
+    def checkpoint(steps_done: int) -> None:
+        nonlocal last_good
+        if ckpt_path is None:
+            return
+        _save_checkpoint(
+            ckpt_path,
+            {
+                "version": _CHECKPOINT_VERSION,
+                "fingerprint": fingerprint,
+                "steps_done": steps_done,
+                "field": field_.state_dict(),
+                "optimizers": [p.optimizer.state_dict() for p in passes],
+                "generators": {k: g.get_state() for k, g in generators.items()},
+                "losses": losses,
+                "timings": timings,
+            },
+        )
+        last_good = steps_done
+
+    def animation(cancelled: bool, steps_done: int) -> Any:
+        with torch.no_grad():
+            frames = field_().detach().to("cpu", torch.float64).numpy()
+        run_info = dict(info)
+        run_info.update(
+            steps_done=steps_done,
+            cancelled=cancelled,
+            loss=losses,
+            timings_ms=_timing_summary(timings),
+        )
+        return livesketch.Animation(sketch, frames, fps=settings.fps, info=run_info)
+
+    def fail(step: int, what: str) -> AnimationError:
+        kept = f"the last good checkpoint (step {last_good}) is kept in {ckpt_path}" if last_good else "no checkpoint was saved yet"
+        return AnimationError(
+            f"step {step}: {what} is not finite (NaN or inf); {kept}; lower the learning rate (--motion) or try another --seed"
+        )
+
+    t_session = time.perf_counter()
+    steps_done = start_step
+    cancelled = False
+    for step in range(start_step, settings.steps):
+        if cancel is not None and cancel.is_set():
+            cancelled = True
+            break
+        mult = lr_multiplier(step, settings.steps)
+        step_t: dict[str, float] = {}
+        step_losses = []
+
+        def tick(label: str, t0: float) -> float:
+            _sync(device)
+            now = time.perf_counter()
+            step_t[label] = step_t.get(label, 0.0) + (now - t0) * 1000.0
+            return now
+
+        t_step = time.perf_counter()
+        for p in passes:
+            for group in p.optimizer.param_groups:
+                group["lr"] = group["base_lr"] * mult
+            field_.zero_grad(set_to_none=True)
+            t0 = time.perf_counter()
+            points = field_()
+            t0 = tick("field", t0)
+            frames = rasterizer(points)
+            t0 = tick("render", t0)
+            if p.roll:
+                shift = int(torch.randint(0, settings.frames, (1,), generator=generators["augment"]))
+                frames = torch.roll(frames, shift, dims=0)
+            if p.augment:
+                frames = augment_frames(frames, generators["augment"])
+                t0 = tick("augment", t0)
+            loss = p.loss(frames, step)
+            value = float(loss.detach())
+            t0 = tick(p.timing, t0)
+            if not math.isfinite(value):
+                raise fail(step + 1, f"the {p.name} loss")
+            loss.backward()
+            t0 = tick("backward", t0)
+            grads = [q.grad for g in p.optimizer.param_groups for q in g["params"] if q.grad is not None]
+            if grads and not bool(torch.stack([torch.isfinite(g).all() for g in grads]).all()):
+                raise fail(step + 1, f"the {p.name} gradient")
+            p.optimizer.step()
+            tick("optimiser", t0)
+            losses[p.name].append(value)
+            step_losses.append(value)
+        step_t["step"] = (time.perf_counter() - t_step) * 1000.0
+        for k, v in step_t.items():
+            timings.setdefault(k, []).append(round(v, 3))
+        steps_done = step + 1
+        if steps_done % settings.checkpoint_every == 0 and steps_done < settings.steps:
+            checkpoint(steps_done)
+        if callback is not None and (steps_done % settings.preview_every == 0 or steps_done == settings.steps):
+            rate = (time.perf_counter() - t_session) / (steps_done - start_step)
+            callback(
+                Progress(
+                    step=steps_done,
+                    total=settings.steps,
+                    loss=float(np.mean(step_losses)),
+                    eta_s=rate * (settings.steps - steps_done),
+                    animation=animation(False, steps_done),
+                )
+            )
+    checkpoint(steps_done)
+    result = animation(cancelled, steps_done)
+    result.info["wall_s"] = round(time.perf_counter() - t_session, 3)
+    if out is not None:
+        result.save(out)
+        (out / RUN_JSON).write_text(json.dumps(result.info, indent=1, default=str) + "\n", encoding="utf-8")
+    return result
+
+
+def _timing_summary(timings: dict[str, list[float]]) -> dict[str, Any]:
+    """Mean milliseconds per step of each part, and the per-step totals."""
+    mean = {k: round(float(np.mean(v)), 3) for k, v in timings.items() if v}
+    return {"mean_per_step": mean, "per_step": list(timings.get("step", []))}
+
+
+def _load_sketch(sketch: "Sketch | str | Path") -> "Sketch":
+    import livesketch
+
+    if isinstance(sketch, livesketch.Sketch):
+        return sketch
+    return livesketch.load_svg(sketch)
+
+
+def base_info(kind: str, sketch: "Sketch", settings: RunSettings, field_: torch.nn.Module) -> dict:
+    """The run description common to animate and fit (the start of run.json)."""
+    device = settings.resolved_device()
+    return {
+        "kind": kind,
+        "seed": settings.seed,
+        "device": str(device),
+        "config": asdict(settings),
+        "sketch": {"strokes": sketch.num_strokes, "points": sketch.num_points, "digest": sketch_digest(sketch)},
+        "field": {"type": type(field_).__name__, "parameters": count_parameters(field_)},
+        "versions": package_versions(),
+    }
+
+
+def _fingerprint(kind: str, sketch: "Sketch", settings: RunSettings, extra: dict) -> dict:
+    # Everything that changes the optimisation; steps may grow on resume (the schedule follows).
+    cfg = asdict(settings)
+    for key in ("steps", "preview_every", "checkpoint_every"):
+        cfg.pop(key)
+    cfg["device"] = str(settings.resolved_device())
+    cfg["betas"] = list(cfg["betas"])
+    return {"kind": kind, "sketch": sketch_digest(sketch), **{f"config.{k}": v for k, v in cfg.items()}, **extra}
+
+
+def animate(
+    sketch: "Sketch | str | Path",
+    prompt: str,
+    *,
+    prior: "Prior | str | None" = None,
+    config: AnimateConfig | None = None,
+    callback: Callable[[Progress], None] | None = None,
+    cancel: threading.Event | None = None,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+) -> Any:
+    """Animate a sketch from a text prompt by score distillation; returns a livesketch.Animation.
+
+    Args:
+        sketch: a Sketch, or an SVG path/text for :func:`livesketch.load_svg`.
+        prompt: what should happen.
+        prior: a :class:`~livesketch.prior.base.Prior`, or a model id / local folder for
+            :func:`livesketch.prior.load_prior` (default ``$LIVESKETCH_PRIOR`` or ModelScope 1.7B).
+        config: the settings (default AnimateConfig()).
+        callback: receives a :class:`Progress` every ``config.preview_every`` steps.
+        cancel: when set, the loop stops at the next step and returns the animation so far
+            (``info["cancelled"] = True``).
+        out_dir: where checkpoint.pt goes during the run and, at the end, animation.svg, frames/,
+            animation.gif, animation.mp4 and run.json.
+        resume: continue from ``out_dir/checkpoint.pt`` when it exists.
+    """
+    config = config or AnimateConfig()
+    config.validate()
+    if not prompt or not prompt.strip():
+        raise AnimationError("the prompt is empty; describe the motion, e.g. --prompt 'The cat is playing.'")
+    sketch = _load_sketch(sketch)
+    device = config.resolved_device()
+    if prior is None or isinstance(prior, (str, Path)):
+        from livesketch.prior import load_prior
+
+        name = str(prior) if prior is not None else _default_prior()
+        prior = load_prior(name, device=str(device), num_frames=config.frames)
+    embedding = prior.encode_prompt(prompt)
+    field_ = build_field(sketch, config)
+    generators = {
+        "augment": torch.Generator().manual_seed(config.seed + 1),
+        "prior": torch.Generator(device=device).manual_seed(config.seed + 2),
+    }
+
+    def sds(guidance: float) -> LossFn:
+        return lambda frames, step: prior.sds_loss(frames, embedding, guidance, generator=generators["prior"])
+
+    groups = field_groups(field_, config.local_lr(), config.lr_global)
+    passes = [
+        Pass(name, groups[name], sds(g), augment=config.augment, roll=config.loop, timing="prior")
+        for name, g in (("local", config.guidance_local), ("global", config.guidance_global))
+        if groups[name]
+    ]
+    info = base_info("animate", sketch, config, field_)
+    info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
+    fingerprint = _fingerprint("animate", sketch, config, {"prompt": prompt, "prior": prior.name})
+    return run_passes(
+        sketch,
+        field_,
+        passes,
+        config,
+        fingerprint=fingerprint,
+        info=info,
+        callback=callback,
+        cancel=cancel,
+        out_dir=out_dir,
+        resume=resume,
+        generators=generators,
+    )
+
+
+def _default_prior() -> str:
+    from livesketch.prior import default_prior
+
+    return default_prior()

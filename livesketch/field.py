@@ -1,0 +1,258 @@
+"""The neural displacement field: control points of the still sketch -> control points of every frame.
+
+Design (why it differs from the authors' code, see ../shared/reference/official-implementation.md):
+
+* Input: the sketch's N control points tiled over F frames, relative to the sketch's centre (the
+  mean of its control points). The network sees them normalised by half the canvas; offsets come
+  out in canvas pixels (scaled by ``canvas / 256`` so the learning rates mean the same on any
+  working canvas).
+* Embedding, per (frame, point) token: a shared ``Linear(2, d)`` projection of the point plus two
+  fixed sinusoidal encodings, one of the frame index and one of the point index. Kept separate
+  (not one encoding of the flat index ``frame * N + point``) so nothing depends on N x F. With
+  ``loop`` the frame encoding is periodic in F (frame F is frame 0), so the network treats the
+  seam between the last and first frame like any other step. Then a shared trunk
+  ``LayerNorm -> LeakyReLU -> Linear(d, d)``; the shared part is stepped by both optimisers.
+* Local path: a per-token MLP (weights shared over points and frames) whose input is the token's
+  feature concatenated with its frame's mean feature (per-frame context), giving an unconstrained
+  2-D offset. The reference flattens all tokens into one layer (26M parameters for 16 strokes,
+  growing with strokes x frames); here the parameter count is independent of N and F.
+* Global path: per frame, the mean of its tokens' features -> MLP -> four heads (scale has its own
+  head, unlike the reference's bug): scale (2), shear (2), rotation (1), translation (2), each
+  multiplied by its user weight (defaults 0.05, 0.1, 0.01 rad, 1.0 px). The frame's transform
+  ``M = R(theta) Sh(shear) S(1 + scale)`` acts about the sketch's centre, plus the translation.
+* Output: ``initial + local + global`` with ``global = M p - p + t`` for the centre-relative initial
+  point ``p`` (the transform acts on the still sketch, as in the paper's formulation).
+* Initialisation: the last layer of the local path and every global head are zero, so step 0 is
+  exactly the still sketch (the reference starts with ~0.6 px local and up to ~9 px global offsets).
+* No dropout: the reference's always-on dropout only adds noise to the optimised result.
+
+Ablations (the paper's): ``local=False`` (global path only), ``global_=False`` (local only), and
+:class:`DirectField`, the "no network" baseline that optimises every frame's offsets directly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+#: feature width of every layer of the field
+FIELD_WIDTH = 128
+#: offsets are produced in pixels of a 256 canvas, then scaled to the working canvas
+_REFERENCE_CANVAS = 256.0
+#: learning-rate factor of the "no network" offsets: Adam moves each weight by about ``lr`` per
+#: step, so a layer of fan-in d = 128 with activations of magnitude ~0.5 moves its output by about
+#: 64 * lr pixels; free offsets get the same reach per step
+DIRECT_LR_SCALE = 64.0
+
+
+@dataclass(frozen=True)
+class GlobalWeights:
+    """How strongly each part of the per-frame global transform may act (the paper's lambdas).
+
+    Each head's raw output is multiplied by its weight: rotation in radians, translation in pixels
+    of a 256 canvas, scale and shear as fractions. A weight of 0 switches that part off.
+    """
+
+    translation: float = 1.0
+    rotation: float = 0.01
+    scale: float = 0.05
+    shear: float = 0.1
+
+
+def point_encoding(num_points: int, width: int) -> torch.Tensor:
+    """(N, width) transformer-style sinusoidal encoding of the point index."""
+    pos = torch.arange(num_points, dtype=torch.float64)[:, None]
+    freq = torch.exp(-math.log(10000.0) * torch.arange(0, width, 2, dtype=torch.float64) / width)
+    angle = pos * freq[None, :]
+    return torch.stack([angle.sin(), angle.cos()], dim=-1).reshape(num_points, width).float()
+
+
+def frame_encoding(num_frames: int, width: int, *, periodic: bool = False, at: torch.Tensor | None = None) -> torch.Tensor:
+    """(F, width) sinusoidal encoding of the frame index.
+
+    Non-periodic: the transformer encoding of the frame index. Periodic (for looping): harmonics
+    ``sin/cos(2 pi k f / F)`` for k = 1 .. F // 2 (cycled to fill the width), so frame F encodes
+    exactly as frame 0 and the seam is an ordinary step. ``at`` evaluates other (even fractional)
+    frame positions, e.g. ``F`` to check the loop closure.
+    """
+    pos = torch.arange(num_frames, dtype=torch.float64) if at is None else at.to(torch.float64)
+    half = width // 2
+    if periodic:
+        harmonics = 1 + torch.arange(half, dtype=torch.float64) % max(1, num_frames // 2)
+        freq = 2.0 * math.pi * harmonics / num_frames
+    else:
+        freq = torch.exp(-math.log(10000.0) * torch.arange(0, width, 2, dtype=torch.float64) / width)
+    angle = pos[:, None] * freq[None, :]
+    return torch.stack([angle.sin(), angle.cos()], dim=-1).reshape(len(pos), width).float()
+
+
+def _block(n_in: int, n_out: int) -> list[nn.Module]:
+    return [nn.Linear(n_in, n_out), nn.LayerNorm(n_out), nn.LeakyReLU(0.2)]
+
+
+def _zero(layer: nn.Linear) -> nn.Linear:
+    nn.init.zeros_(layer.weight)
+    nn.init.zeros_(layer.bias)
+    return layer
+
+
+class _FieldBase(nn.Module):
+    """What the animator needs from a field: forward() -> (F, N, 2) points and three parameter groups."""
+
+    def __init__(self, points: np.ndarray, centre: np.ndarray, canvas: int, num_frames: int) -> None:
+        super().__init__()
+        if num_frames < 1:
+            raise ValueError("num_frames must be at least 1")
+        self.num_frames = int(num_frames)
+        self.canvas = int(canvas)
+        self.register_buffer("base", torch.as_tensor(np.asarray(points), dtype=torch.float32), persistent=False)
+        self.register_buffer("centre", torch.as_tensor(np.asarray(centre), dtype=torch.float32), persistent=False)
+
+    @property
+    def num_points(self) -> int:
+        """N, the control points per frame."""
+        return int(self.base.shape[0])
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """``{"shared", "local", "global"}`` -> parameters (empty lists where a path is off)."""
+        raise NotImplementedError
+
+    def parts(self) -> dict[str, torch.Tensor]:
+        """``local`` and ``global`` (F, N, 2) pixel offsets whose sum plus ``base`` is the output."""
+        raise NotImplementedError
+
+    def forward(self) -> torch.Tensor:
+        """(F, N, 2) control points of every frame in canvas pixels."""
+        parts = self.parts()
+        return self.base[None] + parts["local"] + parts["global"]
+
+
+class DisplacementField(_FieldBase):
+    """The neural displacement field (see the module docstring for the design).
+
+    Args:
+        points: (N, 2) control points of the still sketch in canvas pixels.
+        centre: (2,) the point the global transforms act about (the sketch's centre).
+        canvas: side of the working canvas in pixels.
+        num_frames: F.
+        local, global_: which paths exist (the paper's ablations switch one off).
+        weights: the global transform's per-part weights.
+        loop: periodic frame encoding, so the last frame leads back into the first.
+        width: feature width d.
+    """
+
+    def __init__(
+        self,
+        points: np.ndarray,
+        centre: np.ndarray,
+        canvas: int,
+        num_frames: int,
+        *,
+        local: bool = True,
+        global_: bool = True,
+        weights: GlobalWeights = GlobalWeights(),
+        loop: bool = False,
+        width: int = FIELD_WIDTH,
+    ) -> None:
+        super().__init__(points, centre, canvas, num_frames)
+        if not (local or global_):
+            raise ValueError("a displacement field needs its local path, its global path or both")
+        if width % 2:
+            raise ValueError("width must be even")
+        self.weights = weights
+        self.loop = loop
+        self.px = self.canvas / _REFERENCE_CANVAS
+        n = self.num_points
+        self.register_buffer("coords", (self.base - self.centre) / (self.canvas / 2.0), persistent=False)
+        self.register_buffer(
+            "encoding",
+            point_encoding(n, width)[None] + frame_encoding(num_frames, width, periodic=loop)[:, None],
+            persistent=False,
+        )
+        self.project = nn.Linear(2, width)
+        self.trunk = nn.Sequential(nn.LayerNorm(width), nn.LeakyReLU(0.2), nn.Linear(width, width))
+        self.local_mlp = (
+            nn.Sequential(*_block(2 * width, width), *_block(width, width), _zero(nn.Linear(width, 2))) if local else None
+        )
+        if global_:
+            self.global_mlp = nn.Sequential(*_block(width, width), *_block(width, width))
+            self.heads = nn.ModuleDict(
+                {name: _zero(nn.Linear(width, k)) for name, k in (("scale", 2), ("shear", 2), ("rotation", 1), ("translation", 2))}
+            )
+        else:
+            self.global_mlp = None
+            self.heads = None
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """Shared (projection + trunk), local and global parameters; each group is stepped by its pass."""
+        shared = [*self.project.parameters(), *self.trunk.parameters()]
+        local = list(self.local_mlp.parameters()) if self.local_mlp is not None else []
+        glob = [*self.global_mlp.parameters(), *self.heads.parameters()] if self.global_mlp is not None else []
+        return {"shared": shared, "local": local, "global": glob}
+
+    def features(self) -> torch.Tensor:
+        """(F, N, d) token features after the shared trunk."""
+        return self.trunk(self.project(self.coords)[None] + self.encoding)
+
+    def transforms(self, features: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Per-frame global transform parameters after weighting: scale (F, 2) as factors, shear
+        (F, 2), rotation (F,) radians, translation (F, 2) canvas pixels, matrix (F, 2, 2)."""
+        f = self.features() if features is None else features
+        g = self.global_mlp(f.mean(dim=1))
+        w = self.weights
+        scale = 1.0 + w.scale * self.heads["scale"](g)
+        shear = w.shear * self.heads["shear"](g)
+        theta = w.rotation * self.heads["rotation"](g)[:, 0]
+        translation = w.translation * self.px * self.heads["translation"](g)
+        cos, sin = theta.cos(), theta.sin()
+        rot = torch.stack([torch.stack([cos, -sin], -1), torch.stack([sin, cos], -1)], -2)
+        one = torch.ones_like(theta)
+        sh = torch.stack([torch.stack([one, shear[:, 0]], -1), torch.stack([shear[:, 1], one], -1)], -2)
+        matrix = rot @ sh @ torch.diag_embed(scale)
+        return {"scale": scale, "shear": shear, "rotation": theta, "translation": translation, "matrix": matrix}
+
+    def parts(self) -> dict[str, torch.Tensor]:
+        """Local and global offsets (F, N, 2) in canvas pixels."""
+        f = self.features()
+        zeros = torch.zeros(self.num_frames, self.num_points, 2, device=self.base.device)
+        if self.local_mlp is not None:
+            context = f.mean(dim=1, keepdim=True).expand_as(f)
+            local = self.px * self.local_mlp(torch.cat([f, context], dim=-1))
+        else:
+            local = zeros
+        if self.global_mlp is not None:
+            t = self.transforms(f)
+            p = self.base - self.centre
+            glob = torch.einsum("fij,nj->fni", t["matrix"], p) - p[None] + t["translation"][:, None, :]
+        else:
+            glob = zeros
+        return {"local": local, "global": glob}
+
+
+class DirectField(_FieldBase):
+    """The "no network" ablation: every frame's offsets (F, N, 2) are free parameters, zero at start.
+
+    All of them form the ``local`` group; there is no shared or global part. The animator steps
+    them at ``lr_local * DIRECT_LR_SCALE`` (the network's per-step reach in pixels).
+    """
+
+    def __init__(self, points: np.ndarray, centre: np.ndarray, canvas: int, num_frames: int) -> None:
+        super().__init__(points, centre, canvas, num_frames)
+        self.offsets = nn.Parameter(torch.zeros(self.num_frames, self.num_points, 2))
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """Only the local group: the offsets."""
+        return {"shared": [], "local": [self.offsets], "global": []}
+
+    def parts(self) -> dict[str, torch.Tensor]:
+        """The offsets are all local."""
+        return {"local": self.offsets, "global": torch.zeros_like(self.offsets)}
+
+
+def count_parameters(module: nn.Module) -> int:
+    """Number of trainable scalars."""
+    return sum(p.numel() for p in module.parameters() if p.requires_grad)

@@ -1,0 +1,134 @@
+"""Fit the displacement field to a reference video with an image loss: motion made elsewhere (any
+video generator, a hand-drawn flipbook) carried by the sketch's own strokes.
+
+Same field, same loop (:func:`livesketch.animator.run_passes`) and same outputs as ``animate``; the
+SDS passes are replaced by ONE pass per step whose loss compares the rendered frames with the
+reference and steps all of the field's parameters (shared + local at ``lr_local``, global at
+``lr_global``). No augmentation: the reference is pixel-aligned.
+
+The loss is coarse-to-fine for reach: thin strokes give an image loss no gradient once a stroke
+and its target stop overlapping, so the loss is a sum of mean squared errors of the ink
+(1 - luminance) over an average-pooling pyramid (factors 1, 2, 4, ... 2**levels). Coarse levels
+see strokes that are tens of pixels apart; their weight decays over the run
+(``(1 - s/steps) ** 2`` for every level but the finest) so the end of the run is pixel-accurate.
+Each level's MSE is multiplied by its pooling factor, which keeps the levels' gradients on the same
+order of magnitude (pooling averages the ink away).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from livesketch.animator import (
+    Pass,
+    Progress,
+    RunSettings,
+    _fingerprint,
+    _load_sketch,
+    base_info,
+    build_field,
+    field_groups,
+    run_passes,
+)
+from livesketch.errors import AnimationError
+from livesketch.reference import load_reference
+
+
+@dataclass
+class FitConfig(RunSettings):
+    """Settings of :func:`fit`; see RunSettings for the shared ones.
+
+    Attributes:
+        lr_local: base rate of the shared + local parameters (higher than SDS's: the loss is clean).
+        lr_global: base rate of the global parameters.
+        levels: depth of the pooling pyramid; reach is about ``2 ** levels`` pixels of the render.
+    """
+
+    steps: int = 300
+    lr_local: float = 2e-3
+    lr_global: float = 1e-2
+    levels: int = 5
+
+    def validate(self) -> None:
+        """Raise AnimationError (one line) on settings that cannot run."""
+        super().validate()
+        if not 0 <= self.levels <= 8:
+            raise AnimationError(f"levels must be between 0 and 8, not {self.levels}")
+        if not (self.lr_local > 0 and self.lr_global >= 0):
+            raise AnimationError("lr_local must be > 0 and lr_global >= 0")
+
+
+def pyramid_loss(frames: torch.Tensor, target: torch.Tensor, levels: int, coarse_weight: float) -> torch.Tensor:
+    """Sum over the pooling pyramid of ``factor * MSE(ink)``; levels above 0 weighted by ``coarse_weight``."""
+    ink = 1.0 - frames.mean(dim=1, keepdim=True)
+    ink_t = 1.0 - target.mean(dim=1, keepdim=True)
+    total = F.mse_loss(ink, ink_t)
+    for level in range(1, levels + 1):
+        if ink.shape[-1] < 2 or coarse_weight == 0.0:
+            break
+        ink, ink_t = F.avg_pool2d(ink, 2), F.avg_pool2d(ink_t, 2)
+        total = total + coarse_weight * (2**level) * F.mse_loss(ink, ink_t)
+    return total
+
+
+def fit(
+    sketch: Any,
+    reference: str | Path | np.ndarray,
+    *,
+    config: FitConfig | None = None,
+    callback: Callable[[Progress], None] | None = None,
+    cancel: threading.Event | None = None,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+) -> Any:
+    """Fit the sketch's displacement field to a reference video; returns a livesketch.Animation.
+
+    Args:
+        sketch: a Sketch, or an SVG path/text for :func:`livesketch.load_svg`.
+        reference: a GIF/MP4 file, a folder of PNG frames, an animated SVG, or an array
+            (T, H, W[, C]); resampled to ``config.frames`` frames of ``config.size`` pixels.
+        config, callback, cancel, out_dir, resume: as for :func:`livesketch.animate`.
+    """
+    config = config or FitConfig()
+    config.validate()
+    sketch = _load_sketch(sketch)
+    device = config.resolved_device()
+    target = load_reference(reference, config.frames, config.size).to(device)
+    field_ = build_field(sketch, config)
+    groups = field_groups(field_, config.lr_local, config.lr_global)["joint"]
+
+    def loss(frames: torch.Tensor, step: int) -> torch.Tensor:
+        return pyramid_loss(frames, target, config.levels, (1.0 - step / config.steps) ** 2)
+
+    passes = [Pass("image", groups, loss, timing="loss")]
+    digest = _array_digest(target)
+    info = base_info("fit", sketch, config, field_)
+    info.update(reference={"frames": int(target.shape[0]), "size": int(target.shape[-1]), "digest": digest})
+    fingerprint = _fingerprint("fit", sketch, config, {"reference": digest})
+    return run_passes(
+        sketch,
+        field_,
+        passes,
+        config,
+        fingerprint=fingerprint,
+        info=info,
+        callback=callback,
+        cancel=cancel,
+        out_dir=out_dir,
+        resume=resume,
+        generators={"augment": torch.Generator().manual_seed(config.seed + 1)},
+    )
+
+
+def _array_digest(frames: torch.Tensor) -> str:
+    import hashlib
+
+    return hashlib.sha256(frames.detach().cpu().numpy().tobytes()).hexdigest()[:16]

@@ -1,0 +1,144 @@
+"""The text-to-video prior backed by diffusers TextToVideoSD components (ModelScope, ZeroScope...).
+
+Frames -> native resolution -> 2x-1 -> VAE encode (chunked, checkpointed, with gradients) -> SDS
+with the frozen UNet. The text encoder is loaded only to encode a prompt and freed straight after.
+``load_prior`` (loading.py) builds one from a checkpoint.
+"""
+
+from __future__ import annotations
+
+import gc
+from typing import Callable
+
+import torch
+from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
+from diffusers.models.attention_processor import AttnProcessor2_0
+from transformers import CLIPTextModel, CLIPTokenizer
+
+from livesketch.errors import PriorError
+from livesketch.prior.base import PromptEmbedding, SDSConfig
+from livesketch.prior.frames import fit_frames
+from livesketch.prior.latents import encode_latents
+from livesketch.prior.sds import SDSStep, check_config, score_distillation
+
+TextEncoderLoader = Callable[[], tuple[CLIPTokenizer, CLIPTextModel]]
+
+
+class DiffusersPrior:
+    """A frozen TextToVideoSD UNet + VAE scoring rendered frames with SDS (implements ``Prior``)."""
+
+    def __init__(
+        self,
+        *,
+        name: str,
+        unet: UNet3DConditionModel,
+        vae: AutoencoderKL,
+        scheduler: DDIMScheduler,
+        text_encoder: TextEncoderLoader | None,
+        resolution: tuple[int, int],
+        num_frames: int = 24,
+        sds: SDSConfig = SDSConfig(),
+        chunk_size: int = 4,
+    ) -> None:
+        """Wrap loaded components; ``text_encoder`` loads (tokenizer, encoder) on demand."""
+        check_config(sds, scheduler.config.num_train_timesteps)
+        self.name = name
+        self.unet = unet.eval().requires_grad_(False)
+        self.vae = vae.eval().requires_grad_(False)
+        self.scheduler = scheduler
+        self.resolution = resolution
+        self.num_frames = num_frames
+        self.sds = sds
+        self.chunk_size = chunk_size
+        self._load_text_encoder = text_encoder
+        self._prompts: dict[tuple[str, str], PromptEmbedding] = {}
+        for model in (self.unet, self.vae):
+            model.set_attn_processor(AttnProcessor2_0())
+
+    @property
+    def device(self) -> torch.device:
+        """Where the UNet and VAE live."""
+        return self.unet.device
+
+    @property
+    def dtype(self) -> torch.dtype:
+        """The UNet/VAE compute dtype."""
+        return self.unet.dtype
+
+    def encode_prompt(self, prompt: str, negative_prompt: str = "") -> PromptEmbedding:
+        """Embed the prompt and the negative (empty by default) prompt; cached per pair.
+
+        The text encoder is loaded for this and freed afterwards: it is not needed for SDS.
+        """
+        key = (prompt, negative_prompt)
+        if key not in self._prompts:
+            if self._load_text_encoder is None:
+                raise PriorError(f"prior {self.name} was built without a text encoder; pass a PromptEmbedding instead")
+            tokenizer, text_encoder = self._load_text_encoder()
+            tokens = tokenizer(
+                [negative_prompt, prompt],
+                padding="max_length",
+                max_length=tokenizer.model_max_length,
+                truncation=True,
+                return_tensors="pt",
+            )
+            with torch.no_grad():
+                hidden = text_encoder.to(self.device)(tokens.input_ids.to(self.device))[0].to(self.dtype)
+            del text_encoder
+            gc.collect()
+            if self.device.type == "cuda":
+                torch.cuda.empty_cache()
+            self._prompts[key] = PromptEmbedding(cond=hidden[1:2], uncond=hidden[0:1])
+        return self._prompts[key]
+
+    def encode_frames(self, frames: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """Latents (1, C, F, h, w) of frames (F, 3, H, W) in [0, 1], differentiable w.r.t. ``frames``."""
+        images = fit_frames(frames.to(self.device), self.resolution) * 2.0 - 1.0
+        latents = encode_latents(self.vae, images.to(self.dtype), chunk_size=self.chunk_size, generator=generator)
+        return latents.permute(1, 0, 2, 3).unsqueeze(0)
+
+    def predict_noise(self, noisy: torch.Tensor, timesteps: torch.Tensor, embeddings: torch.Tensor) -> torch.Tensor:
+        """The UNet's noise prediction for (B, C, F, h, w) noisy latents."""
+        return self.unet(noisy.to(self.dtype), timesteps, encoder_hidden_states=embeddings.to(self.dtype)).sample
+
+    def sds_step(
+        self,
+        frames: torch.Tensor,
+        prompt: PromptEmbedding,
+        guidance_scale: float,
+        generator: torch.Generator | None = None,
+    ) -> SDSStep:
+        """One SDS evaluation on rendered frames, with everything that went into it."""
+        if frames.dim() != 4 or frames.shape[1] != 3:
+            raise PriorError(f"frames must be (F, 3, H, W), got {tuple(frames.shape)}; render RGB frames")
+        if frames.shape[0] != self.num_frames:
+            raise PriorError(
+                f"prior {self.name} was loaded for {self.num_frames} frames but got {frames.shape[0]}; "
+                "load it with num_frames matching the animation"
+            )
+        latents = self.encode_frames(frames, generator)
+        return score_distillation(latents, self.predict_noise, prompt, guidance_scale, self.scheduler, self.sds, generator)
+
+    def sds_loss(
+        self,
+        frames: torch.Tensor,
+        prompt: PromptEmbedding,
+        guidance_scale: float,
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
+        """A scalar whose gradient w.r.t. ``frames`` is the SDS gradient (through the VAE encoder)."""
+        return self.sds_step(frames, prompt, guidance_scale, generator).loss
+
+    def summary(self) -> dict:
+        """Name, resolution, frames, device, dtype and parameter counts (JSON-ready)."""
+        return {
+            "name": self.name,
+            "resolution": list(self.resolution),
+            "num_frames": self.num_frames,
+            "device": str(self.device),
+            "dtype": str(self.dtype).removeprefix("torch."),
+            "parameters": {
+                "unet": sum(p.numel() for p in self.unet.parameters()),
+                "vae": sum(p.numel() for p in self.vae.parameters()),
+            },
+        }

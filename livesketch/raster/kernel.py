@@ -1,0 +1,166 @@
+"""The per-pixel work as one autograd Function: binned distances, coverage, compositing.
+
+Forward keeps only per-slot results (a slot is one layer on one tile of one frame); backward
+recomputes the (piece, tile) distances instead of storing them, which keeps memory lean. The
+minimum distance within a layer takes the union of its pieces (round joins and caps for free).
+Forward records which piece is nearest to each pixel of each slot; backward then works on slots,
+not pairs, and only where the coverage actually has a slope. Where pieces tie for the minimum (a
+pixel nearest to a vertex two pieces share) the lowest-numbered one gets the whole gradient,
+which reaches the shared vertex either way, so it is counted once, not once per piece.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from livesketch.raster.binning import bin_pieces
+from livesketch.raster.composite import over, over_backward, pad, stack_slots
+from livesketch.raster.coverage import nearest_on_piece, ramp, ramp_slope, stroke_coverage, stroke_coverage_grads, tile_offsets
+from livesketch.raster.winding import inside_mask
+
+# Squared distance standing for "no piece of this layer nearby" (a fill's interior tiles).
+_FAR2 = 1e8
+
+
+@dataclass
+class Scene:
+    """One chunk of frames, flattened: the non-differentiable description of its pieces.
+
+    Attributes:
+        frames: number of frames F.
+        grid: tiles along each side; the raster is ``grid * tile`` px square.
+        tile: tile side in px.
+        ramp: half width of the anti-aliasing ramp in px.
+        frame: (P,) frame of each piece.
+        layer: (P,) layer of each piece (fill ``2s``, stroke ``2s + 1``).
+        fill_of_stroke: (S,) index among filled strokes, -1 where not filled.
+        colours: (L, 4) layer colours, alpha 1.
+        opacities: (L,) layer opacities.
+    """
+
+    frames: int
+    grid: int
+    tile: int
+    ramp: float
+    frame: torch.Tensor
+    layer: torch.Tensor
+    fill_of_stroke: torch.Tensor
+    colours: torch.Tensor
+    opacities: torch.Tensor
+
+    @property
+    def layers(self) -> int:
+        """L = 2S."""
+        return len(self.opacities)
+
+    @property
+    def size(self) -> int:
+        """Side of the (tile-padded) raster in px."""
+        return self.grid * self.tile
+
+
+class RasterFunction(torch.autograd.Function):
+    """``(a, b, radii) -> premultiplied RGBA (F, 4, size, size)`` for a :class:`Scene`."""
+
+    @staticmethod
+    def forward(ctx, a: torch.Tensor, b: torch.Tensor, radii: torch.Tensor, scene: Scene) -> torch.Tensor:
+        h, tile, grid, layers = scene.ramp, scene.tile, scene.grid, scene.layers
+        tiles = grid * grid
+        stroke_of = torch.div(scene.layer, 2, rounding_mode="floor")
+        is_stroke = scene.layer % 2 == 1
+        reach = torch.where(is_stroke, radii[scene.frame, stroke_of].clamp(min=0), torch.zeros_like(a[:, 0])) + h
+        pairs = bin_pieces(a, b, reach, tile, grid)
+        pair_key = ((scene.frame[pairs.piece] * grid + pairs.ty) * grid + pairs.tx) * layers + scene.layer[pairs.piece]
+        keys = [pair_key]
+
+        fills = int((scene.fill_of_stroke >= 0).sum())
+        inside = None
+        if fills:
+            # Winding numbers over the whole raster: interiors reach tiles no boundary piece touches.
+            edges = ~is_stroke
+            polygon = scene.frame[edges] * fills + scene.fill_of_stroke[stroke_of[edges]]
+            mask = inside_mask(a[edges], b[edges], polygon, scene.frames * fills, scene.size)
+            inside = mask.view(scene.frames, fills, grid, tile, grid, tile).permute(0, 1, 2, 4, 3, 5).reshape(scene.frames, fills, tiles, tile * tile)
+            f, k, t = inside.any(dim=-1).nonzero(as_tuple=True)
+            fill_stroke = (scene.fill_of_stroke >= 0).nonzero()[:, 0]
+            keys.append((f * tiles + t) * layers + 2 * fill_stroke[k])
+        slot_key, inverse = torch.unique(torch.cat(keys), return_inverse=True)
+        pair_slot = inverse[: len(pair_key)]
+
+        ox, oy = tile_offsets(tile, a.dtype, a.device)
+        cx, cy = (pairs.tx * tile).to(a.dtype)[:, None], (pairs.ty * tile).to(a.dtype)[:, None]
+        d2, _, _, _ = nearest_on_piece(a[pairs.piece], b[pairs.piece], ox, oy, cx, cy)
+        index = pair_slot[:, None].expand_as(d2)
+        d2min = torch.full((len(slot_key), tile * tile), _FAR2, dtype=a.dtype, device=a.device)
+        d2min.scatter_reduce_(0, index, d2, reduce="amin")
+        # The nearest pair of every slot pixel (lowest index on ties); len(pairs) = none.
+        npairs = len(pairs.piece)
+        candidate = torch.where(d2 == d2min.gather(0, index), torch.arange(npairs, device=a.device, dtype=torch.int32)[:, None], npairs)
+        nearest = torch.full(d2min.shape, npairs, dtype=torch.int32, device=a.device)
+        nearest.scatter_reduce_(0, index, candidate, reduce="amin")
+        d = d2min.sqrt()
+
+        slot_layer = slot_key % layers
+        slot_frame = torch.div(slot_key, layers * tiles, rounding_mode="floor")
+        slot_tile = torch.div(slot_key, layers, rounding_mode="floor") % tiles
+        slot_stroke = torch.div(slot_layer, 2, rounding_mode="floor")
+        slot_is_stroke = (slot_layer % 2 == 1)[:, None]
+        r = radii[slot_frame, slot_stroke].clamp(min=0)[:, None]
+        if inside is not None:
+            k = scene.fill_of_stroke[slot_stroke].clamp(min=0)
+            sign = torch.where(inside[slot_frame, k, slot_tile], 1.0, -1.0).to(a.dtype)
+        else:
+            sign = torch.ones_like(d)
+        coverage = torch.where(slot_is_stroke, stroke_coverage(d, r, h), ramp(sign * d, h))
+        opacity = scene.opacities[slot_layer][:, None]
+        alpha = opacity * coverage
+
+        stacks = stack_slots(slot_key, layers)
+        alpha_pad = pad(alpha, stacks)
+        colour_pad = pad(scene.colours[slot_layer], stacks)
+        out = a.new_zeros((scene.frames * tiles, tile * tile, 4))
+        out[stacks.group] = over(alpha_pad, colour_pad)
+
+        ctx.save_for_backward(a, b, radii)
+        ctx.scene, ctx.pairs, ctx.nearest = scene, pairs, nearest
+        ctx.slot = (slot_frame, slot_stroke, slot_is_stroke, r, sign, opacity, d)
+        ctx.stacks, ctx.alpha_pad, ctx.colour_pad = stacks, alpha_pad, colour_pad
+        return out.view(scene.frames, grid, grid, tile, tile, 4).permute(0, 5, 1, 3, 2, 4).reshape(scene.frames, 4, scene.size, scene.size)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        a, b, radii = ctx.saved_tensors
+        scene, pairs, stacks = ctx.scene, ctx.pairs, ctx.stacks
+        slot_frame, slot_stroke, slot_is_stroke, r, sign, opacity, d = ctx.slot
+        h, tile, grid = scene.ramp, scene.tile, scene.grid
+
+        g = grad.reshape(scene.frames, 4, grid, tile, grid, tile).permute(0, 2, 4, 3, 5, 1).reshape(scene.frames * grid * grid, tile * tile, 4)
+        g_alpha_pad = over_backward(g[stacks.group], ctx.alpha_pad, ctx.colour_pad)
+        g_cov = g_alpha_pad[stacks.slot_group, stacks.depth] * opacity
+
+        dcov_dd, dcov_dr = stroke_coverage_grads(d, r, h)
+        g_d = g_cov * torch.where(slot_is_stroke, dcov_dd, sign * ramp_slope(sign * d, h))
+        g_radii = None
+        if ctx.needs_input_grad[2]:
+            g_r = (g_cov * dcov_dr * slot_is_stroke).sum(dim=1)
+            g_radii = torch.zeros_like(radii).index_put_((slot_frame, slot_stroke), g_r, accumulate=True)
+            # Negative widths render as zero width, so they get no gradient either.
+            g_radii = g_radii * (radii > 0)
+
+        # Only slot pixels on a slope of the profile move; find their nearest piece again.
+        slot, pixel = g_d.nonzero(as_tuple=True)
+        pair = ctx.nearest[slot, pixel].long()
+        piece = pairs.piece[pair]
+        ox, oy = tile_offsets(tile, a.dtype, a.device)
+        cx, cy = (pairs.tx[pair] * tile).to(a.dtype)[:, None], (pairs.ty[pair] * tile).to(a.dtype)[:, None]
+        _, dx, dy, t = nearest_on_piece(a[piece], b[piece], ox[pixel][:, None], oy[pixel][:, None], cx, cy)
+        dist = d[slot, pixel][:, None]
+        coef = torch.where(dist > 0, g_d[slot, pixel][:, None] / torch.where(dist > 0, dist, torch.ones_like(dist)), torch.zeros_like(dist))
+        # d dist / d a = -(1 - t) (p - q) / dist, d dist / d b = -t (p - q) / dist.
+        step = torch.cat([dx, dy], dim=1) * coef
+        g_b_entry = -t * step
+        g_a = torch.zeros_like(a).index_add_(0, piece, -step - g_b_entry)
+        g_b = torch.zeros_like(b).index_add_(0, piece, g_b_entry)
+        return g_a, g_b, g_radii, None

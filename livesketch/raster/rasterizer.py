@@ -1,0 +1,130 @@
+"""The public rasterizer: sketch + points (+ widths) -> frames, differentiable, CPU or CUDA."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from livesketch.raster.config import RasterConfig
+from livesketch.raster.flatten import flatten, segment_counts
+from livesketch.raster.kernel import RasterFunction, Scene
+from livesketch.raster.layout import Layout
+from livesketch.sketch import Sketch
+
+
+class Rasterizer:
+    """Renders one sketch's strokes again and again for new points; the layout is built once.
+
+    ``rasterizer(points, widths=None)`` takes points (F, N, 2) or (N, 2) in canvas px (any float
+    tensor, gradients flow back to it) and returns (F, 3, size, size) RGB in [0, 1] on white, on
+    the device of ``points``. With ``alpha=True`` it returns (F, 4, size, size) *premultiplied*
+    RGBA over transparent black (composite over a background ``bg`` as ``rgb + (1 - a) * bg``).
+    Geometry is computed in float64 when the points are float64, otherwise in float32.
+    """
+
+    def __init__(self, sketch: Sketch, size: int = 256, config: RasterConfig = RasterConfig()) -> None:
+        if int(size) != size or size < 1:
+            raise ValueError("size must be a whole number of pixels >= 1")
+        self.sketch = sketch
+        self.size = int(size)
+        self.config = config
+        self._layout = Layout.from_sketch(sketch)
+        self._cache: dict[tuple, Layout] = {}
+
+    @property
+    def scale(self) -> float:
+        """Internal (supersampled) pixels per canvas pixel."""
+        return self.size * self.config.supersample / self.sketch.canvas
+
+    def _layout_on(self, device: torch.device, dtype: torch.dtype) -> Layout:
+        key = (str(device), dtype)
+        if key not in self._cache:
+            self._cache[key] = self._layout.to(device, dtype)
+        return self._cache[key]
+
+    def __call__(self, points: torch.Tensor | np.ndarray, widths: torch.Tensor | np.ndarray | None = None, *, alpha: bool = False) -> torch.Tensor:
+        """Render frames; see the class docstring for shapes and units.
+
+        ``widths`` is (S,) or (F, S) full stroke widths in canvas px (default: the sketch's own).
+        """
+        points = torch.as_tensor(points)
+        if points.dim() == 2:
+            points = points[None]
+        if points.dim() != 3 or points.shape[1:] != (self.sketch.num_points, 2):
+            raise ValueError(f"points must be (F, {self.sketch.num_points}, 2) or ({self.sketch.num_points}, 2), got {tuple(points.shape)}")
+        dtype = torch.float64 if points.dtype == torch.float64 else torch.float32
+        points = points.to(dtype)
+        layout = self._layout_on(points.device, dtype)
+        frames = points.shape[0]
+        if widths is None:
+            widths = layout.widths
+        widths = torch.as_tensor(widths, device=points.device).to(dtype)
+        widths = widths.expand(frames, self.sketch.num_strokes)
+        chunk = self.config.chunk
+        out = [self._render(points[i : i + chunk], widths[i : i + chunk], layout) for i in range(0, frames, chunk)]
+        rgba = torch.cat(out) if len(out) > 1 else out[0]
+        if alpha:
+            return rgba
+        return rgba[:, :3] + (1 - rgba[:, 3:])
+
+    def _render(self, points: torch.Tensor, widths: torch.Tensor, layout: Layout) -> torch.Tensor:
+        """Premultiplied RGBA (F, 4, size, size) of one chunk of frames."""
+        cfg = self.config
+        ss = cfg.supersample
+        inner = self.size * ss
+        grid = math.ceil(inner / cfg.tile)
+        frames = points.shape[0]
+        pts = points * self.scale
+        radii = widths * (self.scale / 2)
+        if len(layout.segments):
+            ctrl = pts[:, layout.segments]
+            counts = segment_counts(ctrl, cfg.tolerance * ss)
+            a, b, frame, segment = flatten(ctrl, counts)
+        else:
+            a = b = pts.new_zeros((0, 2))
+            frame = segment = torch.zeros(0, dtype=torch.long, device=pts.device)
+        stroke = layout.segment_stroke[segment]
+        parts_a, parts_b, parts_f, parts_l = [a], [b], [frame], [2 * stroke + 1]
+        filled = layout.fill_of_stroke[stroke] >= 0
+        if bool(filled.any()) or len(layout.closing):
+            # A fill's boundary: the stroke's own pieces plus the implicit closing edge if open.
+            fr = torch.arange(frames, device=pts.device)
+            parts_a += [a[filled], pts[:, layout.closing[:, 1]].reshape(-1, 2)]
+            parts_b += [b[filled], pts[:, layout.closing[:, 0]].reshape(-1, 2)]
+            parts_f += [frame[filled], fr.repeat_interleave(len(layout.closing))]
+            parts_l += [2 * stroke[filled], (2 * layout.closing_stroke).repeat(frames)]
+        scene = Scene(
+            frames=frames,
+            grid=grid,
+            tile=cfg.tile,
+            ramp=0.5 + cfg.softness * ss,
+            frame=torch.cat(parts_f),
+            layer=torch.cat(parts_l),
+            fill_of_stroke=layout.fill_of_stroke,
+            colours=layout.colours,
+            opacities=layout.opacities,
+        )
+        rgba = RasterFunction.apply(torch.cat(parts_a), torch.cat(parts_b), radii, scene)
+        rgba = rgba[:, :, :inner, :inner]
+        if ss > 1:
+            rgba = F.avg_pool2d(rgba, ss)
+        return rgba
+
+
+def render(sketch: Sketch, points: torch.Tensor | np.ndarray | None = None, size: int = 256, *, alpha: bool = False, **options) -> torch.Tensor:
+    """Render ``sketch`` (or its strokes at ``points``, (F, N, 2) or (N, 2) canvas px) to frames.
+
+    Returns (F, 3, size, size) RGB in [0, 1] on white, or (F, 4, size, size) premultiplied RGBA
+    with ``alpha=True``; differentiable wrt ``points``. ``options`` are :class:`RasterConfig`
+    fields (supersample, softness, chunk, tile, tolerance). For repeated calls build a
+    :class:`Rasterizer` once instead.
+    """
+    unknown = set(options) - set(RasterConfig.__dataclass_fields__)
+    if unknown:
+        raise TypeError(f"unknown render option {sorted(unknown)[0]!r}; use one of {sorted(RasterConfig.__dataclass_fields__)}")
+    if points is None:
+        points = torch.as_tensor(sketch.points, dtype=torch.float32)
+    return Rasterizer(sketch, size, RasterConfig(**options))(points, alpha=alpha)

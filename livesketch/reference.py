@@ -1,0 +1,139 @@
+"""Reference videos for ``fit``: read a GIF, an MP4 (or other ffmpeg video), a folder of PNGs or an
+animated SVG, and bring it to the animation's frame count and square render size.
+
+Time: raster videos are sampled at the nearest source frame of F evenly spaced times from the first
+to the last frame (blending neighbours would ghost the strokes); an animated SVG is resampled in
+vector form (:meth:`Animation.resample`) and rendered with cairosvg. Space: each frame is scaled to
+fit the square (aspect kept, centred, like the SVG viewBox's default ``xMidYMid meet``) on white;
+transparency is composited over white.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import torch
+from PIL import Image
+
+from livesketch.errors import AnimationError
+
+#: the most source frames read from one reference
+MAX_FRAMES = 5000
+VIDEO_SUFFIXES = (".gif", ".mp4", ".webm", ".mov", ".avi", ".mkv", ".apng", ".png")
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".webp")
+_HOW = "give a GIF, an MP4, a folder of PNG frames or an animated SVG"
+
+
+def _natural_key(path: Path) -> list:
+    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", path.name)]
+
+
+def _to_rgb(image: Image.Image) -> Image.Image:
+    """RGB on white, whatever the mode (palette, grey, alpha)."""
+    rgba = image.convert("RGBA")
+    white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
+    return Image.alpha_composite(white, rgba).convert("RGB")
+
+
+def fit_square(image: Image.Image, size: int) -> np.ndarray:
+    """(size, size, 3) float32 in [0, 1]: the image scaled to fit, centred on white."""
+    image = _to_rgb(image)
+    w, h = image.size
+    k = size / max(w, h)
+    nw, nh = max(1, round(w * k)), max(1, round(h * k))
+    if (nw, nh) != (w, h):
+        image = image.resize((nw, nh), Image.Resampling.LANCZOS if k < 1 else Image.Resampling.BICUBIC)
+    canvas = Image.new("RGB", (size, size), (255, 255, 255))
+    canvas.paste(image, ((size - nw) // 2, (size - nh) // 2))
+    return np.asarray(canvas, dtype=np.float32) / 255.0
+
+
+def _array_images(frames: np.ndarray) -> list[Image.Image]:
+    arr = np.asarray(frames)
+    if arr.ndim == 3:
+        arr = arr[..., None]
+    if arr.ndim != 4 or arr.shape[-1] not in (1, 3, 4) or len(arr) == 0:
+        raise AnimationError("a reference array must be (T, H, W), (T, H, W, 3) or (T, H, W, 4); reshape it")
+    if arr.dtype != np.uint8:
+        arr = (np.clip(arr.astype(np.float64), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+    if arr.shape[-1] == 1:
+        arr = arr[..., 0]
+    return [Image.fromarray(a) for a in arr]
+
+
+def _video_images(path: Path) -> list[Image.Image]:
+    import imageio.v3 as iio
+
+    images = []
+    try:
+        for frame in iio.imiter(path):
+            images.append(Image.fromarray(np.asarray(frame)))
+            if len(images) > MAX_FRAMES:
+                raise AnimationError(f"the reference video has more than {MAX_FRAMES} frames; trim it first")
+    except AnimationError:
+        raise
+    except Exception as exc:
+        raise AnimationError(f"cannot read the reference video {path.name} ({type(exc).__name__}); {_HOW}") from None
+    return images
+
+
+def _folder_images(path: Path) -> list[Image.Image]:
+    files = sorted((p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
+    if not files:
+        raise AnimationError(f"the reference folder {path} holds no PNG/JPEG frames; {_HOW}")
+    if len(files) > MAX_FRAMES:
+        raise AnimationError(f"the reference folder has more than {MAX_FRAMES} frames; keep fewer")
+    try:
+        return [Image.open(p) for p in files]
+    except Exception as exc:
+        raise AnimationError(f"cannot read a frame in {path} ({type(exc).__name__}); {_HOW}") from None
+
+
+def _svg_frames(path: Path, frames: int, size: int) -> np.ndarray:
+    import io
+
+    import cairosvg
+
+    import livesketch
+
+    animation = livesketch.load_animation(path).resample(frames)
+    out = []
+    for i in range(frames):
+        png = cairosvg.svg2png(bytestring=animation.frame_svg(i).encode("utf-8"), output_width=size, output_height=size)
+        out.append(fit_square(Image.open(io.BytesIO(png)), size))
+    return np.stack(out)
+
+
+def sample_times(num_source: int, frames: int) -> np.ndarray:
+    """Indices of the source frames nearest to F evenly spaced times from first to last."""
+    if frames == 1:
+        return np.zeros(1, dtype=np.int64)
+    return np.rint(np.linspace(0.0, num_source - 1, frames)).astype(np.int64)
+
+
+def load_reference(source: str | Path | np.ndarray, frames: int, size: int) -> torch.Tensor:
+    """The reference as (F, 3, size, size) float32 in [0, 1] on white.
+
+    ``source``: a GIF/MP4/... video file, a folder of PNG/JPEG frames (natural name order), an
+    animated SVG (SMIL-keyframed, as livesketch writes), or an array (T, H, W[, C]) of frames.
+    """
+    if isinstance(source, np.ndarray):
+        images = _array_images(source)
+    else:
+        path = Path(source)
+        if not path.exists():
+            raise AnimationError(f"the reference {path} does not exist; {_HOW}")
+        if path.is_dir():
+            images = _folder_images(path)
+        elif path.suffix.lower() == ".svg":
+            return torch.from_numpy(_svg_frames(path, frames, size)).permute(0, 3, 1, 2).contiguous()
+        elif path.suffix.lower() in VIDEO_SUFFIXES:
+            images = _video_images(path)
+        else:
+            raise AnimationError(f"the reference {path.name} has an unknown type; {_HOW}")
+    if not images:
+        raise AnimationError(f"the reference has no frames; {_HOW}")
+    picked = [fit_square(images[i], size) for i in sample_times(len(images), frames)]
+    return torch.from_numpy(np.stack(picked)).permute(0, 3, 1, 2).contiguous()

@@ -1,0 +1,140 @@
+"""SVG text of a sketch's frames: one animated SVG (SMIL) and static per-frame SVGs.
+
+Everything is written from this module's own template: the only inputs are numbers (validated
+finite) and colours rebuilt as ``#rrggbb``, so nothing from a user's file can reach the output.
+Coordinates go back to the user's viewBox units. Every stroke is the same absolute
+``M x y C ...`` sequence in every frame (closed strokes write their closing cubic, then ``Z``), so
+browsers interpolate between keyframes instead of jumping.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from livesketch.errors import AnimationError
+from livesketch.sketch import Sketch
+from livesketch.svg_import import parse_preserve_aspect_ratio
+
+CALC_MODES = ("linear", "discrete")
+_SEP = "\x00"  # splits one formatted frame into its strokes; never appears in numbers
+
+
+def _num(value: float) -> str:
+    """A validated number as short SVG text."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise AnimationError("a size, width or timing is not a finite number; check the sketch and fps")
+    text = f"{value:.6g}"
+    return "0" if text == "-0" else text
+
+
+def _hex(rgb: np.ndarray) -> str:
+    """A colour in [0, 1] as ``#rrggbb`` (the only colour form written)."""
+    rgb = np.asarray(rgb, dtype=np.float64)
+    if rgb.shape != (3,) or not np.all(np.isfinite(rgb)):
+        raise AnimationError("a stroke colour is not three finite numbers; check Sketch.colors and fills")
+    r, g, b = (int(round(c * 255)) for c in np.clip(rgb, 0.0, 1.0))
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def decimals(sketch: Sketch, precision: int) -> int:
+    """Decimals written in user units so ``precision`` decimals hold in canvas pixels."""
+    if not isinstance(precision, (int, np.integer)) or not 0 <= precision <= 8:
+        raise AnimationError("precision must be a whole number of decimals from 0 to 8")
+    extra = math.ceil(-math.log10(sketch.viewbox.scale) - 1e-9) if sketch.viewbox.scale < 1 else 0
+    return int(precision) + max(0, extra)
+
+
+def _stroke_order(sketch: Sketch) -> tuple[np.ndarray, str]:
+    """Point indices in writing order (closed strokes repeat their first point) and the format."""
+    order: list[np.ndarray] = []
+    formats: list[str] = []
+    for s in range(sketch.num_strokes):
+        start, stop = int(sketch.offsets[s]), int(sketch.offsets[s + 1])
+        idx = np.arange(start, stop)
+        segments = (stop - start) // 3 if sketch.closed[s] else (stop - start - 1) // 3
+        if sketch.closed[s]:
+            idx = np.append(idx, start)
+        order.append(idx)
+        formats.append("M {p} {p}" + " C {p} {p} {p} {p} {p} {p}" * segments + (" Z" if sketch.closed[s] else ""))
+    return np.concatenate(order), _SEP.join(formats)
+
+
+def path_data(sketch: Sketch, frames: np.ndarray, precision: int = 2) -> list[list[str]]:
+    """``d`` strings, ``[frame][stroke]``, of (F, N, 2) canvas-pixel frames in user units."""
+    frames = np.asarray(frames, dtype=np.float64)
+    if frames.ndim == 2:
+        frames = frames[None]
+    if frames.shape[1:] != sketch.points.shape or not np.all(np.isfinite(frames)):
+        raise AnimationError(f"frames must be finite with shape (F, {sketch.num_points}, 2); check the animation")
+    order, template = _stroke_order(sketch)
+    fmt = template.replace("{p}", f"%.{decimals(sketch, precision)}f")
+    user = sketch.viewbox.to_user(frames[:, order])
+    # Rounding first and adding 0.0 turns -0.0 into 0.0, so no "-0.00" is written.
+    user = np.round(user, decimals(sketch, precision)) + 0.0
+    return [(fmt % tuple(frame.ravel().tolist())).split(_SEP) for frame in user]
+
+
+def _header(sketch: Sketch) -> str:
+    vb = sketch.viewbox
+    return (
+        '<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
+        f'width="{_num(vb.doc_width)}" height="{_num(vb.doc_height)}" '
+        f'viewBox="{_num(vb.x)} {_num(vb.y)} {_num(vb.width)} {_num(vb.height)}" '
+        f'preserveAspectRatio="{_par(vb.preserve_aspect_ratio)}">\n'
+        '<g fill="none" stroke-linecap="round" stroke-linejoin="round">\n'
+    )
+
+
+def _par(value: str) -> str:
+    # Re-validated here too: only the fixed keyword set ever reaches the output.
+    return parse_preserve_aspect_ratio(value)
+
+
+def _style(sketch: Sketch, s: int) -> str:
+    """The attributes of stroke ``s``: stroke paint, width, opacity and fill."""
+    parts = []
+    if sketch.opacities[s] > 0 and sketch.widths[s] > 0:
+        parts.append(f'stroke="{_hex(sketch.colors[s])}" stroke-width="{_num(sketch.widths[s] * sketch.viewbox.scale)}"')
+        if sketch.opacities[s] < 1:
+            parts.append(f'stroke-opacity="{_num(min(max(sketch.opacities[s], 0.0), 1.0))}"')
+    if sketch.fill_opacities[s] > 0:
+        parts.append(f'fill="{_hex(sketch.fills[s])}"')
+        if sketch.fill_opacities[s] < 1:
+            parts.append(f'fill-opacity="{_num(min(sketch.fill_opacities[s], 1.0))}"')
+    return " ".join(parts)
+
+
+def frame_svg(sketch: Sketch, points: np.ndarray, precision: int = 2) -> str:
+    """A static, self-contained SVG of one frame (N, 2) of canvas-pixel points."""
+    paths = path_data(sketch, points, precision)[0]
+    body = "".join(f'<path d="{d}" {_style(sketch, s)}/>\n' for s, d in enumerate(paths))
+    return _header(sketch) + body + "</g>\n</svg>\n"
+
+
+def animated_svg(sketch: Sketch, frames: np.ndarray, fps: float, precision: int = 2, calc_mode: str = "linear") -> str:
+    """One SVG whose strokes play ``frames`` (F, N, 2) in a loop with SMIL ``<animate>``.
+
+    ``linear`` interpolates between keyframes and closes the loop by repeating the first frame
+    (F + 1 values over F / fps seconds); ``discrete`` is a frame-exact flipbook of F values.
+    """
+    if calc_mode not in CALC_MODES:
+        raise AnimationError(f"calc_mode must be one of {', '.join(CALC_MODES)}")
+    if not (math.isfinite(fps) and fps > 0):
+        raise AnimationError("fps must be a positive number")
+    per_frame = path_data(sketch, frames, precision)
+    count = len(per_frame)
+    if calc_mode == "linear":
+        per_frame = per_frame + per_frame[:1]
+    dur = _num(count / fps)
+    body = []
+    for s in range(sketch.num_strokes):
+        values = ";".join(frame[s] for frame in per_frame)
+        body.append(
+            f'<path d="{per_frame[0][s]}" {_style(sketch, s)}>'
+            f'<animate attributeName="d" dur="{dur}s" repeatCount="indefinite" calcMode="{calc_mode}" '
+            f'values="{values}"/></path>\n'
+        )
+    return _header(sketch) + "".join(body) + "</g>\n</svg>\n"

@@ -1,0 +1,464 @@
+"""Read a user's SVG into a :class:`~livesketch.sketch.Sketch`, safely.
+
+Parsing is hardened (no DTD, no entities, no network, DOCTYPE rejected, byte and element caps).
+The tree is then walked with the SVG cascade; every drawable element becomes cubic strokes in the
+root user space, which is mapped onto the square working canvas: the user's viewBox is scaled
+uniformly to fit the canvas and centred. The mapping (and the document's size and
+preserveAspectRatio) is kept in ``Sketch.viewbox`` so exports return to the user's coordinates
+and the browser lays them out exactly as the source. Only numbers leave this module.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from lxml import etree
+from svgpathtools.parser import parse_transform
+
+from livesketch.errors import SketchError
+from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
+from livesketch.svg_path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
+from livesketch.svg_style import Style, cascade, parse_length, parse_number, parse_numbers
+
+SVG_NS = "http://www.w3.org/2000/svg"
+MAX_COORDINATE = 1e6  # user units after transforms; beyond this a file is broken or hostile
+_DOCTYPE = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.I)
+_ALIGNS = {
+    a.lower(): a
+    for a in ("none", "xMinYMin", "xMidYMin", "xMaxYMin", "xMinYMid", "xMidYMid", "xMaxYMid", "xMinYMax", "xMidYMax", "xMaxYMax")
+}
+_SHAPES = frozenset(("path", "line", "polyline", "polygon", "rect", "circle", "ellipse"))
+_GROUPS = frozenset(("g", "a", "switch"))
+# Elements that are skipped, and the (fixed) warning each kind earns; nothing from the file is echoed.
+_IGNORED = {
+    "text": "ignored {n} text element(s); convert text to paths to animate it",
+    "image": "ignored {n} image(s); only vector shapes are animated",
+    "script": "removed {n} script(s)",
+    "foreignObject": "removed {n} foreignObject element(s)",
+    "use": "ignored {n} <use> reference(s); expand them into paths to animate them",
+    "style": "ignored {n} style sheet(s); only style attributes and presentation attributes are read",
+    "defs": "ignored {n} definition block(s) (<defs>, <symbol>, gradients, markers, ...)",
+    "title": "ignored {n} title, description or metadata element(s)",
+    "animate": "ignored {n} animation element(s) of the input",
+    "other": "ignored {n} unsupported SVG element(s)",
+    "foreign": "ignored {n} element(s) from other XML namespaces (editor data)",
+}
+_IGNORED_KIND = {
+    "text": "text", "tspan": "text", "textPath": "text", "image": "image", "script": "script",
+    "foreignObject": "foreignObject", "use": "use", "style": "style",
+    "defs": "defs", "symbol": "defs", "clipPath": "defs", "mask": "defs", "marker": "defs", "pattern": "defs",
+    "linearGradient": "defs", "radialGradient": "defs", "filter": "defs",
+    "title": "title", "desc": "title", "metadata": "title",
+    "animate": "animate", "animateTransform": "animate", "animateMotion": "animate", "set": "animate",
+}
+
+
+def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
+    """The raw bytes of ``source`` (SVG text when a str starts with ``<``, else a file path)."""
+    if isinstance(source, (bytes, bytearray)):
+        data = bytes(source)
+    elif isinstance(source, str) and source.lstrip().startswith("<"):
+        data = source.encode("utf-8")
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise SketchError(f"cannot read {str(path)!r}: no such file; give the path of an SVG file")
+        if path.stat().st_size > max_bytes:
+            raise SketchError(f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes")
+        data = path.read_bytes()
+    if len(data) > max_bytes:
+        raise SketchError(f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes")
+    return data
+
+
+def parse_document(source: str | Path | bytes, *, max_bytes: int = 5_000_000, max_elements: int = 20_000) -> etree._Element:
+    """Parse ``source`` with the hardened parser and return its ``<svg>`` root element."""
+    data = read_source(source, max_bytes)
+    if not data.strip():
+        raise SketchError("the SVG is empty; give a file with at least one path or shape")
+    if _DOCTYPE.search(data):
+        raise SketchError("the SVG has a DOCTYPE or ENTITY declaration, refused for safety; remove it and retry")
+    events = etree.iterparse(
+        io.BytesIO(data),
+        events=("start",),
+        resolve_entities=False,
+        no_network=True,
+        load_dtd=False,
+        huge_tree=False,
+        remove_comments=True,
+        remove_pis=True,
+    )
+    count = 0
+    root = None
+    try:
+        for _, element in events:
+            count += 1
+            if count > max_elements:
+                raise SketchError(f"the SVG has more than {max_elements} elements; simplify the drawing or raise max_elements")
+            if root is None:
+                root = element
+    except etree.XMLSyntaxError as exc:
+        line = getattr(exc, "lineno", None)
+        where = f" (line {int(line)})" if isinstance(line, int) else ""
+        raise SketchError(f"the file is not well-formed XML{where}; export it again as plain SVG") from None
+    if root is None:
+        raise SketchError("the SVG is empty; give a file with at least one path or shape")
+    if root.getroottree().docinfo.doctype:
+        raise SketchError("the SVG has a DOCTYPE declaration, refused for safety; remove it and retry")
+    if _name(root) != "svg":
+        raise SketchError("the file is not an SVG (its root element is not <svg>); give an SVG file")
+    return root
+
+
+def _name(element: etree._Element) -> str | None:
+    """The SVG local name of an element, or None for other namespaces and non-elements."""
+    if not isinstance(element.tag, str):
+        return None
+    qname = etree.QName(element)
+    if qname.namespace not in (None, SVG_NS):
+        return None
+    return qname.localname
+
+
+def parse_preserve_aspect_ratio(text: str | None) -> str:
+    """The normalised preserveAspectRatio value (the default for anything invalid)."""
+    parts = (text or "").split()
+    if parts and parts[0] == "defer":
+        parts = parts[1:]
+    if not parts or parts[0].lower() not in _ALIGNS or len(parts) > 2:
+        return "xMidYMid meet"
+    align = _ALIGNS[parts[0].lower()]
+    if align == "none":
+        return "none"
+    mode = parts[1].lower() if len(parts) == 2 else "meet"
+    return f"{align} {mode if mode in ('meet', 'slice') else 'meet'}"
+
+
+def viewbox_matrix(vb: tuple[float, float, float, float], width: float, height: float, par: str) -> np.ndarray:
+    """The 3x3 matrix mapping viewBox user units onto a ``width`` x ``height`` viewport."""
+    vx, vy, vw, vh = vb
+    sx, sy = width / vw, height / vh
+    if par == "none":
+        tx, ty = -vx * sx, -vy * sy
+    else:
+        align, mode = par.split()
+        s = max(sx, sy) if mode == "slice" else min(sx, sy)
+        sx = sy = s
+        fx = {"Min": 0.0, "Mid": 0.5, "Max": 1.0}[align[1:4]]
+        fy = {"Min": 0.0, "Mid": 0.5, "Max": 1.0}[align[5:8]]
+        tx = -vx * s + (width - vw * s) * fx
+        ty = -vy * s + (height - vh * s) * fy
+    return np.array([[sx, 0.0, tx], [0.0, sy, ty], [0.0, 0.0, 1.0]])
+
+
+def _linear_scales(matrix: np.ndarray) -> tuple[float, float]:
+    """The largest singular value and sqrt(|det|) of a transform's linear part (2x2, closed form)."""
+    a, b, c, d = float(matrix[0, 0]), float(matrix[0, 1]), float(matrix[1, 0]), float(matrix[1, 1])
+    frob = a * a + b * b + c * c + d * d
+    det = a * d - b * c
+    sigma = math.sqrt(max(0.0, frob / 2 + math.sqrt(max(0.0, (frob / 2) ** 2 - det * det))))
+    return sigma, math.sqrt(abs(det))
+
+
+def _check_size(*values: float) -> None:
+    if any(not math.isfinite(v) or abs(v) > MAX_COORDINATE for v in values):
+        raise SketchError(f"the SVG's size or viewBox is beyond {MAX_COORDINATE:g} units; fix the <svg> attributes")
+
+
+def root_viewbox(root: etree._Element, canvas: int, warnings: Counter) -> ViewBox:
+    """How the document's user space maps onto the canvas (see the module docstring)."""
+    width = parse_length(root.get("width"))
+    height = parse_length(root.get("height"))
+    width = width if width is not None and width > 0 else None
+    height = height if height is not None and height > 0 else None
+    vb = parse_numbers(root.get("viewBox"))
+    if vb is not None and len(vb) != 4:
+        vb = None
+    if vb is not None and (vb[2] <= 0 or vb[3] <= 0):
+        raise SketchError("the SVG's viewBox has zero or negative size, so nothing is drawn; fix the viewBox")
+    if vb is None:
+        if width is None and height is None:
+            warnings["the SVG sets no width, height or viewBox; assumed a {c} x {c} drawing".format(c=canvas)] += 1
+        w = width or height or float(canvas)
+        h = height or width or float(canvas)
+        vb = [0.0, 0.0, w, h]
+    if width is None and height is None:
+        width, height = vb[2], vb[3]
+    elif width is None:
+        width = height * vb[2] / vb[3]
+    elif height is None:
+        height = width * vb[3] / vb[2]
+    _check_size(*vb, width, height)
+    scale = max(vb[2], vb[3]) / canvas  # user units per canvas pixel
+    return ViewBox(
+        x=vb[0],
+        y=vb[1],
+        width=vb[2],
+        height=vb[3],
+        doc_width=width,
+        doc_height=height,
+        scale=scale,
+        offset_x=vb[0] + vb[2] / 2 - canvas / 2 * scale,
+        offset_y=vb[1] + vb[3] / 2 - canvas / 2 * scale,
+        preserve_aspect_ratio=parse_preserve_aspect_ratio(root.get("preserveAspectRatio")),
+    )
+
+
+@dataclass
+class Stroke:
+    """One stroke in canvas pixels with its style, plus its keyframes when animated."""
+
+    points: np.ndarray
+    closed: bool
+    width: float
+    color: tuple[float, float, float]
+    opacity: float
+    fill: tuple[float, float, float]
+    fill_opacity: float
+    keyframes: list[np.ndarray] | None = None
+
+
+@dataclass
+class Keyframes:
+    """The SMIL ``<animate attributeName="d">`` of one path: its values and timing."""
+
+    values: list[str]
+    dur: str | None
+    calc_mode: str
+
+
+class _Reader:
+    """Walks the tree, cascading style and transforms, collecting strokes."""
+
+    def __init__(self, root: etree._Element, canvas: int, animated: bool) -> None:
+        self.warnings: Counter = Counter()
+        self.viewbox = root_viewbox(root, canvas, self.warnings)
+        self.percent_base = math.hypot(self.viewbox.width, self.viewbox.height) / math.sqrt(2)
+        self.animated = animated
+        self.strokes: list[Stroke] = []
+        self.timings: list[Keyframes] = []
+        self.ignored: Counter = Counter()
+        self.pending: list[tuple[Stroke, list[complex], np.ndarray]] = []
+
+    def walk(self, element: etree._Element, matrix: np.ndarray, parent: Style) -> None:
+        """Visit ``element`` and its children under the parent's transform and style."""
+        name = _name(element)
+        if name is None:
+            if isinstance(element.tag, str):
+                self.ignored["foreign"] += 1
+            return
+        if name in _IGNORED_KIND:
+            kind = _IGNORED_KIND[name]
+            if kind != "defs" or name != "defs" or len(element):
+                self.ignored[kind] += 1
+            return
+        if name not in _SHAPES and name not in _GROUPS and name != "svg":
+            self.ignored["other"] += 1
+            return
+        style = cascade(parent, element.attrib, self.percent_base, self.warnings)
+        if style is None:
+            return  # display: none hides the element and everything in it
+        if element.getparent() is not None:
+            # Elements without a transform share their parent's matrix object, so their points
+            # are transformed together in one batch (see _resolve).
+            if element.get("transform"):
+                matrix = matrix @ self._transform(element)
+            if name == "svg":
+                matrix = matrix @ self._nested_viewport(element)
+        if name in _SHAPES:
+            self._shape(name, element, matrix, style)
+            return
+        for child in element:
+            self.walk(child, matrix, style)
+
+    def _transform(self, element: etree._Element) -> np.ndarray:
+        try:
+            return parse_transform(element.get("transform"), strict=True)
+        except (ValueError, TypeError):
+            raise SketchError("an element has an invalid transform attribute; fix or remove it") from None
+
+    def _nested_viewport(self, element: etree._Element) -> np.ndarray:
+        x = parse_length(element.get("x")) or 0.0
+        y = parse_length(element.get("y")) or 0.0
+        move = np.array([[1.0, 0.0, x], [0.0, 1.0, y], [0.0, 0.0, 1.0]])
+        vb = parse_numbers(element.get("viewBox"))
+        if vb is None or len(vb) != 4 or vb[2] <= 0 or vb[3] <= 0:
+            return move
+        width = parse_length(element.get("width"), self.viewbox.width) or self.viewbox.width
+        height = parse_length(element.get("height"), self.viewbox.height) or self.viewbox.height
+        par = parse_preserve_aspect_ratio(element.get("preserveAspectRatio"))
+        return move @ viewbox_matrix(tuple(vb), width, height, par)
+
+    def _geometry(self, name: str, element: etree._Element, builder: PathBuilder, d: str | None = None) -> list[Subpath]:
+        get = element.get
+
+        def num(key: str) -> float:
+            value = parse_length(get(key))
+            return 0.0 if value is None else value
+
+        if name == "path":
+            if not parse_path_data(d if d is not None else (get("d") or ""), builder):
+                self.warnings["a path's data has an error; kept the part before it"] += 1
+            return builder.finish()
+        if name == "line":
+            polyline(builder, [complex(num("x1"), num("y1")), complex(num("x2"), num("y2"))], closed=False)
+        elif name in ("polyline", "polygon"):
+            values = parse_numbers(get("points") or "") or []
+            if len(values) % 2:
+                values = values[:-1]  # an odd coordinate count drops the last, as browsers do
+            pts = [complex(values[i], values[i + 1]) for i in range(0, len(values), 2)]
+            polyline(builder, pts, closed=name == "polygon")
+        elif name == "rect":
+            w, h = num("width"), num("height")
+            rx, ry = parse_length(get("rx")), parse_length(get("ry"))
+            rx = ry if rx is None or rx < 0 else rx
+            ry = rx if ry is None or ry < 0 else ry
+            rx, ry = min(max(rx or 0.0, 0.0), w / 2), min(max(ry or 0.0, 0.0), h / 2)
+            if w > 0 and h > 0:
+                rect(builder, num("x"), num("y"), w, h, rx, ry)
+        elif name == "circle":
+            r = num("r")
+            if r > 0:
+                ellipse(builder, num("cx"), num("cy"), r, r)
+        elif name == "ellipse":
+            rx, ry = parse_length(get("rx")), parse_length(get("ry"))
+            rx = ry if rx is None else rx
+            ry = rx if ry is None else ry
+            if rx and ry and rx > 0 and ry > 0:
+                ellipse(builder, num("cx"), num("cy"), rx, ry)
+        return builder.subpaths
+
+    def _to_canvas(self, points: list[complex], matrix: np.ndarray) -> np.ndarray:
+        pts = np.array(points, dtype=np.complex128)
+        user = np.empty((len(pts), 2))
+        user[:, 0] = matrix[0, 0] * pts.real + matrix[0, 1] * pts.imag + matrix[0, 2]
+        user[:, 1] = matrix[1, 0] * pts.real + matrix[1, 1] * pts.imag + matrix[1, 2]
+        if not np.all(np.isfinite(user)) or np.any(np.abs(user) > MAX_COORDINATE):
+            raise SketchError(f"the SVG has coordinates beyond {MAX_COORDINATE:g} units; fix the drawing's numbers")
+        vb = self.viewbox
+        return (user - np.array([vb.offset_x, vb.offset_y])) / vb.scale
+
+    def _shape(self, name: str, element: etree._Element, matrix: np.ndarray, style: Style) -> None:
+        sigma, area = _linear_scales(matrix)
+        tol_scale = sigma / self.viewbox.scale
+        subpaths = self._geometry(name, element, PathBuilder(tol_scale=tol_scale))
+        keyframes = self._keyframes(element, matrix, subpaths, tol_scale) if self.animated and name == "path" else None
+        if not style.visible or not subpaths:
+            return
+        width = style.stroke_width * area / self.viewbox.scale
+        opacity = style.stroke.alpha * style.stroke_opacity * style.opacity if style.stroke.rgb else 0.0
+        opacity = opacity if width > 0 else 0.0
+        fill_opacity = style.fill.alpha * style.fill_opacity * style.opacity if style.fill.rgb else 0.0
+        if opacity <= 0 and fill_opacity <= 0:
+            self.warnings["skipped {n} shape(s) that draw nothing (no stroke and no fill)"] += 1
+            return
+        if fill_opacity > 0 and len(subpaths) > 1:
+            self.warnings["a filled path with several subpaths became separate filled strokes; holes are not kept"] += 1
+        for i, subpath in enumerate(subpaths):
+            self.strokes.append(
+                Stroke(
+                    points=np.empty((0, 2)),  # filled in by _resolve, in batches
+                    closed=subpath.closed,
+                    width=width,
+                    color=style.stroke.rgb or (0.0, 0.0, 0.0),
+                    opacity=opacity,
+                    fill=style.fill.rgb or (0.0, 0.0, 0.0),
+                    fill_opacity=fill_opacity,
+                    keyframes=None if keyframes is None else [frame[i] for frame in keyframes[0]],
+                )
+            )
+            self.pending.append((self.strokes[-1], subpath.points, matrix))
+            if keyframes is not None:
+                self.timings.append(keyframes[1])
+
+    def resolve(self) -> None:
+        """Map every collected stroke to canvas pixels, one batch per distinct transform."""
+        groups: dict[int, list] = {}
+        for item in self.pending:
+            groups.setdefault(id(item[2]), []).append(item)
+        for items in groups.values():
+            flat = [p for _, points, _ in items for p in points]
+            canvas = self._to_canvas(flat, items[0][2])
+            start = 0
+            for stroke, points, _ in items:
+                stroke.points = canvas[start : start + len(points)]
+                start += len(points)
+        self.pending = []
+
+    def _keyframes(self, element, matrix, subpaths, tol_scale) -> tuple[list[list[np.ndarray]], Keyframes] | None:
+        """The path's ``<animate attributeName="d">`` keyframes, each split like its ``d``."""
+        for child in element:
+            if _name(child) == "animate" and child.get("attributeName") == "d" and child.get("values"):
+                values = [v for v in child.get("values").split(";") if v.strip()]
+                frames = []
+                for k, value in enumerate(values):
+                    frame = PathBuilder(tol_scale=tol_scale)
+                    parse_path_data(value, frame)
+                    frame_subpaths = frame.finish()
+                    if [(len(s.points), s.closed) for s in frame_subpaths] != [(len(s.points), s.closed) for s in subpaths]:
+                        raise SketchError(f"keyframe {k} of an animated path has a different structure from its d; export it again")
+                    frames.append([self._to_canvas(s.points, matrix) for s in frame_subpaths])
+                calc = (child.get("calcMode") or "linear").strip().lower()
+                return frames, Keyframes(values, child.get("dur"), "discrete" if calc == "discrete" else "linear")
+        return None
+
+    def warning_list(self) -> list[str]:
+        """The collected warnings as fixed sentences with counts."""
+        out = [_IGNORED[kind].format(n=n) for kind, n in sorted(self.ignored.items())]
+        out += [text.format(n=n) if "{n}" in text else text for text, n in self.warnings.items()]
+        return out
+
+
+def read_strokes(root: etree._Element, canvas: int, animated: bool = False) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
+    """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes."""
+    reader = _Reader(root, canvas, animated)
+    reader.walk(root, np.identity(3), Style())
+    reader.resolve()
+    if not reader.strokes:
+        raise SketchError("the SVG has no visible paths or shapes to animate; draw at least one stroke")
+    return reader.strokes, reader.viewbox, reader.warning_list(), reader.timings
+
+
+def sketch_from_strokes(strokes: list[Stroke], viewbox: ViewBox, warnings: list[str], canvas: int) -> Sketch:
+    """Assemble collected strokes into a validated :class:`Sketch`."""
+    sizes = [len(s.points) for s in strokes]
+    sketch = Sketch(
+        points=np.concatenate([s.points for s in strokes]).astype(np.float64),
+        offsets=np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+        closed=np.array([s.closed for s in strokes], dtype=bool),
+        widths=np.array([s.width for s in strokes], dtype=np.float64),
+        colors=np.array([s.color for s in strokes], dtype=np.float64),
+        opacities=np.array([s.opacity for s in strokes], dtype=np.float64),
+        fills=np.array([s.fill for s in strokes], dtype=np.float64),
+        fill_opacities=np.array([s.fill_opacity for s in strokes], dtype=np.float64),
+        canvas=canvas,
+        viewbox=viewbox,
+        warnings=list(warnings),
+    )
+    sketch.validate()
+    return sketch
+
+
+def load_svg(
+    source: str | Path | bytes,
+    *,
+    canvas: int = DEFAULT_CANVAS,
+    max_bytes: int = 5_000_000,
+    max_elements: int = 20_000,
+) -> Sketch:
+    """Load an SVG (path, SVG text starting with ``<``, or bytes) as a :class:`Sketch`.
+
+    Every subpath of every visible path or shape becomes one stroke of cubic segments in canvas
+    pixels (a ``canvas`` x ``canvas`` square showing the viewBox). Raises :class:`SketchError`
+    with a one-line reason for unreadable, hostile, oversized or empty input; skipped content is
+    listed in ``Sketch.warnings``.
+    """
+    root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
+    strokes, viewbox, warnings, _ = read_strokes(root, canvas)
+    return sketch_from_strokes(strokes, viewbox, warnings, canvas)

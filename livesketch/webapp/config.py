@@ -1,0 +1,56 @@
+"""Settings of the web app: one dataclass, filled from app.py's flags or by tests."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: the paper's text-to-video model, downloaded from the Hugging Face hub on first use
+MODELSCOPE = "damo-vilab/text-to-video-ms-1.7b"
+#: name of the tiny random test prior, made on demand in the cache folder
+TINY = "tiny"
+#: environment variable that sets the default prior (app.py's --prior overrides it)
+PRIOR_ENV = "LIVESKETCH_PRIOR"
+
+
+def default_prior() -> str:
+    """The prior named by LIVESKETCH_PRIOR, else ModelScope."""
+    return os.environ.get(PRIOR_ENV) or MODELSCOPE
+
+
+@dataclass
+class AppConfig:
+    """Everything the page and its server need to know.
+
+    Attributes:
+        prior: hub id, local diffusers folder, or ``"tiny"`` (the random test prior).
+        host, port: where uvicorn listens.
+        results_dir: results and caches; kept across restarts (share links stay valid).
+        device: ``"auto"``, ``"cpu"`` or ``"cuda"``; one job runs at a time on it.
+        max_upload_bytes: largest SVG accepted from an upload.
+        max_video_bytes: largest reference video accepted for ``fit`` (also the server's hard cap).
+        queue_size: jobs that may wait behind the running one before "queue full".
+        preview_every: steps between streamed previews.
+        steps, frames, fps: the page's defaults for those controls.
+        size: side in pixels the frames are rendered at for the prior.
+        export_size: side in pixels of the GIF and MP4.
+    """
+
+    prior: str = field(default_factory=default_prior)
+    host: str = "127.0.0.1"
+    port: int = 7860
+    results_dir: Path = Path("results")
+    device: str = "auto"
+    max_upload_bytes: int = 5_000_000
+    max_video_bytes: int = 50_000_000
+    queue_size: int = 8
+    preview_every: int = 10
+    steps: int = 500
+    frames: int = 24
+    fps: float = 8.0
+    size: int = 256
+    export_size: int = 512
+
+    def __post_init__(self) -> None:
+        self.results_dir = Path(self.results_dir).resolve()

@@ -1,0 +1,186 @@
+"""The job layer: one optimisation at a time on the device, a bounded queue, streamed progress.
+
+A run is a *task*, a function of a :class:`JobContext` that returns an Animation. The runner's
+single worker thread takes tasks in order, so the GPU never holds two runs' activations at once.
+The page reads :class:`JobEvent` values from the job as they come (its position while it waits,
+status lines, progress with the current animation, then exactly one final event).
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import queue
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+from livesketch.errors import LiveSketchError
+from livesketch.webapp.priors import free_memory
+
+log = logging.getLogger(__name__)
+
+#: event kinds after which a job emits nothing more
+FINAL_KINDS = frozenset({"done", "cancelled", "failed"})
+
+
+class QueueFullError(LiveSketchError):
+    """Too many runs are waiting for the device."""
+
+
+@dataclass
+class JobEvent:
+    """Something a job has to tell the page.
+
+    kind is one of ``queued`` (``position`` = jobs ahead), ``status`` (``message``), ``progress``
+    (``progress`` = a livesketch.Progress), ``done`` / ``cancelled`` (``animation``, the final or
+    last one; may be None for a run cancelled before it started), ``failed`` (``message``).
+    """
+
+    kind: str
+    message: str = ""
+    position: int = 0
+    progress: object | None = None
+    animation: object | None = None
+
+
+class JobContext:
+    """What a task sees: a way to report, and the cancel flag to pass to the optimiser."""
+
+    def __init__(self, job: "Job") -> None:
+        self._job = job
+        self.cancel: threading.Event = job.cancel
+
+    def status(self, message: str) -> None:
+        """Tell the page what is happening (one line)."""
+        self._job.events.put(JobEvent("status", message=message))
+
+    def progress(self, progress: object) -> None:
+        """Forward a livesketch.Progress (the optimiser's callback)."""
+        self._job.events.put(JobEvent("progress", progress=progress))
+
+
+Task = Callable[[JobContext], object]
+
+
+class Job:
+    """One submitted run."""
+
+    def __init__(self, task: Task, owner: str | None) -> None:
+        self.task = task
+        self.owner = owner
+        self.cancel = threading.Event()
+        self.events: queue.Queue[JobEvent] = queue.Queue()
+        self.finished = threading.Event()
+        self.position = 0
+
+    def stream(self, poll_s: float = 0.25) -> Iterator[JobEvent]:
+        """Every event of this job until its final one (a ``queued`` one whenever the position changes)."""
+        last_position = -1
+        while True:
+            try:
+                event = self.events.get(timeout=poll_s)
+            except queue.Empty:
+                if not self.finished.is_set() and self.position != last_position and self.position > 0:
+                    last_position = self.position
+                    yield JobEvent("queued", position=self.position)
+                continue
+            yield event
+            if event.kind in FINAL_KINDS:
+                return
+
+
+class JobRunner:
+    """Runs tasks one at a time on one device, with at most ``max_waiting`` waiting."""
+
+    def __init__(self, max_waiting: int) -> None:
+        self.max_waiting = max_waiting
+        self._pending: collections.deque[Job] = collections.deque()
+        self._running: Job | None = None
+        self._lock = threading.Condition()
+        self._stop = False
+        self._thread = threading.Thread(target=self._work, name="livesketch-jobs", daemon=True)
+        self._thread.start()
+
+    def submit(self, task: Task, owner: str | None = None) -> Job:
+        """Queue ``task``; raises QueueFullError when ``max_waiting`` jobs already wait."""
+        job = Job(task, owner)
+        with self._lock:
+            if len(self._pending) >= self.max_waiting:
+                raise QueueFullError(
+                    f"The queue is full ({len(self._pending)} runs are waiting for the GPU); try again in a minute."
+                )
+            self._pending.append(job)
+            self._renumber()
+            self._lock.notify_all()
+        return job
+
+    def cancel(self, owner: str) -> bool:
+        """Cancel the waiting or running jobs of ``owner``; True when there was one."""
+        with self._lock:
+            jobs = [j for j in [self._running, *self._pending] if j is not None and j.owner == owner]
+        for job in jobs:
+            job.cancel.set()
+        return bool(jobs)
+
+    def busy(self) -> int:
+        """How many jobs are running or waiting."""
+        with self._lock:
+            return len(self._pending) + (self._running is not None)
+
+    def shutdown(self) -> None:
+        """Stop the worker after the running job (waiting jobs are cancelled)."""
+        with self._lock:
+            self._stop = True
+            for job in self._pending:
+                job.cancel.set()
+            self._lock.notify_all()
+        self._thread.join(timeout=30)
+
+    def _renumber(self) -> None:
+        ahead = 1 if self._running is not None else 0
+        for i, job in enumerate(self._pending):
+            job.position = ahead + i
+
+    def _work(self) -> None:
+        while True:
+            with self._lock:
+                while not self._pending and not self._stop:
+                    self._lock.wait()
+                if self._stop and not self._pending:
+                    return
+                job = self._pending.popleft()
+                self._running = job
+                job.position = 0
+                self._renumber()
+            try:
+                self._run(job)
+            finally:
+                with self._lock:
+                    self._running = None
+                    self._renumber()
+                job.finished.set()
+
+    def _run(self, job: Job) -> None:
+        if job.cancel.is_set():
+            job.events.put(JobEvent("cancelled", message="Cancelled before it started."))
+            return
+        final: JobEvent
+        try:
+            animation = job.task(JobContext(job))
+            cancelled = bool(getattr(animation, "info", {}).get("cancelled"))
+            final = JobEvent("cancelled" if cancelled else "done", animation=animation)
+        except LiveSketchError as exc:
+            final = JobEvent("failed", message=str(exc))
+        except Exception as exc:  # the slot must be freed whatever broke; the log has the traceback
+            log.exception("run failed")
+            final = JobEvent("failed", message=_unexpected(exc))
+        finally:
+            free_memory()
+        job.events.put(final)
+
+
+def _unexpected(exc: Exception) -> str:
+    if "out of memory" in str(exc).lower():
+        return "The GPU ran out of memory: use fewer frames, or the tiny prior, and run again."
+    return f"The run failed unexpectedly ({type(exc).__name__}); the server log has the details. Try again."

@@ -1,0 +1,83 @@
+"""The text-to-video prior of the page: loaded once in the job worker, kept, and explained when it fails.
+
+Only the job worker calls :meth:`PriorProvider.get`, so loading (a download on first use) and the
+GPU memory it takes are serialised with the runs. One prior is held at a time.
+"""
+
+from __future__ import annotations
+
+import gc
+import threading
+from pathlib import Path
+
+from livesketch.errors import PriorError
+from livesketch.webapp.config import TINY
+
+
+def free_memory() -> None:
+    """Return what dropped tensors held: Python's garbage and CUDA's cached blocks."""
+    gc.collect()
+    try:
+        import torch
+    except ImportError:
+        return
+    if torch.cuda.is_available():
+        torch.cuda.empty_cache()
+
+
+class PriorProvider:
+    """Loads priors by name (``"tiny"``, a hub id or a local folder) and remembers failures."""
+
+    def __init__(self, cache_dir: Path, device: str = "auto") -> None:
+        self.cache_dir = Path(cache_dir)
+        self.device = device
+        self._held: tuple[tuple[str, int], object] | None = None
+        #: the name being loaded right now (a download can take minutes), else None
+        self.loading: str | None = None
+        self._failures: dict[str, str] = {}
+        self._lock = threading.Lock()
+
+    def resolve(self, name: str) -> str:
+        """The id or path to load for ``name``; makes the tiny checkpoint the first time it is asked for."""
+        if name != TINY:
+            return name
+        from livesketch.prior import make_tiny
+
+        folder = self.cache_dir / "tiny-prior"
+        if not (folder / "model_index.json").is_file():
+            make_tiny(folder)
+        return str(folder)
+
+    def get(self, name: str, num_frames: int) -> object:
+        """The prior ``name`` loaded for ``num_frames`` frames.
+
+        Raises PriorError (one line), and remembers it, when the prior cannot be had.
+        """
+        from livesketch.prior import load_prior
+
+        key = (name, num_frames)
+        with self._lock:
+            if self._held is not None and self._held[0] == key:
+                return self._held[1]
+            if self._held is not None:
+                self._held = None  # drop the old one first: two models may not fit on the GPU together
+                free_memory()
+            self.loading = name
+            try:
+                prior = load_prior(self.resolve(name), device=self.device, num_frames=num_frames)
+            except PriorError as exc:
+                self._failures[name] = str(exc)
+                raise
+            except (OSError, RuntimeError) as exc:  # e.g. CUDA out of memory while moving weights
+                message = f"The prior {name} could not be loaded ({type(exc).__name__}: {(str(exc).splitlines() or [''])[0][:200]})."
+                self._failures[name] = message
+                raise PriorError(message) from exc
+            finally:
+                self.loading = None
+            self._failures.pop(name, None)
+            self._held = (key, prior)
+            return prior
+
+    def failure(self, name: str) -> str | None:
+        """Why ``name`` last failed to load, or None when it has not failed."""
+        return self._failures.get(name)

@@ -1,0 +1,70 @@
+"""Finished animations on disk, each under a random unguessable id.
+
+Layout: ``<results_dir>/a/<id>/`` holds animation.svg, animation.mp4, animation.gif, frames/ and
+frames.zip. Nothing is kept in memory, so share links survive a restart of the server.
+"""
+
+from __future__ import annotations
+
+import re
+import secrets
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from livesketch import Animation
+
+#: secrets.token_urlsafe(16) gives 22 characters of [A-Za-z0-9_-]: 128 random bits
+ID_BYTES = 16
+ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{22}")
+
+
+@dataclass(frozen=True)
+class Result:
+    """One stored animation and its files."""
+
+    id: str
+    directory: Path
+    svg: Path
+    mp4: Path
+    gif: Path
+    frames_zip: Path
+
+    def downloads(self) -> list[Path]:
+        """The files offered for download, in the order the page lists them."""
+        return [self.svg, self.mp4, self.gif, self.frames_zip]
+
+
+class ResultStore:
+    """Creates and finds results under one folder."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root) / "a"
+        self.root.mkdir(parents=True, exist_ok=True)
+
+    def save(self, animation: Animation, *, export_size: int) -> Result:
+        """Write every output of ``animation`` under a new id and return where they are."""
+        result_id = secrets.token_urlsafe(ID_BYTES)
+        directory = self.root / result_id
+        directory.mkdir()
+        written = animation.save(directory, frames=True, gif=True, mp4=True, size=export_size)
+        frames = sorted((directory / "frames").glob("*.svg"))
+        frames_zip = directory / "frames.zip"
+        with zipfile.ZipFile(frames_zip, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for frame in frames:
+                zf.write(frame, arcname=f"frames/{frame.name}")
+        return Result(
+            id=result_id,
+            directory=directory,
+            svg=Path(written.get("svg", directory / "animation.svg")),
+            mp4=Path(written.get("mp4", directory / "animation.mp4")),
+            gif=Path(written.get("gif", directory / "animation.gif")),
+            frames_zip=frames_zip,
+        )
+
+    def svg_path(self, result_id: str) -> Path | None:
+        """The animation.svg of ``result_id``, or None for a malformed or unknown id."""
+        if not ID_PATTERN.fullmatch(result_id):
+            return None
+        path = self.root / result_id / "animation.svg"
+        return path if path.is_file() else None

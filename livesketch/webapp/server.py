@@ -1,0 +1,59 @@
+"""The server: FastAPI with the share route, the Gradio page mounted at ``/``, and the job worker."""
+
+from __future__ import annotations
+
+import logging
+
+import gradio as gr
+from fastapi import FastAPI
+
+from livesketch.webapp.config import AppConfig
+from livesketch.webapp.jobs import JobContext, JobRunner
+from livesketch.webapp.priors import PriorProvider
+from livesketch.webapp.results import ResultStore
+from livesketch.webapp.share import share_router
+from livesketch.webapp.ui import EXAMPLES, STATIC, Services, build_page
+
+log = logging.getLogger(__name__)
+
+
+def _warm_up(services: Services) -> None:
+    """Load the configured prior in the worker before the first run (its failure feeds the banner)."""
+
+    def task(ctx: JobContext) -> None:
+        try:
+            services.priors.get(services.config.prior, services.config.frames)
+        except Exception as exc:  # remembered by the provider (PriorError) or logged; the page says so
+            log.warning("prior %s not loaded: %s", services.config.prior, exc)
+
+    services.runner.submit(task)
+
+
+def create_app(config: AppConfig) -> tuple[FastAPI, Services]:
+    """Build the FastAPI app serving the page and the share links, and its services."""
+    config.results_dir.mkdir(parents=True, exist_ok=True)
+    services = Services(
+        config=config,
+        runner=JobRunner(config.queue_size),
+        priors=PriorProvider(config.results_dir / "cache", device=config.device),
+        store=ResultStore(config.results_dir),
+    )
+    page = build_page(services)
+    # Runs queue in the job layer; Gradio's own queue only bounds everything else.
+    page.queue(max_size=max(4 * config.queue_size, 16), default_concurrency_limit=4)
+    app = FastAPI(title="livesketch", docs_url=None, redoc_url=None, openapi_url=None)
+    app.include_router(share_router(services.store))  # before the mount: "/" would catch /a/...
+    gr.mount_gradio_app(
+        app,
+        page,
+        path="/",
+        allowed_paths=[str(services.store.root)],
+        blocked_paths=[str(config.results_dir / "cache")],
+        max_file_size=config.max_video_bytes,
+        css_paths=[STATIC / "editor.css"],
+        footer_links=[],
+        run_history=False,
+        mcp_server=False,
+    )
+    _warm_up(services)
+    return app, services

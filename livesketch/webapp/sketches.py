@@ -1,0 +1,80 @@
+"""Sketches in and out of the page's editor, as numbers only.
+
+Uploads and examples are parsed on the server with the hardened loader; the editor receives a JSON
+object of control points and validated style numbers, never markup. What the editor sends back is an
+SVG string of its own making, parsed with the same loader before any use.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+
+import livesketch
+from livesketch.errors import SketchError
+from livesketch.sketch import Sketch
+
+_load_counter = itertools.count(1)
+
+
+def read_upload(path: str | Path, max_bytes: int) -> Sketch:
+    """Parse an uploaded SVG file, refusing it before reading when it is larger than ``max_bytes``."""
+    size = Path(path).stat().st_size
+    if size > max_bytes:
+        raise SketchError(
+            f"The file is {size / 1e6:.1f} MB, over the {max_bytes / 1e6:.1f} MB limit: simplify the drawing or upload a smaller SVG."
+        )
+    return livesketch.load_svg(Path(path), max_bytes=max_bytes)
+
+
+def sketch_from_editor(svg: str | None, max_bytes: int) -> Sketch:
+    """The sketch in the editor (its SVG string), parsed with the hardened loader."""
+    if not svg or not svg.lstrip().startswith("<"):
+        raise SketchError("The editor is empty: draw a sketch, upload an SVG or pick an example first.")
+    return livesketch.load_svg(svg, max_bytes=max_bytes)
+
+
+def _rgb255(values: np.ndarray) -> list[int]:
+    return [int(round(float(v) * 255)) for v in np.clip(values, 0.0, 1.0)]
+
+
+def editor_payload(sketch: Sketch) -> str:
+    """JSON for the editor: per stroke its control points and style, as plain numbers.
+
+    A fresh ``load`` number each time makes the editor reload even the same sketch twice.
+    """
+    strokes = []
+    for s in range(sketch.num_strokes):
+        filled = bool(sketch.fill_opacities[s] > 0)
+        strokes.append(
+            {
+                "points": np.round(sketch.stroke_points(s), 3).tolist(),
+                "closed": bool(sketch.closed[s]),
+                "width": round(float(sketch.widths[s]), 3),
+                "color": _rgb255(sketch.colors[s]),
+                "opacity": round(float(np.clip(sketch.opacities[s], 0, 1)), 3),
+                "fill": _rgb255(sketch.fills[s]) if filled else None,
+                "fill_opacity": round(float(np.clip(sketch.fill_opacities[s], 0, 1)), 3),
+            }
+        )
+    return json.dumps({"load": next(_load_counter), "canvas": int(sketch.canvas), "strokes": strokes})
+
+
+def describe(sketch: Sketch) -> str:
+    """One line about the sketch Python received: counts and the extent of its control points."""
+    lo = sketch.points.min(axis=0)
+    hi = sketch.points.max(axis=0)
+    segments = int(sketch.segments_per_stroke().sum())
+    return (
+        f"{sketch.num_strokes} strokes, {segments} cubic segments, {sketch.num_points} control points; "
+        f"x {lo[0]:.1f} to {hi[0]:.1f}, y {lo[1]:.1f} to {hi[1]:.1f} (canvas {sketch.canvas} px)"
+    )
+
+
+def warnings_line(sketch: Sketch) -> str:
+    """How many things the loader skipped, without repeating any of the file's content."""
+    n = len(sketch.warnings)
+    return f" The loader skipped or changed {n} part(s) of the file (only strokes are kept)." if n else ""

@@ -1,0 +1,46 @@
+"""HTML fragments of the page, built from numbers and the project's own text only.
+
+Animations are shown as ``<img src="data:image/svg+xml;base64,...">`` of the project's own animated
+SVG: SMIL plays inside an image, scripts never run there, and a new src restarts the animation.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+
+
+def animation_img(svg: str, label: str) -> str:
+    """An <img> playing the animated SVG text ``svg`` (which the project wrote)."""
+    data = base64.b64encode(svg.encode("utf-8")).decode("ascii")
+    return f'<img alt="{html.escape(label)}" src="data:image/svg+xml;base64,{data}">'
+
+
+def _eta(seconds: float | None) -> str:
+    if seconds is None or seconds != seconds or seconds < 0:
+        return ""
+    seconds = int(round(seconds))
+    return f"ETA {seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"ETA {seconds} s"
+
+
+def progress_bar(step: int, total: int, eta_s: float | None = None, note: str = "") -> str:
+    """A progress bar with the step count and the time left."""
+    total = max(int(total), 1)
+    step = min(max(int(step), 0), total)
+    parts = [f"step {step} / {total}", _eta(eta_s), html.escape(note)]
+    text = " · ".join(p for p in parts if p)
+    return (
+        f'<div class="ls-progress" data-step="{step}" data-total="{total}">'
+        f'<progress max="{total}" value="{step}"></progress><span>{text}</span></div>'
+    )
+
+
+def message(text: str, kind: str = "info") -> str:
+    """One line of status (``info``, ``error`` or ``done``), escaped."""
+    kind = kind if kind in {"info", "error", "done"} else "info"
+    return f'<div class="ls-message ls-{kind}" data-kind="{kind}">{html.escape(text)}</div>'
+
+
+def embed_snippet(url: str, size: int) -> str:
+    """The markup a user pastes into a web page to show a shared animation."""
+    return f'<img src="{html.escape(url, quote=True)}" width="{int(size)}" height="{int(size)}" alt="animated sketch">'

@@ -1,0 +1,503 @@
+// livesketch sketch editor: the body of a gr.HTML js_on_load function.
+// Gradio calls it with (element, trigger, props, server, upload, watch).
+//
+// The editor owns its strokes as numbers only. Its SVG is written from this file's own template and
+// sent to Python as props.value + trigger('change'). Python loads uploads and examples by sending a
+// JSON object of numbers (never markup) into props.value; watch('value') picks it up.
+
+window.__lsInits = (window.__lsInits || 0) + 1; console.log("editor init", window.__lsInits);
+const NS = "http://www.w3.org/2000/svg";
+const CANVAS = 256;
+const FIT_TOLERANCE = 1.5; // max distance (canvas px) between the drawn samples and the fitted curve
+const MIN_SAMPLE_GAP = 0.75; // canvas px; closer pointer samples add noise, not shape
+const HIT_WIDTH = 12; // canvas px; an easy target for selecting thin strokes
+
+// ---------------------------------------------------------------- small vector helpers
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1]];
+const add = (a, b) => [a[0] + b[0], a[1] + b[1]];
+const mul = (a, s) => [a[0] * s, a[1] * s];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1];
+const len = (a) => Math.hypot(a[0], a[1]);
+const dist = (a, b) => len(sub(a, b));
+const unit = (a) => {
+  const l = len(a);
+  return l > 1e-12 ? [a[0] / l, a[1] / l] : [0, 0];
+};
+
+function bez(ctrl, t) {
+  const s = 1 - t;
+  const a = s * s * s, b = 3 * s * s * t, c = 3 * s * t * t, d = t * t * t;
+  return [
+    a * ctrl[0][0] + b * ctrl[1][0] + c * ctrl[2][0] + d * ctrl[3][0],
+    a * ctrl[0][1] + b * ctrl[1][1] + c * ctrl[2][1] + d * ctrl[3][1],
+  ];
+}
+function bezD1(ctrl, t) {
+  const s = 1 - t;
+  const q = [sub(ctrl[1], ctrl[0]), sub(ctrl[2], ctrl[1]), sub(ctrl[3], ctrl[2])];
+  return add(add(mul(q[0], 3 * s * s), mul(q[1], 6 * s * t)), mul(q[2], 3 * t * t));
+}
+function bezD2(ctrl, t) {
+  const a = add(sub(ctrl[2], mul(ctrl[1], 2)), ctrl[0]);
+  const b = add(sub(ctrl[3], mul(ctrl[2], 2)), ctrl[1]);
+  return add(mul(a, 6 * (1 - t)), mul(b, 6 * t));
+}
+
+// ---------------------------------------------------------------- curve fitting
+// Least-squares cubic fitting in the manner of Schneider ("An Algorithm for Automatically Fitting
+// Digitized Curves", Graphics Gems 1990): fit one cubic with fixed end tangents, refine the
+// parameterisation by Newton steps, and split at the worst point when it still does not fit.
+
+function chordParams(pts, first, last) {
+  const u = [0];
+  for (let i = first + 1; i <= last; i++) u.push(u[u.length - 1] + dist(pts[i], pts[i - 1]));
+  const total = u[u.length - 1] || 1;
+  return u.map((v) => v / total);
+}
+
+function solveBezier(pts, first, last, u, t1, t2) {
+  const p0 = pts[first], p3 = pts[last];
+  let c00 = 0, c01 = 0, c11 = 0, x0 = 0, x1 = 0;
+  for (let i = 0; i < u.length; i++) {
+    const t = u[i], s = 1 - t;
+    const a1 = mul(t1, 3 * s * s * t);
+    const a2 = mul(t2, 3 * s * t * t);
+    c00 += dot(a1, a1);
+    c01 += dot(a1, a2);
+    c11 += dot(a2, a2);
+    const base = add(mul(p0, s * s * s + 3 * s * s * t), mul(p3, 3 * s * t * t + t * t * t));
+    const tmp = sub(pts[first + i], base);
+    x0 += dot(a1, tmp);
+    x1 += dot(a2, tmp);
+  }
+  const det = c00 * c11 - c01 * c01;
+  let alpha1 = 0, alpha2 = 0;
+  if (Math.abs(det) > 1e-12) {
+    alpha1 = (x0 * c11 - c01 * x1) / det;
+    alpha2 = (c00 * x1 - x0 * c01) / det;
+  }
+  const seg = dist(p0, p3);
+  const eps = 1e-6 * seg;
+  // A degenerate or negative solution means the tangents are a poor guess: fall back to a third
+  // of the chord, which always gives a sane curve.
+  if (!(alpha1 > eps) || !(alpha2 > eps)) alpha1 = alpha2 = seg / 3;
+  return [p0, add(p0, mul(t1, alpha1)), add(p3, mul(t2, alpha2)), p3];
+}
+
+function maxError(pts, first, last, ctrl, u) {
+  let worst = 0, split = Math.floor((first + last) / 2);
+  for (let i = first + 1; i < last; i++) {
+    const d = dist(bez(ctrl, u[i - first]), pts[i]);
+    if (d > worst) {
+      worst = d;
+      split = i;
+    }
+  }
+  return [worst, split];
+}
+
+function reparameterise(pts, first, ctrl, u) {
+  return u.map((t, k) => {
+    const p = pts[first + k];
+    const diff = sub(bez(ctrl, t), p);
+    const d1 = bezD1(ctrl, t), d2 = bezD2(ctrl, t);
+    const den = dot(d1, d1) + dot(diff, d2);
+    if (Math.abs(den) < 1e-12) return t;
+    return Math.min(1, Math.max(0, t - dot(diff, d1) / den));
+  });
+}
+
+function fitRange(pts, first, last, t1, t2, tol, depth, out) {
+  if (last - first === 1) {
+    const d = dist(pts[first], pts[last]) / 3;
+    out.push([pts[first], add(pts[first], mul(t1, d)), add(pts[last], mul(t2, d)), pts[last]]);
+    return;
+  }
+  let u = chordParams(pts, first, last);
+  let ctrl = solveBezier(pts, first, last, u, t1, t2);
+  let [err, split] = maxError(pts, first, last, ctrl, u);
+  if (err <= tol) {
+    out.push(ctrl);
+    return;
+  }
+  if (err <= tol * 4) {
+    for (let it = 0; it < 12; it++) {
+      u = reparameterise(pts, first, ctrl, u);
+      ctrl = solveBezier(pts, first, last, u, t1, t2);
+      [err, split] = maxError(pts, first, last, ctrl, u);
+      if (err <= tol) {
+        out.push(ctrl);
+        return;
+      }
+    }
+  }
+  if (depth > 24) {
+    out.push(ctrl); // a hard limit against pathological input; the curve is still continuous
+    return;
+  }
+  split = Math.min(Math.max(split, first + 1), last - 1);
+  const centre = unit(sub(pts[split - 1], pts[split + 1]));
+  fitRange(pts, first, split, t1, centre, tol, depth + 1, out);
+  fitRange(pts, split, last, mul(centre, -1), t2, tol, depth + 1, out);
+}
+
+// Fit samples [[x, y], ...] with cubic segments; returns 3n + 1 control points sharing end points.
+function fitStroke(samples, tol) {
+  const pts = [];
+  for (const p of samples) {
+    if (!pts.length || dist(p, pts[pts.length - 1]) >= MIN_SAMPLE_GAP) pts.push(p);
+  }
+  const lastSample = samples[samples.length - 1];
+  if (pts.length > 1 && dist(pts[pts.length - 1], lastSample) > 1e-9) pts[pts.length - 1] = lastSample;
+  if (pts.length < 2) {
+    const p = samples[0];
+    return [p, p, p, p]; // a tap draws a dot: one zero-length cubic, rendered with round caps
+  }
+  const n = pts.length - 1;
+  const t1 = unit(sub(pts[Math.min(1, n)], pts[0]));
+  const t2 = unit(sub(pts[Math.max(n - 1, 0)], pts[n]));
+  const segs = [];
+  fitRange(pts, 0, n, t1, t2, tol, 0, segs);
+  const out = [segs[0][0]];
+  for (const s of segs) out.push(s[1], s[2], s[3]);
+  return out;
+}
+
+// ---------------------------------------------------------------- state
+const state = {
+  strokes: [], // {pts: [[x, y]...], closed, width, color: [r, g, b] 0-255, opacity, fill: [r,g,b]|null, fillOpacity}
+  mode: "draw",
+  selected: -1,
+  width: 3,
+  undo: [],
+  redo: [],
+};
+const snapshot = () => JSON.parse(JSON.stringify(state.strokes));
+function commit(before) {
+  state.undo.push(before);
+  if (state.undo.length > 200) state.undo.shift();
+  state.redo = [];
+}
+
+// ---------------------------------------------------------------- DOM
+function el(tag, attrs, parent) {
+  const node = document.createElementNS(tag === "div" || tag === "button" || tag === "input" || tag === "label" || tag === "span" ? "http://www.w3.org/1999/xhtml" : NS, tag);
+  for (const [k, v] of Object.entries(attrs || {})) node.setAttribute(k, String(v));
+  if (parent) parent.appendChild(node);
+  return node;
+}
+
+const root = element.querySelector(".ls-editor") || element;
+root.replaceChildren();
+const bar = el("div", { class: "ls-toolbar", role: "toolbar" }, root);
+function button(action, label, title) {
+  const b = el("button", { type: "button", "data-action": action, title }, bar);
+  b.textContent = label;
+  return b;
+}
+const modeButtons = {
+  draw: button("draw", "Draw", "Draw freehand strokes (D)"),
+  edit: button("edit", "Edit points", "Drag control points (E)"),
+  select: button("select", "Select", "Click a stroke to select it (S)"),
+};
+const delButton = button("delete", "Delete stroke", "Delete the selected stroke (Del)");
+button("undo", "Undo", "Undo (Ctrl+Z)");
+button("redo", "Redo", "Redo (Ctrl+Shift+Z)");
+button("clear", "Clear", "Remove every stroke");
+const widthLabel = el("label", { class: "ls-width" }, bar);
+widthLabel.append("Width ");
+const widthInput = el("input", { type: "range", min: 0.5, max: 12, step: 0.5, value: state.width, "data-control": "width" }, widthLabel);
+const widthValue = el("span", {}, widthLabel);
+widthValue.textContent = state.width.toFixed(1);
+
+const svg = el("svg", { class: "ls-canvas", viewBox: `0 0 ${CANVAS} ${CANVAS}`, tabindex: 0 }, root);
+el("rect", { x: 0, y: 0, width: CANVAS, height: CANVAS, fill: "white" }, svg);
+const strokeLayer = el("g", { class: "ls-strokes" }, svg);
+const hitLayer = el("g", { class: "ls-hits" }, svg);
+const overlay = el("g", { class: "ls-overlay" }, svg);
+const live = el("polyline", { class: "ls-live", fill: "none", stroke: "#1f6feb" }, svg);
+const hint = el("text", { x: CANVAS / 2, y: CANVAS / 2, class: "ls-hint", "text-anchor": "middle" }, svg);
+hint.textContent = "Draw here, or upload an SVG";
+const status = el("div", { class: "ls-status", "aria-live": "polite" }, root);
+
+// ---------------------------------------------------------------- SVG of the editor's own
+const num = (v) => {
+  const s = (Math.round(v * 100) / 100).toFixed(2);
+  return s.replace(/\.?0+$/, "") || "0";
+};
+function pathData(s) {
+  const p = s.pts;
+  let d = `M ${num(p[0][0])} ${num(p[0][1])}`;
+  const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
+  for (let k = 0; k < count; k++) {
+    const a = p[3 * k + 1], b = p[3 * k + 2], c = p[(3 * k + 3) % p.length];
+    d += ` C ${num(a[0])} ${num(a[1])} ${num(b[0])} ${num(b[1])} ${num(c[0])} ${num(c[1])}`;
+  }
+  return s.closed ? d + " Z" : d;
+}
+const rgb = (c) => `rgb(${c.map((v) => Math.round(v)).join(",")})`;
+function styleOf(s) {
+  return {
+    d: pathData(s),
+    fill: s.fill ? rgb(s.fill) : "none",
+    "fill-opacity": num(s.fill ? s.fillOpacity : 0),
+    stroke: rgb(s.color),
+    "stroke-opacity": num(s.opacity),
+    "stroke-width": num(s.width),
+    "stroke-linecap": "round",
+    "stroke-linejoin": "round",
+  };
+}
+function toSVG() {
+  const paths = state.strokes.map((s) => {
+    const attrs = Object.entries(styleOf(s)).map(([k, v]) => `${k}="${v}"`).join(" ");
+    return `<path ${attrs}/>`;
+  });
+  return (
+    `<svg xmlns="${NS}" width="${CANVAS}" height="${CANVAS}" viewBox="0 0 ${CANVAS} ${CANVAS}">` +
+    paths.join("") +
+    "</svg>"
+  );
+}
+function emit() {
+  props.value = state.strokes.length ? toSVG() : "";
+  trigger("change");
+}
+
+// ---------------------------------------------------------------- drawing the editor
+function render() {
+  strokeLayer.replaceChildren();
+  hitLayer.replaceChildren();
+  overlay.replaceChildren();
+  state.strokes.forEach((s, i) => {
+    const attrs = styleOf(s);
+    attrs["data-stroke"] = i;
+    if (i === state.selected) attrs.class = "ls-selected";
+    el("path", attrs, strokeLayer);
+    if (state.mode === "select") {
+      el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": HIT_WIDTH, class: "ls-hit" }, hitLayer);
+    }
+  });
+  if (state.mode === "edit") renderHandles();
+  hint.style.display = state.strokes.length ? "none" : "";
+  for (const [m, b] of Object.entries(modeButtons)) b.setAttribute("aria-pressed", String(state.mode === m));
+  delButton.disabled = state.selected < 0;
+  const segs = state.strokes.reduce((n, s) => n + (s.closed ? s.pts.length / 3 : (s.pts.length - 1) / 3), 0);
+  status.textContent = `${state.strokes.length} strokes, ${segs} cubic segments`;
+}
+function renderHandles() {
+  state.strokes.forEach((s, si) => {
+    const p = s.pts;
+    const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
+    for (let k = 0; k < count; k++) {
+      const a = p[3 * k], h1 = p[3 * k + 1], h2 = p[3 * k + 2], b = p[(3 * k + 3) % p.length];
+      el("line", { x1: a[0], y1: a[1], x2: h1[0], y2: h1[1], class: "ls-arm" }, overlay);
+      el("line", { x1: b[0], y1: b[1], x2: h2[0], y2: h2[1], class: "ls-arm" }, overlay);
+    }
+    p.forEach((q, pi) => {
+      const anchor = pi % 3 === 0;
+      el(anchor ? "rect" : "circle", anchor
+        ? { x: q[0] - 2.5, y: q[1] - 2.5, width: 5, height: 5, class: "ls-point ls-anchor", "data-stroke": si, "data-point": pi }
+        : { cx: q[0], cy: q[1], r: 2.5, class: "ls-point ls-handle", "data-stroke": si, "data-point": pi }, overlay);
+    });
+  });
+}
+
+// ---------------------------------------------------------------- pointer input
+function canvasPoint(ev) {
+  const m = svg.getScreenCTM();
+  if (!m) return [0, 0];
+  const p = new DOMPoint(ev.clientX, ev.clientY).matrixTransform(m.inverse());
+  return [p.x, p.y];
+}
+let gesture = null; // {kind: "draw", samples} | {kind: "drag", stroke, point, before, last}
+
+svg.addEventListener("pointerdown", (ev) => {
+  if (ev.button !== undefined && ev.button > 0) return;
+  ev.preventDefault();
+  svg.focus();
+  const target = ev.target;
+  console.log("down", state.strokes.length, gesture && gesture.kind);
+  if (state.mode === "draw") {
+    gesture = { kind: "draw", samples: [canvasPoint(ev)] };
+  } else if (state.mode === "edit" && target.classList.contains("ls-point")) {
+    const p = canvasPoint(ev);
+    gesture = { kind: "drag", stroke: +target.dataset.stroke, point: +target.dataset.point, before: snapshot(), last: p };
+  } else if (state.mode === "select") {
+    state.selected = target.dataset && target.dataset.stroke !== undefined ? +target.dataset.stroke : -1;
+    render();
+    return;
+  } else {
+    return;
+  }
+  // Capture on the svg itself: handles are re-created while dragging, which would drop a capture
+  // held by the handle element.
+  svg.setPointerCapture(ev.pointerId);
+});
+
+svg.addEventListener("pointermove", (ev) => {
+  if (!gesture) return;
+  ev.preventDefault();
+  const events = ev.getCoalescedEvents ? ev.getCoalescedEvents() : [ev];
+  if (gesture.kind === "draw") {
+    for (const e of events.length ? events : [ev]) gesture.samples.push(canvasPoint(e));
+    live.setAttribute("points", gesture.samples.map((q) => `${q[0]},${q[1]}`).join(" "));
+  } else {
+    const p = canvasPoint(ev);
+    moveControlPoint(gesture.stroke, gesture.point, sub(p, gesture.last));
+    gesture.last = p;
+    render();
+  }
+});
+
+function finishGesture(ev) {
+  console.log("finish", ev.type, state.strokes.length, !!gesture);
+  if (!gesture) return;
+  const g = gesture;
+  gesture = null;
+  if (svg.hasPointerCapture(ev.pointerId)) svg.releasePointerCapture(ev.pointerId);
+  if (g.kind === "draw") {
+    live.setAttribute("points", "");
+    const before = snapshot();
+    state.strokes.push({ pts: fitStroke(g.samples, FIT_TOLERANCE), closed: false, width: state.width, color: [0, 0, 0], opacity: 1, fill: null, fillOpacity: 0 });
+    commit(before);
+  } else if (JSON.stringify(g.before) !== JSON.stringify(state.strokes)) {
+    commit(g.before);
+  } else {
+    return;
+  }
+  render();
+  emit();
+}
+svg.addEventListener("pointerup", finishGesture);
+svg.addEventListener("pointercancel", finishGesture);
+
+// An anchor carries its two handles along, so dragging it moves the curve, not just a corner.
+function moveControlPoint(si, pi, delta) {
+  const p = state.strokes[si].pts;
+  const n = p.length;
+  const closed = state.strokes[si].closed;
+  const move = (i) => {
+    if (i < 0 || i >= n) return;
+    p[i] = add(p[i], delta);
+  };
+  move(pi);
+  if (pi % 3 === 0) {
+    if (pi > 0 || closed) move((pi - 1 + n) % n);
+    if (pi < n - 1) move(pi + 1);
+  }
+}
+
+// ---------------------------------------------------------------- toolbar and keys
+function setMode(m) {
+  state.mode = m;
+  if (m !== "select") state.selected = -1;
+  render();
+}
+function doUndo() {
+  if (!state.undo.length) return;
+  state.redo.push(snapshot());
+  state.strokes = state.undo.pop();
+  state.selected = -1;
+  render();
+  emit();
+}
+function doRedo() {
+  if (!state.redo.length) return;
+  state.undo.push(snapshot());
+  state.strokes = state.redo.pop();
+  state.selected = -1;
+  render();
+  emit();
+}
+function doDelete() {
+  if (state.selected < 0) return;
+  const before = snapshot();
+  state.strokes.splice(state.selected, 1);
+  state.selected = -1;
+  commit(before);
+  render();
+  emit();
+}
+function doClear() {
+  if (!state.strokes.length) return;
+  const before = snapshot();
+  state.strokes = [];
+  state.selected = -1;
+  commit(before);
+  render();
+  emit();
+}
+bar.addEventListener("click", (ev) => {
+  const b = ev.target.closest("button");
+  if (!b) return;
+  const a = b.dataset.action;
+  if (a in modeButtons) setMode(a);
+  else if (a === "undo") doUndo();
+  else if (a === "redo") doRedo();
+  else if (a === "delete") doDelete();
+  else if (a === "clear") doClear();
+});
+widthInput.addEventListener("input", () => {
+  state.width = +widthInput.value;
+  widthValue.textContent = state.width.toFixed(1);
+});
+widthInput.addEventListener("change", () => {
+  if (state.selected < 0 || state.strokes[state.selected].width === state.width) return;
+  const before = snapshot();
+  state.strokes[state.selected].width = state.width;
+  commit(before);
+  render();
+  emit();
+});
+svg.addEventListener("keydown", (ev) => {
+  const k = ev.key.toLowerCase();
+  if ((ev.ctrlKey || ev.metaKey) && k === "z") (ev.shiftKey ? doRedo : doUndo)();
+  else if ((ev.ctrlKey || ev.metaKey) && k === "y") doRedo();
+  else if (k === "delete" || k === "backspace") doDelete();
+  else if (k === "d") setMode("draw");
+  else if (k === "e") setMode("edit");
+  else if (k === "s") setMode("select");
+  else return;
+  ev.preventDefault();
+});
+
+// ---------------------------------------------------------------- loading from Python (numbers only)
+const finite = (v, lo, hi, dflt) => (typeof v === "number" && Number.isFinite(v) ? Math.min(hi, Math.max(lo, v)) : dflt);
+const colour = (c) => (Array.isArray(c) && c.length === 3 ? c.map((v) => finite(v, 0, 255, 0)) : [0, 0, 0]);
+function parseStroke(s) {
+  if (!s || !Array.isArray(s.points)) return null;
+  const pts = s.points.filter((q) => Array.isArray(q) && q.length === 2).map((q) => [finite(q[0], -1e4, 1e4, 0), finite(q[1], -1e4, 1e4, 0)]);
+  const closed = s.closed === true;
+  if (pts.length < (closed ? 3 : 4) || pts.length % 3 !== (closed ? 0 : 1)) return null;
+  return {
+    pts,
+    closed,
+    width: finite(s.width, 0, 100, 3),
+    color: colour(s.color),
+    opacity: finite(s.opacity, 0, 1, 1),
+    fill: Array.isArray(s.fill) ? colour(s.fill) : null,
+    fillOpacity: finite(s.fill_opacity, 0, 1, 0),
+  };
+}
+function loadFromPython() {
+  const v = props.value;
+  if (typeof v !== "string" || !v.startsWith("{")) return;
+  let data;
+  try {
+    data = JSON.parse(v);
+  } catch (e) {
+    return;
+  }
+  const strokes = (Array.isArray(data.strokes) ? data.strokes : []).map(parseStroke).filter(Boolean);
+  const before = snapshot();
+  state.strokes = strokes;
+  state.selected = -1;
+  commit(before);
+  render();
+  emit();
+}
+watch("value", loadFromPython);
+
+render();
+loadFromPython();
