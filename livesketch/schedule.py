@@ -16,10 +16,13 @@ WARMUP_FRACTION = 0.1
 FINAL_DECAY = 0.4
 
 
-def lr_multiplier(step: int, steps: int) -> float:
-    """The factor applied to every base learning rate at optimisation step ``step`` of ``steps``."""
+def lr_multiplier(step: int, steps: int, final: float = FINAL_DECAY) -> float:
+    """The factor applied to every base learning rate at optimisation step ``step`` of ``steps``.
+
+    ``final`` is the decay reached at the end (0.4 for SDS, whose gradients are noisy anyway).
+    """
     if steps < 1:
         raise ValueError("steps must be at least 1")
     warmup = max(1.0, WARMUP_FRACTION * steps)
     rise = 0.1 + 0.9 * math.sin(math.pi / 2.0 * min(step / warmup, 1.0))
-    return rise * FINAL_DECAY ** (step / steps)
+    return rise * final ** (step / steps)

@@ -226,9 +226,8 @@ class Stroke:
 
 @dataclass
 class Keyframes:
-    """The SMIL ``<animate attributeName="d">`` of one path: its values and timing."""
+    """The timing of one path's SMIL ``<animate attributeName="d">`` (``dur`` is parsed later)."""
 
-    values: list[str]
     dur: str | None
     calc_mode: str
 
@@ -254,9 +253,8 @@ class _Reader:
                 self.ignored["foreign"] += 1
             return
         if name in _IGNORED_KIND:
-            kind = _IGNORED_KIND[name]
-            if kind != "defs" or name != "defs" or len(element):
-                self.ignored[kind] += 1
+            if not (name == "defs" and len(element) == 0):  # an empty <defs/> ignores nothing
+                self.ignored[_IGNORED_KIND[name]] += 1
             return
         if name not in _SHAPES and name not in _GROUPS and name != "svg":
             self.ignored["other"] += 1
@@ -266,7 +264,7 @@ class _Reader:
             return  # display: none hides the element and everything in it
         if element.getparent() is not None:
             # Elements without a transform share their parent's matrix object, so their points
-            # are transformed together in one batch (see _resolve).
+            # are transformed together in one batch (see resolve).
             if element.get("transform"):
                 matrix = matrix @ self._transform(element)
             if name == "svg":
@@ -295,7 +293,7 @@ class _Reader:
         par = parse_preserve_aspect_ratio(element.get("preserveAspectRatio"))
         return move @ viewbox_matrix(tuple(vb), width, height, par)
 
-    def _geometry(self, name: str, element: etree._Element, builder: PathBuilder, d: str | None = None) -> list[Subpath]:
+    def _geometry(self, name: str, element: etree._Element, builder: PathBuilder) -> list[Subpath]:
         get = element.get
 
         def num(key: str) -> float:
@@ -303,7 +301,7 @@ class _Reader:
             return 0.0 if value is None else value
 
         if name == "path":
-            if not parse_path_data(d if d is not None else (get("d") or ""), builder):
+            if not parse_path_data(get("d") or "", builder):
                 self.warnings["a path's data has an error; kept the part before it"] += 1
             return builder.finish()
         if name == "line":
@@ -405,7 +403,7 @@ class _Reader:
                         raise SketchError(f"keyframe {k} of an animated path has a different structure from its d; export it again")
                     frames.append([self._to_canvas(s.points, matrix) for s in frame_subpaths])
                 calc = (child.get("calcMode") or "linear").strip().lower()
-                return frames, Keyframes(values, child.get("dur"), "discrete" if calc == "discrete" else "linear")
+                return frames, Keyframes(child.get("dur"), "discrete" if calc == "discrete" else "linear")
         return None
 
     def warning_list(self) -> list[str]:

@@ -174,7 +174,9 @@ def cascade(parent: Style, attrib: dict[str, str], percent_base: float, warnings
 
     Invalid values are ignored (the inherited value stays), as browsers do.
     """
-    decl = declarations(attrib)
+    decl = declarations(attrib) if len(attrib) else {}
+    if not decl:
+        return parent  # nothing declared: everything inherits (opacity included, as a product)
     if decl.get("display", "").strip().lower() == "none":
         return None
     changes: dict[str, object] = {"opacity": parent.opacity}

@@ -5,7 +5,6 @@
 // sent to Python as props.value + trigger('change'). Python loads uploads and examples by sending a
 // JSON object of numbers (never markup) into props.value; watch('value') picks it up.
 
-window.__lsInits = (window.__lsInits || 0) + 1; console.log("editor init", window.__lsInits);
 const NS = "http://www.w3.org/2000/svg";
 const CANVAS = 256;
 const FIT_TOLERANCE = 1.5; // max distance (canvas px) between the drawn samples and the fitted curve
@@ -283,7 +282,8 @@ function render() {
   for (const [m, b] of Object.entries(modeButtons)) b.setAttribute("aria-pressed", String(state.mode === m));
   delButton.disabled = state.selected < 0;
   const segs = state.strokes.reduce((n, s) => n + (s.closed ? s.pts.length / 3 : (s.pts.length - 1) / 3), 0);
-  status.textContent = `${state.strokes.length} strokes, ${segs} cubic segments`;
+  const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
+  status.textContent = `${plural(state.strokes.length, "stroke")}, ${plural(segs, "cubic segment")}`;
 }
 function renderHandles() {
   state.strokes.forEach((s, si) => {
@@ -317,7 +317,6 @@ svg.addEventListener("pointerdown", (ev) => {
   ev.preventDefault();
   svg.focus();
   const target = ev.target;
-  console.log("down", state.strokes.length, gesture && gesture.kind);
   if (state.mode === "draw") {
     gesture = { kind: "draw", samples: [canvasPoint(ev)] };
   } else if (state.mode === "edit" && target.classList.contains("ls-point")) {
@@ -351,7 +350,6 @@ svg.addEventListener("pointermove", (ev) => {
 });
 
 function finishGesture(ev) {
-  console.log("finish", ev.type, state.strokes.length, !!gesture);
   if (!gesture) return;
   const g = gesture;
   gesture = null;

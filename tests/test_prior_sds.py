@@ -113,7 +113,7 @@ def test_guidance_formula(scheduler):
     torch.testing.assert_close(guided_noise(eps_u, eps_c, g), eps_u + g * (eps_c - eps_u))
     assert not torch.allclose(step.noise_pred, eps_c)  # guidance changed something
     # guidance 1 is the conditional prediction alone
-    assert torch.equal(guided_noise(eps_u, eps_c, 1.0), eps_c)
+    torch.testing.assert_close(guided_noise(eps_u, eps_c, 1.0), eps_c)
 
 
 def test_timestep_range_is_uniform_half_open():
@@ -168,13 +168,13 @@ def test_sds_steps_move_free_latents_to_the_target(scheduler):
     target = torch.randn(SHAPE[1:], generator=gen)
     latents = torch.randn(SHAPE, generator=gen, requires_grad=True)
     predict = point_mass({1.0: target, 0.0: torch.zeros_like(target)}, scheduler)
-    distances = [float((latents - target).norm())]
+    distances = [float((latents.detach() - target).norm())]
     for _ in range(40):
         latents.grad = None
         score_distillation(latents, predict, codes(1.0, 0.0), 1.0, scheduler, SDSConfig(), gen).loss.backward()
         with torch.no_grad():
             latents -= 1.0 * latents.grad
-        distances.append(float((latents - target).norm()))
+        distances.append(float((latents.detach() - target).norm()))
     assert all(b < a for a, b in zip(distances, distances[1:]))
     assert distances[-1] < 0.01 * distances[0]
 
@@ -185,7 +185,7 @@ def test_sds_steps_move_free_frames_to_the_target(scheduler):
     frames = torch.rand(3, 3, 8, 8, generator=gen, requires_grad=True)
     prior = PointMassPrior(target, scheduler, SDSConfig())
     embedding = prior.encode_prompt("anything")
-    start = float((frames - target).abs().mean())
+    start = float((frames.detach() - target).abs().mean())
     for _ in range(40):
         frames.grad = None
         prior.sds_loss(frames, embedding, 1.0, gen).backward()

@@ -1,9 +1,12 @@
 """``livesketch bench raster``: our rasterizer's forward and forward+backward against cairosvg.
 
-Prints one JSON line. Memory: on CUDA the peak of ``torch.cuda.max_memory_allocated``; on CPU
-(where tracemalloc cannot see torch's allocator) the resident set size sampled every 0.5 ms while
-the forward+backward runs, minus the RSS just before it (``peak_mb``), and the whole process's
-lifetime peak RSS from ``getrusage`` (``process_peak_rss_mb``, imports included).
+Prints one JSON line. ``peak_mb`` is the memory one forward+backward of all frames needs on top
+of what was allocated before it, measured on the first (cold) call: on CUDA from
+``torch.cuda.max_memory_allocated``; on CPU (where tracemalloc cannot see torch's allocator) from
+the resident set size sampled every 0.5 ms in a thread. ``process_peak_rss_mb`` is the whole
+process's lifetime peak RSS from ``getrusage`` (Python, torch and cairosvg included). Timings are
+medians over ``--repeat`` runs after a warm-up; cairosvg's forward is ``svg2png`` (parse, render
+and PNG encoding) of frame SVGs with the same moving points, in the same process.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=256)
     p.add_argument("--sketch", type=Path, default=None, help="SVG to render (default: a shared paper sketch, else a project example)")
     p.add_argument("--repeat", type=int, default=5, help="timed repetitions; the median is reported")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's own choice)")
     p.set_defaults(func=run)
 
 
@@ -92,6 +96,12 @@ def run(args: argparse.Namespace) -> int:
     from livesketch.raster import Rasterizer
     from livesketch.raster.reference import sketch_svg
 
+    if args.threads is not None:
+        if args.threads < 1:
+            raise livesketch.LiveSketchError("--threads must be at least 1")
+        torch.set_num_threads(args.threads)
+    if args.frames < 1 or args.size < 1 or args.repeat < 1:
+        raise livesketch.LiveSketchError("--frames, --size and --repeat must be at least 1")
     if args.device == "cuda" and not torch.cuda.is_available():
         raise livesketch.LiveSketchError("CUDA is not available here; run with --device cpu")
     path = args.sketch or default_sketch()
@@ -122,16 +132,17 @@ def run(args: argparse.Namespace) -> int:
             times.append(time.perf_counter() - t0)
         return 1000 * statistics.median(times)
 
-    fwd_ms = timed(forward)
-    fwd_bwd_ms = timed(forward_backward)
+    # Memory first, on a cold process: afterwards the C allocator keeps freed pages mapped.
     if device.type == "cuda":
         torch.cuda.reset_peak_memory_stats()
         forward_backward()
-        peak_mb = torch.cuda.max_memory_allocated() / 2**20
+        peak_mb = (torch.cuda.max_memory_allocated() - torch.cuda.memory_allocated()) / 2**20
     else:
         with _PeakRSS() as mem:
             forward_backward()
         peak_mb = (mem.peak - mem.base) / 2**20
+    fwd_ms = timed(forward)
+    fwd_bwd_ms = timed(forward_backward)
     process_peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     import cairosvg

@@ -77,10 +77,11 @@ def run(args: argparse.Namespace) -> int:
     base = torch.as_tensor(sketch.points, dtype=torch.float32, device=device).expand(args.frames, -1, -1)
     generator = torch.Generator(device="cpu").manual_seed(0)
 
-    def step() -> tuple[float, float]:
-        """(ms for the whole step, ms of it spent in the forward render)."""
+    def step() -> tuple[float, float, float]:
+        """(wall ms of the whole step, wall ms of its forward render, process CPU ms of the step)."""
         points = base.clone().requires_grad_(True)
         _sync(device)
+        cpu_start = time.process_time()
         start = time.perf_counter()
         frames = rasterizer(points)
         _sync(device)
@@ -89,12 +90,13 @@ def run(args: argparse.Namespace) -> int:
         _sync(device)
         if points.grad is None or not torch.isfinite(points.grad).all():
             raise RuntimeError("SDS step produced no finite gradient on the points")
-        return (time.perf_counter() - start) * 1000.0, (rendered - start) * 1000.0
+        wall = time.perf_counter() - start
+        return wall * 1000.0, (rendered - start) * 1000.0, (time.process_time() - cpu_start) * 1000.0
 
     if device.type == "cuda":
         torch.cuda.reset_peak_memory_stats(device)
     step()
-    times, render_times = zip(*(step() for _ in range(max(1, args.repeat))))
+    times, render_times, cpu_times = zip(*(step() for _ in range(max(1, args.repeat))))
     result = {
         "bench": "sds",
         "arch": args.arch,
@@ -109,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
         "ms_per_step": round(statistics.median(times), 1),
         "ms_all": [round(t, 1) for t in times],
         "render_forward_ms": round(statistics.median(render_times), 1),
+        # CPU time of this process: on a shared machine wall time also counts waiting for a core
+        "cpu_ms_per_step": round(statistics.median(cpu_times), 1),
     }
     if device.type == "cuda":
         result["peak_gpu_mb"] = round(torch.cuda.max_memory_allocated(device) / 2**20, 1)

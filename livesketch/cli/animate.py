@@ -1,5 +1,141 @@
-"""livesketch CLI: animate commands (being written)."""
+"""``livesketch animate`` (text prompt + video prior) and ``livesketch fit`` (reference video).
+
+Both write into OUT_DIR: animation.svg, frames/, animation.mp4, animation.gif, run.json and
+checkpoint.pt, show a progress bar, and stop cleanly on Ctrl-C: the run so far is saved (rerun with
+``--resume`` to continue) and the command exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from pathlib import Path
+
+
+def _add_common(p: argparse.ArgumentParser, steps_default: int) -> None:
+    p.add_argument("sketch", type=Path, help="the SVG sketch to animate")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT_DIR", help="folder for every output")
+    p.add_argument("--steps", type=int, default=None, help=f"optimisation steps (default {steps_default})")
+    p.add_argument("--frames", type=int, default=24, help="frames of the animation (default 24)")
+    p.add_argument("--fps", type=float, default=8.0, help="playback frames per second (default 8)")
+    p.add_argument("--size", type=int, default=256, help="render size in pixels the loss sees (default 256)")
+    p.add_argument("--seed", type=int, default=1000, help="random seed (default 1000)")
+    p.add_argument("--translation", type=float, default=1.0, help="weight of the global translation (default 1.0)")
+    p.add_argument("--rotation", type=float, default=0.01, help="weight of the global rotation (default 0.01)")
+    p.add_argument("--scale", type=float, default=0.05, help="weight of the global scaling (default 0.05)")
+    p.add_argument("--shear", type=float, default=0.1, help="weight of the global shear (default 0.1)")
+    ablation = p.add_mutually_exclusive_group()
+    ablation.add_argument("--no-local", action="store_true", help="global transforms only (ablation)")
+    ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")
+    ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
+    p.add_argument("--loop", action="store_true", help="make the last frame lead seamlessly back into the first")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto", help="where to run (default auto)")
+    p.add_argument("--resume", action="store_true", help="continue from OUT_DIR/checkpoint.pt when it exists")
+    p.add_argument("--checkpoint-every", type=int, default=100, help="steps between checkpoints (default 100)")
 
 
 def register(subparsers) -> None:
-    """Add this module's sub-commands."""
+    """Add ``animate`` and ``fit``."""
+    a = subparsers.add_parser("animate", help="animate a sketch from a text prompt (text-to-video SDS)")
+    _add_common(a, 1000)
+    a.add_argument("--prompt", required=True, help="what should happen, e.g. 'The cat is playing.'")
+    a.add_argument("--prior", default=None, help="model id or local diffusers folder (default $LIVESKETCH_PRIOR or ModelScope 1.7B)")
+    a.add_argument("--fast", action="store_true", help="the fast preset: 500 steps")
+    a.add_argument("--motion", type=float, default=0.5, help="motion vs fidelity in [0, 1] (local learning rate; default 0.5)")
+    a.add_argument("--no-augment", action="store_true", help="score unwarped renderings (for studies)")
+    a.set_defaults(func=_animate)
+    f = subparsers.add_parser("fit", help="make a sketch follow a reference video (GIF, MP4, PNG folder, animated SVG)")
+    _add_common(f, 300)
+    f.add_argument("--reference", required=True, help="the video to follow: GIF, MP4, folder of PNGs or animated SVG")
+    f.set_defaults(func=_fit)
+
+
+def _settings(args: argparse.Namespace) -> dict:
+    return dict(
+        frames=args.frames,
+        fps=args.fps,
+        size=args.size,
+        seed=args.seed,
+        translation=args.translation,
+        rotation=args.rotation,
+        scale=args.scale,
+        shear=args.shear,
+        local=not args.no_local,
+        global_path=not args.no_global,
+        net=not args.no_net,
+        loop=args.loop,
+        device=args.device,
+        checkpoint_every=args.checkpoint_every,
+        preview_every=1,  # the callback only moves the progress bar here
+    )
+
+
+class _Bar:
+    """A tqdm bar fed by the progress callback; Ctrl-C sets the cancel flag instead of killing."""
+
+    def __init__(self, total: int, label: str) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, desc=label, unit="step", file=sys.stderr, dynamic_ncols=True)
+        self.cancel = threading.Event()
+
+    def __call__(self, progress) -> None:
+        self.bar.n = progress.step
+        self.bar.set_postfix(loss=f"{progress.loss:.4g}", refresh=False)
+        self.bar.refresh()
+
+    def run(self, job):
+        previous = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+        if previous is not None:
+            signal.signal(signal.SIGINT, lambda *_: self.cancel.set())
+        try:
+            return job(self, self.cancel)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+            self.bar.close()
+
+
+def _finish(animation, out: Path) -> int:
+    info = animation.info
+    if info.get("cancelled"):
+        print(f"livesketch: interrupted at step {info['steps_done']}; rerun with --resume to continue", file=sys.stderr)
+        return 130
+    mean = info["timings_ms"]["mean_per_step"].get("step", 0.0)
+    print(f"wrote {out / 'animation.svg'} ({info['steps_done']} steps, {mean:.0f} ms/step, {info['wall_s']:.1f} s)")
+    return 0
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from livesketch.animator import AnimateConfig, animate
+
+    settings = _settings(args)
+    settings.update(motion=args.motion, augment=not args.no_augment)
+    if args.steps is not None:
+        settings["steps"] = args.steps
+    config = AnimateConfig.fast(**settings) if args.fast else AnimateConfig(**settings)
+    bar = _Bar(config.steps, "animate")
+    animation = bar.run(
+        lambda cb, cancel: animate(
+            args.sketch, args.prompt, prior=args.prior, config=config, callback=cb, cancel=cancel, out_dir=args.out, resume=args.resume
+        )
+    )
+    return _finish(animation, args.out)
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from livesketch.fit import FitConfig, fit
+
+    settings = _settings(args)
+    if args.steps is not None:
+        settings["steps"] = args.steps
+    config = FitConfig(**settings)
+    bar = _Bar(config.steps, "fit")
+    animation = bar.run(
+        lambda cb, cancel: fit(
+            args.sketch, args.reference, config=config, callback=cb, cancel=cancel, out_dir=args.out, resume=args.resume
+        )
+    )
+    return _finish(animation, args.out)

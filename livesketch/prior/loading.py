@@ -8,11 +8,11 @@ on CUDA, fp32 on CPU, PyTorch SDPA attention.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
 import torch
+from safetensors import SafetensorError
 
 from livesketch.errors import PriorError
 from livesketch.prior.base import SDSConfig
@@ -63,11 +63,11 @@ def native_resolution(name: str, unet: UNet3DConditionModel, vae: AutoencoderKL)
 def _load(checkpoint: Checkpoint, what: str, load: Callable[[], object]):
     try:
         return load()
-    except (OSError, ValueError, RuntimeError, KeyError, json.JSONDecodeError) as exc:
+    except (OSError, ValueError, RuntimeError, KeyError, SafetensorError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise PriorError(
             f"cannot load the {what} of prior {checkpoint.name} from {checkpoint.folder} ({first[:200]}); "
-            "delete the folder (or its cache entry) and download it again"
+            "its files look damaged: download or save the checkpoint again"
         ) from None
 
 

@@ -1,7 +1,9 @@
 """Tile binning: which (piece, tile) pairs can touch each other, so cost follows the ink.
 
 The canvas is cut into ``tile`` x ``tile`` pixel tiles. A piece is paired with every tile that its
-bounding box, grown by how far its influence reaches, overlaps. Pixels of other tiles are provably
+bounding box, grown by how far its influence reaches, overlaps, and then kept only if the tile's
+centre is within reach plus the centre-to-corner-pixel distance of the piece (this drops the
+tiles a diagonal piece's box covers but the piece does not). Pixels of dropped tiles are provably
 out of reach, so skipping them changes nothing.
 """
 
@@ -39,4 +41,14 @@ def bin_pieces(a: torch.Tensor, b: torch.Tensor, reach: torch.Tensor, tile: int,
         width = nx[piece]
         tx = lo[piece, 0] + j % width
         ty = lo[piece, 1] + torch.div(j, width, rounding_mode="floor")
-        return Pairs(piece, tx, ty)
+        # Exact distance from the tile centre to the piece; a pixel centre of the tile is at most
+        # (tile - 1) / sqrt(2) from it, so beyond reach + that the tile cannot be touched.
+        half = tile / 2
+        pa, pb = a[piece], b[piece]
+        e = pb - pa
+        w = torch.stack([tx * tile + half, ty * tile + half], dim=1).to(a.dtype) - pa
+        len2 = (e * e).sum(1)
+        t = ((w * e).sum(1) / len2.clamp(min=1e-30)).clamp(0, 1)
+        dist = (w - t[:, None] * e).norm(dim=1)
+        keep = dist <= reach[piece] + (tile - 1) * 0.7072 + 1e-3
+        return Pairs(piece[keep], tx[keep], ty[keep])

@@ -1,8 +1,10 @@
 """Painter's-order "over" compositing of the layers that touch each tile, and its derivative.
 
-Each active (frame, tile) gets a short stack of layers (at most the number of strokes touching it),
-padded with transparent layers, which composite as no-ops. With premultiplied RGBA colours
-``c_l = (r, g, b, 1)`` the result is ``C = sum_l a_l c_l prod_{k > l} (1 - a_k)`` and
+Each active (frame, tile) gets a short stack of layers (at most the number of layers touching it),
+padded with transparent layers, which composite as no-ops. Stacks are laid out depth-major
+(D, G, T) so every step of the short loops over depth is one contiguous tensor op. With colours
+``c_l`` over a background ``c_bg`` the result is
+``C = sum_l a_l c_l prod_{k > l} (1 - a_k) + c_bg prod_k (1 - a_k)`` and
 ``dC/da_l = (c_l - C_below_l) prod_{k > l} (1 - a_k)``, which needs no division by ``1 - a``.
 """
 
@@ -15,7 +17,7 @@ import torch
 
 @dataclass
 class Stacks:
-    """Where each slot sits in the padded (group, depth) layout.
+    """Where each slot sits in the padded (depth, group) layout.
 
     Attributes:
         group: (G,) the flat (frame, tile) index of each active tile, ascending.
@@ -40,30 +42,35 @@ def stack_slots(keys: torch.Tensor, layers: int) -> Stacks:
 
 
 def pad(values: torch.Tensor, stacks: Stacks) -> torch.Tensor:
-    """Scatter per-slot rows (Z, ...) into a zero-padded (G, D, ...) stack layout."""
-    out = values.new_zeros((len(stacks.group), stacks.height) + values.shape[1:])
-    out[stacks.slot_group, stacks.depth] = values
+    """Scatter per-slot rows (Z, ...) into a zero-padded (D, G, ...) stack layout."""
+    out = values.new_zeros((stacks.height, len(stacks.group)) + values.shape[1:])
+    out[stacks.depth, stacks.slot_group] = values
     return out
 
 
-def _above(alpha: torch.Tensor) -> torch.Tensor:
-    """(G, D, T) transmittance of the layers strictly above each layer: prod_{k > l} (1 - a_k)."""
-    keep = torch.flip(torch.cumprod(torch.flip(1 - alpha, [1]), dim=1), [1])
-    return torch.cat([keep[:, 1:], torch.ones_like(keep[:, :1])], dim=1)
+def transmittance_above(alpha: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(above, total)``: prod_{k > l} (1 - a_k) per layer (D, G, T), and prod_k (1 - a_k) (G, T)."""
+    above = torch.empty_like(alpha)
+    keep = torch.ones_like(alpha[0]) if len(alpha) else alpha.new_ones(alpha.shape[1:])
+    for depth in range(len(alpha) - 1, -1, -1):
+        above[depth] = keep
+        keep = keep * (1 - alpha[depth])
+    return above, keep
 
 
-def over(alpha: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
-    """(G, T, 4) premultiplied RGBA of stacks ``alpha`` (G, D, T) with ``colour`` (G, D, 4)."""
-    return torch.einsum("gdt,gdc->gtc", alpha * _above(alpha), colour)
+def over(alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
+    """(G, C, T) stacks ``alpha`` (D, G, T) of ``colour`` (D, G, C) over ``background`` (C,)."""
+    out = torch.einsum("dgt,dgc->gct", alpha * above, colour)
+    return out + total[:, None, :] * background[None, :, None]
 
 
-def over_backward(grad: torch.Tensor, alpha: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
-    """(G, D, T) gradient wrt ``alpha`` given the gradient (G, T, 4) of :func:`over`'s output."""
-    gc = torch.einsum("gtc,gdc->gdt", grad, colour)
-    # below[l] = grad . (composite of layers under l), by the same recurrence as the forward pass.
+def over_backward(grad: torch.Tensor, alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor) -> torch.Tensor:
+    """(D, G, T) gradient wrt ``alpha`` given the gradient (G, C, T) of :func:`over`'s output."""
+    gc = torch.einsum("gct,dgc->dgt", grad, colour)
+    # run = grad . (what lies under layer l, background included), the forward recurrence again.
+    run = torch.einsum("gct,c->gt", grad, background)
     below = torch.empty_like(alpha)
-    run = torch.zeros_like(alpha[:, 0])
-    for depth in range(alpha.shape[1]):
-        below[:, depth] = run
-        run = run * (1 - alpha[:, depth]) + gc[:, depth] * alpha[:, depth]
-    return _above(alpha) * (gc - below)
+    for depth in range(len(alpha)):
+        below[depth] = run
+        run = torch.lerp(run, gc[depth], alpha[depth])
+    return above * (gc - below)

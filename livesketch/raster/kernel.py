@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import torch
 
 from livesketch.raster.binning import bin_pieces
-from livesketch.raster.composite import over, over_backward, pad, stack_slots
+from livesketch.raster.composite import over, over_backward, pad, stack_slots, transmittance_above
 from livesketch.raster.coverage import nearest_on_piece, ramp, ramp_slope, stroke_coverage, stroke_coverage_grads, tile_offsets
 from livesketch.raster.winding import inside_mask
 
@@ -36,8 +36,10 @@ class Scene:
         frame: (P,) frame of each piece.
         layer: (P,) layer of each piece (fill ``2s``, stroke ``2s + 1``).
         fill_of_stroke: (S,) index among filled strokes, -1 where not filled.
-        colours: (L, 4) layer colours, alpha 1.
+        colours: (L, C) layer colours: RGB for output on a background, RGBA (alpha 1) for
+            premultiplied output.
         opacities: (L,) layer opacities.
+        background: (C,) what shows where nothing is drawn (white, or transparent black).
     """
 
     frames: int
@@ -49,6 +51,7 @@ class Scene:
     fill_of_stroke: torch.Tensor
     colours: torch.Tensor
     opacities: torch.Tensor
+    background: torch.Tensor
 
     @property
     def layers(self) -> int:
@@ -61,8 +64,16 @@ class Scene:
         return self.grid * self.tile
 
 
+def _tile_coords(group: torch.Tensor, grid: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Frame, tile row and tile column of flat (frame, tile) indices."""
+    tiles = grid * grid
+    frame = torch.div(group, tiles, rounding_mode="floor")
+    rest = group - frame * tiles
+    return frame, torch.div(rest, grid, rounding_mode="floor"), rest % grid
+
+
 class RasterFunction(torch.autograd.Function):
-    """``(a, b, radii) -> premultiplied RGBA (F, 4, size, size)`` for a :class:`Scene`."""
+    """``(a, b, radii) -> (F, C, size, size)`` image of a :class:`Scene`."""
 
     @staticmethod
     def forward(ctx, a: torch.Tensor, b: torch.Tensor, radii: torch.Tensor, scene: Scene) -> torch.Tensor:
@@ -120,14 +131,19 @@ class RasterFunction(torch.autograd.Function):
         stacks = stack_slots(slot_key, layers)
         alpha_pad = pad(alpha, stacks)
         colour_pad = pad(scene.colours[slot_layer], stacks)
-        out = a.new_zeros((scene.frames * tiles, tile * tile, 4))
-        out[stacks.group] = over(alpha_pad, colour_pad)
+        above, total = transmittance_above(alpha_pad)
+        channels = len(scene.background)
+        out = scene.background.to(a.dtype)[None, :, None].expand(scene.frames, channels, scene.size * scene.size).contiguous()
+        # Write the active tiles straight into the (F, C, H, W) image through a tiled view.
+        tiled = out.view(scene.frames, channels, grid, tile, grid, tile)
+        gf, gy, gx = _tile_coords(stacks.group, grid)
+        tiled[gf, :, gy, :, gx, :] = over(alpha_pad, colour_pad, scene.background, above, total).view(-1, channels, tile, tile)
 
         ctx.save_for_backward(a, b, radii)
         ctx.scene, ctx.pairs, ctx.nearest = scene, pairs, nearest
         ctx.slot = (slot_frame, slot_stroke, slot_is_stroke, r, sign, opacity, d)
-        ctx.stacks, ctx.alpha_pad, ctx.colour_pad = stacks, alpha_pad, colour_pad
-        return out.view(scene.frames, grid, grid, tile, tile, 4).permute(0, 5, 1, 3, 2, 4).reshape(scene.frames, 4, scene.size, scene.size)
+        ctx.stacks, ctx.alpha_pad, ctx.colour_pad, ctx.above = stacks, alpha_pad, colour_pad, above
+        return out.view(scene.frames, channels, scene.size, scene.size)
 
     @staticmethod
     def backward(ctx, grad: torch.Tensor):
@@ -136,9 +152,11 @@ class RasterFunction(torch.autograd.Function):
         slot_frame, slot_stroke, slot_is_stroke, r, sign, opacity, d = ctx.slot
         h, tile, grid = scene.ramp, scene.tile, scene.grid
 
-        g = grad.reshape(scene.frames, 4, grid, tile, grid, tile).permute(0, 2, 4, 3, 5, 1).reshape(scene.frames * grid * grid, tile * tile, 4)
-        g_alpha_pad = over_backward(g[stacks.group], ctx.alpha_pad, ctx.colour_pad)
-        g_cov = g_alpha_pad[stacks.slot_group, stacks.depth] * opacity
+        channels = len(scene.background)
+        gf, gy, gx = _tile_coords(stacks.group, grid)
+        g = grad.reshape(scene.frames, channels, grid, tile, grid, tile)[gf, :, gy, :, gx, :].reshape(-1, channels, tile * tile)
+        g_alpha_pad = over_backward(g, ctx.alpha_pad, ctx.colour_pad, scene.background, ctx.above)
+        g_cov = g_alpha_pad[stacks.depth, stacks.slot_group] * opacity
 
         dcov_dd, dcov_dr = stroke_coverage_grads(d, r, h)
         g_d = g_cov * torch.where(slot_is_stroke, dcov_dd, sign * ramp_slope(sign * d, h))

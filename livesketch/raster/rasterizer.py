@@ -64,14 +64,11 @@ class Rasterizer:
         widths = torch.as_tensor(widths, device=points.device).to(dtype)
         widths = widths.expand(frames, self.sketch.num_strokes)
         chunk = self.config.chunk
-        out = [self._render(points[i : i + chunk], widths[i : i + chunk], layout) for i in range(0, frames, chunk)]
-        rgba = torch.cat(out) if len(out) > 1 else out[0]
-        if alpha:
-            return rgba
-        return rgba[:, :3] + (1 - rgba[:, 3:])
+        out = [self._render(points[i : i + chunk], widths[i : i + chunk], layout, alpha) for i in range(0, frames, chunk)]
+        return torch.cat(out) if len(out) > 1 else out[0]
 
-    def _render(self, points: torch.Tensor, widths: torch.Tensor, layout: Layout) -> torch.Tensor:
-        """Premultiplied RGBA (F, 4, size, size) of one chunk of frames."""
+    def _render(self, points: torch.Tensor, widths: torch.Tensor, layout: Layout, alpha: bool) -> torch.Tensor:
+        """RGB on white (F, 3, size, size), or premultiplied RGBA with ``alpha``, of one chunk."""
         cfg = self.config
         ss = cfg.supersample
         inner = self.size * ss
@@ -104,14 +101,15 @@ class Rasterizer:
             frame=torch.cat(parts_f),
             layer=torch.cat(parts_l),
             fill_of_stroke=layout.fill_of_stroke,
-            colours=layout.colours,
+            colours=layout.colours if alpha else layout.colours[:, :3],
             opacities=layout.opacities,
+            background=layout.colours.new_zeros(4) if alpha else layout.colours.new_ones(3),
         )
-        rgba = RasterFunction.apply(torch.cat(parts_a), torch.cat(parts_b), radii, scene)
-        rgba = rgba[:, :, :inner, :inner]
+        image = RasterFunction.apply(torch.cat(parts_a), torch.cat(parts_b), radii, scene)
+        image = image[:, :, :inner, :inner]
         if ss > 1:
-            rgba = F.avg_pool2d(rgba, ss)
-        return rgba
+            image = F.avg_pool2d(image, ss)
+        return image
 
 
 def render(sketch: Sketch, points: torch.Tensor | np.ndarray | None = None, size: int = 256, *, alpha: bool = False, **options) -> torch.Tensor:

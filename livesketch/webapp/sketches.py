@@ -63,13 +63,18 @@ def editor_payload(sketch: Sketch) -> str:
     return json.dumps({"load": next(_load_counter), "canvas": int(sketch.canvas), "strokes": strokes})
 
 
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
 def describe(sketch: Sketch) -> str:
     """One line about the sketch Python received: counts and the extent of its control points."""
     lo = sketch.points.min(axis=0)
     hi = sketch.points.max(axis=0)
     segments = int(sketch.segments_per_stroke().sum())
     return (
-        f"{sketch.num_strokes} strokes, {segments} cubic segments, {sketch.num_points} control points; "
+        f"{_plural(sketch.num_strokes, 'stroke')}, {_plural(segments, 'cubic segment')}, "
+        f"{_plural(sketch.num_points, 'control point')}; "
         f"x {lo[0]:.1f} to {hi[0]:.1f}, y {lo[1]:.1f} to {hi[1]:.1f} (canvas {sketch.canvas} px)"
     )
 

@@ -1,0 +1,252 @@
+"""The web app in Debian's chromium: draw, run, preview, result, downloads, share, upload, edit, cancel.
+
+One server per module, started here on a free port with the tiny prior and tiny settings.
+"""
+
+from __future__ import annotations
+
+import re
+import socket
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+import torch
+from lxml import etree
+from playwright.sync_api import expect
+
+from livesketch.webapp.config import TINY, AppConfig
+from livesketch.webapp.server import create_app
+
+pytestmark = pytest.mark.browser
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+MAX_UPLOAD = 100_000
+HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
+  onload="window.__pwned = 1">
+  <script>window.__pwned = 2</script>
+  <path id="EVILMARKER" d="M 10 10 C 20 20 30 30 40 40" stroke="black" onclick="window.__pwned = 3"/>
+  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml"><img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
+  <use href="http://127.0.0.1:9/EVILMARKER.svg#p" xlink:href="http://127.0.0.1:9/EVILMARKER.svg#p"/>
+  <image href="http://127.0.0.1:9/EVILMARKER.png" width="10" height="10"/>
+  <a href="javascript:window.__pwned = 5"><path d="M 60 60 L 90 90" stroke="red" stroke-width="2"/></a>
+  <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" onbegin="window.__pwned = 7"/></path>
+</svg>"""
+HOSTILE_WORDS = ("<script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript:", "evilmarker", "127.0.0.1:9")
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """The app on a free port: tiny prior, 64 px, 4 frames, 6 steps, a preview every 2 steps."""
+    import uvicorn
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # two shared cores: oversubscribed threads stall the tiny prior badly
+    config = AppConfig(
+        prior=TINY,
+        results_dir=tmp_path_factory.mktemp("results"),
+        device="cpu",
+        steps=6,
+        frames=4,
+        size=64,
+        export_size=64,
+        preview_every=2,
+        max_upload_bytes=MAX_UPLOAD,
+    )
+    app, services = create_app(config)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=uv.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 60
+    while not uv.started or services.runner.busy():  # also wait for the tiny prior to be made and loaded
+        assert time.monotonic() < deadline and thread.is_alive(), "the app did not start"
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}", services
+    uv.should_exit = True
+    thread.join(timeout=10)
+    services.runner.shutdown()
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture
+def page(browser, server):
+    context = browser.new_context(accept_downloads=True, viewport={"width": 1280, "height": 1000})
+    page = context.new_page()
+    page.goto(server[0])
+    expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
+    page.wait_for_load_state("networkidle")
+    yield page
+    context.close()
+
+
+def editor_status(page):
+    return page.locator("#sketch-editor .ls-status")
+
+
+def python_view(page):
+    """What Python says about the sketch it received from the editor."""
+    return page.locator("#sketch-info")
+
+
+def draw_strokes(page, count: int) -> None:
+    box = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
+    for k in range(count):
+        x0, y0 = box["x"] + box["width"] * (0.2 + 0.25 * k), box["y"] + box["height"] * 0.15
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        for i in range(1, 16):
+            page.mouse.move(x0 + 12 * ((i % 4) - 1.5), y0 + 14 * i)
+        page.mouse.up()
+        expect(editor_status(page)).to_contain_text(f"{k + 1} stroke")
+    expect(python_view(page)).to_contain_text(f"{count} stroke")
+
+
+def watch_previews(page) -> None:
+    page.evaluate(
+        """() => {
+        window.__previews = new Set();
+        const root = document.querySelector('#preview');
+        new MutationObserver(() => {
+          const img = root.querySelector('img');
+          if (img) window.__previews.add(img.getAttribute('src'));
+        }).observe(root, {subtree: true, childList: true, attributes: true});
+      }"""
+    )
+
+
+def run_and_wait(page, timeout_ms: int = 90_000) -> None:
+    page.locator("#run").click()
+    expect(page.locator("#result img")).to_be_visible(timeout=timeout_ms)
+    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"))
+
+
+def share_link(page) -> str:
+    return page.locator("#share-link textarea, #share-link input").first.input_value()
+
+
+def download(page, name: str) -> bytes:
+    with page.expect_download() as info:
+        page.locator(f'#downloads a[download="{name}"]').click()
+    return Path(info.value.path()).read_bytes()
+
+
+def test_draw_run_preview_result_download_share(page, browser):
+    draw_strokes(page, 3)
+    page.locator("#prompt textarea").fill("The lines are waving in the wind.")
+    watch_previews(page)
+    run_and_wait(page)
+    assert page.evaluate("window.__previews.size") >= 2
+
+    svg = etree.fromstring(download(page, "animation.svg"))
+    assert svg.tag == f"{SVG_NS}svg"
+    paths = svg.findall(f".//{SVG_NS}path")
+    animates = svg.findall(f".//{SVG_NS}animate")
+    assert len(paths) == 3 and len(animates) == 3
+    assert all(a.getparent() in paths and a.get("attributeName") == "d" for a in animates)
+    assert download(page, "animation.mp4")[4:8] == b"ftyp"
+    assert download(page, "animation.gif")[:4] == b"GIF8"
+    assert download(page, "frames.zip")[:2] == b"PK"
+
+    url = share_link(page)
+    embed = page.locator("#embed textarea, #embed input").first.input_value()
+    assert embed.startswith(f'<img src="{url}"')
+    with urllib.request.urlopen(url) as r:
+        assert r.headers["Content-Type"] == "image/svg+xml"
+        assert r.headers["X-Content-Type-Options"] == "nosniff"
+        assert r.headers["Content-Security-Policy"] == "default-src 'none'; style-src 'unsafe-inline'"
+    shared = browser.new_page()
+    shared.goto(url)
+    ds = shared.evaluate(
+        """() => {
+        const svg = document.documentElement;
+        svg.pauseAnimations();
+        const at = (t) => { svg.setCurrentTime(t); return [...document.querySelectorAll('path')].map(p => getComputedStyle(p).d); };
+        return [at(0), at(0.2)];
+      }"""
+    )
+    shared.close()
+    assert len(ds[0]) == 3 and ds[0] != ds[1]  # the result animates
+
+
+def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path):
+    path = tmp_path / "hostile.svg"
+    path.write_text(HOSTILE_SVG, encoding="utf-8")
+    page.locator("#upload input[type=file]").set_input_files(str(path))
+    expect(python_view(page)).to_contain_text("stroke", timeout=20_000)
+    expect(editor_status(page)).not_to_contain_text("0 strokes")
+    page.locator("#prompt textarea").fill("It moves.")
+    run_and_wait(page)
+    assert page.evaluate("window.__pwned") is None
+
+    def clean(text: str) -> bool:
+        low = text.lower()
+        return not any(word in low for word in HOSTILE_WORDS)
+
+    for elem in ("#sketch-editor", "#sketch-info", "#preview", "#result", "#progress", "#downloads"):
+        assert clean(page.locator(elem).inner_html()), elem
+    assert clean(download(page, "animation.svg").decode("utf-8"))
+    result_id = share_link(page).rsplit("/", 1)[1][: -len(".svg")]
+    folder = server[1].store.root / result_id
+    for file in [folder / "animation.svg", *sorted((folder / "frames").glob("*.svg"))]:
+        assert clean(file.read_text(encoding="utf-8")), file
+
+
+def test_oversized_upload_is_refused_with_a_message(page, tmp_path):
+    draw_strokes(page, 1)
+    path = tmp_path / "big.svg"
+    body = "".join(f'<path d="M {i % 200} 10 L 20 {i % 200}" stroke="black"/>' for i in range(4000))
+    path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 256 256">{body}</svg>', encoding="utf-8")
+    assert path.stat().st_size > MAX_UPLOAD
+    page.locator("#upload input[type=file]").set_input_files(str(path))
+    expect(python_view(page)).to_contain_text("Upload refused", timeout=20_000)
+    expect(python_view(page)).to_contain_text("limit")
+    expect(editor_status(page)).to_contain_text("1 stroke,")  # the editor keeps what it had
+
+
+def test_dragging_a_control_point_reaches_python_and_undo_restores_it(page):
+    draw_strokes(page, 1)
+    before = python_view(page).inner_text()
+    page.locator('#sketch-editor [data-action="edit"]').click()
+    anchors = page.locator("#sketch-editor .ls-anchor")
+    expect(anchors.first).to_be_visible()
+    end = anchors.last.bounding_box()
+    canvas = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
+    page.mouse.move(end["x"] + end["width"] / 2, end["y"] + end["height"] / 2)
+    page.mouse.down()
+    target = (canvas["x"] + canvas["width"] * 0.9, canvas["y"] + canvas["height"] * 0.95)
+    page.mouse.move(*target, steps=8)
+    page.mouse.up()
+    expect(python_view(page)).not_to_have_text(before)
+    moved = python_view(page).inner_text()
+    assert re.search(r"x [\d.]+ to 2[0-9]{2}\.\d", moved), moved  # the end point now reaches the far right
+    page.locator('#sketch-editor [data-action="undo"]').click()
+    expect(python_view(page)).to_have_text(before)
+    page.locator('#sketch-editor [data-action="redo"]').click()
+    expect(python_view(page)).to_have_text(moved)
+
+
+def test_cancel_stops_a_run_and_the_next_run_works(page):
+    draw_strokes(page, 2)
+    page.locator("#prompt textarea").fill("Waving.")
+    page.locator("#steps input[type=number]").fill("2000")
+    page.locator("#steps input[type=number]").press("Enter")
+    watch_previews(page)
+    page.locator("#run").click()
+    expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
+    expect(page.locator("#preview img")).to_be_visible()
+    clicked = time.monotonic()
+    page.locator("#cancel").click()
+    expect(page.locator("#progress")).to_contain_text("Cancelled", timeout=5_000)
+    assert time.monotonic() - clicked < 5
+    expect(page.locator("#preview img")).to_be_visible()  # the last preview stays
+    assert page.locator("#result img").count() == 0
+
+    page.locator("#steps input[type=number]").fill("4")
+    page.locator("#steps input[type=number]").press("Enter")
+    run_and_wait(page)
+    expect(page.locator("#progress")).to_contain_text("step 4 / 4")

@@ -1,0 +1,248 @@
+"""The web app without a browser: share route, results store, job layer, prior failure, app.py flags.
+
+The 20-run memory test drives the page's own Run handler (run_page) through the job layer with the
+tiny prior, as the server does, but in-process.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import threading
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from lxml import etree
+
+import livesketch
+from livesketch.errors import AnimationError
+from livesketch.webapp import views
+from livesketch.webapp.config import TINY, AppConfig
+from livesketch.webapp.jobs import JobRunner, QueueFullError
+from livesketch.webapp.priors import PriorProvider
+from livesketch.webapp.results import ResultStore
+from livesketch.webapp.share import share_router
+from livesketch.webapp.sketches import editor_payload, read_upload
+from livesketch.webapp.ui import DEFAULT_CHOICE, Services, prior_banner, run_page
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
+  onload="window.__pwned = 1">
+  <script>window.__pwned = 2</script>
+  <style>@import url(http://127.0.0.1:9/EVILMARKER.css); path { stroke: url(http://127.0.0.1:9/x) }</style>
+  <path id="EVILMARKER" d="M 10 10 C 20 20 30 30 40 40" stroke="black" onclick="window.__pwned = 3"/>
+  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml"><img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
+  <use href="http://127.0.0.1:9/EVILMARKER.svg#p" xlink:href="http://127.0.0.1:9/EVILMARKER.svg#p"/>
+  <image href="http://127.0.0.1:9/EVILMARKER.png" width="10" height="10"/>
+  <a href="javascript:window.__pwned = 5"><path d="M 60 60 L 90 90" stroke="red" stroke-width="2"/></a>
+  <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" begin="0s" onbegin="window.__pwned = 7"/></path>
+</svg>"""
+HOSTILE_WORDS = ("script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript", "evilmarker", "href", "@import", "url(")
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Two cores shared by five test runs: one torch thread avoids oversubscription stalls."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def two_strokes() -> livesketch.Sketch:
+    return livesketch.Sketch.from_strokes(
+        [np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float), np.array([[140, 30], [170, 60], [200, 90], [230, 120]], float)]
+    )
+
+
+def test_share_route_serves_locked_down_svg_and_404s(tmp_path):
+    store = ResultStore(tmp_path)
+    stored = store.save(livesketch.static_animation(two_strokes(), 3), export_size=32)
+    assert len(stored.id) == 22 and stored.svg.is_file() and stored.mp4.is_file() and stored.gif.is_file()
+    with zipfile.ZipFile(stored.frames_zip) as zf:
+        assert sorted(zf.namelist()) == ["frames/frame_000.svg", "frames/frame_001.svg", "frames/frame_002.svg"]
+
+    app = FastAPI()
+    # A fresh store on the same folder: results survive a restart of the server.
+    app.include_router(share_router(ResultStore(tmp_path)))
+    client = TestClient(app)
+    r = client.get(f"/a/{stored.id}.svg")
+    assert r.status_code == 200
+    assert r.headers["content-type"] == "image/svg+xml"
+    assert r.headers["x-content-type-options"] == "nosniff"
+    assert r.headers["content-security-policy"] == "default-src 'none'; style-src 'unsafe-inline'"
+    assert etree.fromstring(r.content).tag == f"{SVG_NS}svg"
+    assert r.content == stored.svg.read_bytes()
+
+    unknown = "A" * 22
+    for path in (f"/a/{unknown}.svg", f"/a/{stored.id}.png", f"/a/{stored.id}", "/a/..%2F..%2Fetc%2Fpasswd.svg", f"/a/{stored.id[:-1]}.svg", "/a/.svg"):
+        assert client.get(path).status_code == 404, path
+
+
+def test_ids_are_random_and_unguessable(tmp_path):
+    store = ResultStore(tmp_path)
+    anim = livesketch.static_animation(two_strokes(), 2)
+    ids = {store.save(anim, export_size=16).id for _ in range(3)}
+    assert len(ids) == 3
+    assert all(store.svg_path(i) is not None for i in ids)
+    assert store.svg_path("../../etc/passwd") is None
+
+
+def test_hostile_upload_reaches_the_editor_as_numbers_only(tmp_path):
+    path = tmp_path / "hostile.svg"
+    path.write_text(HOSTILE_SVG, encoding="utf-8")
+    sketch = read_upload(path, max_bytes=100_000)
+    assert sketch.num_strokes >= 1
+    payload = editor_payload(sketch)
+    assert not any(word in payload.lower() for word in HOSTILE_WORDS)
+    data = json.loads(payload)
+
+    def strings(value):
+        if isinstance(value, str):
+            yield value
+        elif isinstance(value, dict):
+            for v in value.values():
+                yield from strings(v)
+        elif isinstance(value, list):
+            for v in value:
+                yield from strings(v)
+
+    assert list(strings(data)) == []  # keys aside, nothing but numbers, booleans and null
+    assert {"points", "closed", "width", "color", "opacity", "fill", "fill_opacity"} == set(data["strokes"][0])
+
+
+def test_oversized_upload_is_refused_before_parsing(tmp_path):
+    path = tmp_path / "big.svg"
+    path.write_text("<svg xmlns='http://www.w3.org/2000/svg'>" + "<!-- padding -->" * 10_000 + "</svg>", encoding="utf-8")
+    with pytest.raises(livesketch.SketchError, match="over the 0.1 MB limit"):
+        read_upload(path, max_bytes=100_000)
+
+
+def test_queue_full_message_and_a_failing_job_frees_the_slot():
+    runner = JobRunner(max_waiting=1)
+    release = threading.Event()
+    started = threading.Event()
+
+    def blocking(ctx):
+        started.set()
+        release.wait(10)
+        return livesketch.static_animation(two_strokes(), 2)
+
+    first = runner.submit(blocking, owner="a")
+    assert started.wait(5)
+    second = runner.submit(lambda ctx: (_ for _ in ()).throw(AnimationError("the run broke; try again")), owner="b")
+    with pytest.raises(QueueFullError, match="queue is full"):
+        runner.submit(blocking, owner="c")
+    assert second.position == 1
+    release.set()
+    assert [e.kind for e in first.stream()][-1] == "done"
+    final = list(second.stream())[-1]
+    assert (final.kind, final.message) == ("failed", "the run broke; try again")
+
+    def crash(ctx):
+        raise RuntimeError("internal detail")
+
+    final = list(runner.submit(crash).stream())[-1]
+    assert final.kind == "failed" and "internal detail" not in final.message and "unexpectedly" in final.message
+    after = list(runner.submit(lambda ctx: livesketch.static_animation(two_strokes(), 2)).stream())
+    assert after[-1].kind == "done"  # the slot was freed by both failures
+    assert runner.busy() == 0
+    runner.shutdown()
+
+
+def test_cancel_by_owner_stops_a_waiting_and_a_running_job():
+    runner = JobRunner(max_waiting=4)
+    started = threading.Event()
+
+    def until_cancelled(ctx):
+        started.set()
+        ctx.cancel.wait(10)
+        anim = livesketch.static_animation(two_strokes(), 2)
+        anim.info["cancelled"] = ctx.cancel.is_set()
+        return anim
+
+    running = runner.submit(until_cancelled, owner="me")
+    waiting = runner.submit(until_cancelled, owner="me")
+    other = runner.submit(lambda ctx: livesketch.static_animation(two_strokes(), 2), owner="you")
+    assert started.wait(5)
+    assert runner.cancel("me")
+    assert list(running.stream())[-1].kind == "cancelled"
+    assert list(waiting.stream())[-1].kind == "cancelled"
+    assert list(other.stream())[-1].kind == "done"
+    runner.shutdown()
+
+
+def _services(tmp_path: Path, prior: str, **overrides) -> Services:
+    config = AppConfig(prior=prior, results_dir=tmp_path, steps=2, frames=2, size=32, export_size=32, preview_every=1, device="cpu", **overrides)
+    return Services(config, JobRunner(config.queue_size), PriorProvider(config.results_dir / "cache", "cpu"), ResultStore(config.results_dir))
+
+
+def _run_args(sketch_svg: str, services: Services) -> list:
+    c = services.config
+    return [sketch_svg, "a thing waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, c.steps, c.frames, c.fps, 7, False]
+
+
+def test_unavailable_prior_is_explained_and_the_page_keeps_working(tmp_path):
+    services = _services(tmp_path, prior=str(tmp_path / "no-such-prior"))
+    svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
+    updates = list(run_page(services, None, *_run_args(svg, services)))
+    progress, banner = updates[-1][0], updates[-1][6]
+    assert "does not exist" in progress and 'data-kind="error"' in progress
+    assert "unavailable" in banner and "tiny" in banner and "reference video" in banner
+    assert prior_banner(services) == banner
+    assert services.runner.busy() == 0
+    services.runner.shutdown()
+
+
+def _rss_mb() -> float:
+    return int(Path("/proc/self/statm").read_text().split()[1]) * 4096 / 1e6
+
+
+def test_twenty_runs_through_the_page_handler_do_not_grow_memory(tmp_path):
+    services = _services(tmp_path, prior=TINY)
+    svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
+    rss = []
+    for i in range(20):
+        updates = list(run_page(services, None, *_run_args(svg, services)))
+        share = updates[-1][4]
+        assert share.startswith("/a/") and share.endswith(".svg"), (i, updates[-1][0])
+        assert any('<img alt="preview' in str(u[1]) for u in updates)
+        rss.append(_rss_mb())
+    growth = rss[-1] - rss[0]
+    print(json.dumps({"runs": 20, "rss_first_mb": round(rss[0], 1), "rss_last_mb": round(rss[-1], 1), "growth_mb": round(growth, 1)}))
+    assert growth < 100, rss
+    assert len(list((tmp_path / "a").iterdir())) == 20
+    services.runner.shutdown()
+
+
+def test_views_escape_text_and_build_numbers_only_markup():
+    assert "<b>" not in views.message("<b>x</b>")
+    bar = views.progress_bar(3, 10, 75.0)
+    assert 'value="3"' in bar and "step 3 / 10" in bar and "ETA 1 min 15 s" in bar
+    img = views.animation_img(livesketch.static_animation(two_strokes(), 2).to_svg(), "preview")
+    assert img.startswith('<img alt="preview" src="data:image/svg+xml;base64,')
+    assert views.embed_snippet('http://h/a/x.svg"><script>', 256).count("<") == 1
+
+
+def _app_module():
+    spec = importlib.util.spec_from_file_location("livesketch_app", Path(__file__).resolve().parents[1] / "app.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_app_flags_and_environment(monkeypatch, tmp_path):
+    app = _app_module()
+
+    monkeypatch.setenv("LIVESKETCH_PRIOR", "/models/from-env")
+    config = app.parse_args([])
+    assert (config.prior, config.host, config.port) == ("/models/from-env", "127.0.0.1", 7860)
+    config = app.parse_args(["--prior", "tiny", "--host", "0.0.0.0", "--port", "9000", "--results-dir", str(tmp_path)])
+    assert (config.prior, config.host, config.port, config.results_dir) == ("tiny", "0.0.0.0", 9000, tmp_path.resolve())
+    monkeypatch.delenv("LIVESKETCH_PRIOR")
+    assert app.parse_args([]).prior == "damo-vilab/text-to-video-ms-1.7b"
