@@ -330,8 +330,12 @@ svg.addEventListener("pointerdown", (ev) => {
     return;
   }
   // Capture on the svg itself: handles are re-created while dragging, which would drop a capture
-  // held by the handle element.
-  svg.setPointerCapture(ev.pointerId);
+  // held by the handle element. (A pointer the browser no longer tracks cannot be captured.)
+  try {
+    svg.setPointerCapture(ev.pointerId);
+  } catch (e) {
+    /* the gesture still works while the pointer stays over the canvas */
+  }
 });
 
 svg.addEventListener("pointermove", (ev) => {

@@ -90,7 +90,7 @@ def editor_status(page):
 
 def python_view(page):
     """What Python says about the sketch it received from the editor."""
-    return page.locator("#sketch-info")
+    return page.locator("#sketch-info .ls-message")
 
 
 def draw_strokes(page, count: int) -> None:
@@ -196,6 +196,17 @@ def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path
         assert clean(file.read_text(encoding="utf-8")), file
 
 
+def test_an_example_opens_in_the_editor_with_its_prompt(page):
+    rows = page.locator("#examples tbody tr")
+    expect(rows.first).to_be_visible()
+    assert rows.count() >= 3
+    rows.first.click()
+    expect(editor_status(page)).not_to_have_text(re.compile(r"^0 strokes"))
+    expect(page.locator("#prompt textarea")).not_to_have_value("")
+    count = int(editor_status(page).inner_text().split()[0])
+    expect(python_view(page)).to_contain_text(f"{count} stroke", timeout=10_000)  # the editor's SVG reached Python
+
+
 def test_oversized_upload_is_refused_with_a_message(page, tmp_path):
     draw_strokes(page, 1)
     path = tmp_path / "big.svg"
@@ -233,6 +244,7 @@ def test_dragging_a_control_point_reaches_python_and_undo_restores_it(page):
 def test_cancel_stops_a_run_and_the_next_run_works(page):
     draw_strokes(page, 2)
     page.locator("#prompt textarea").fill("Waving.")
+    page.locator("#run-settings .label-wrap").click()
     page.locator("#steps input[type=number]").fill("2000")
     page.locator("#steps input[type=number]").press("Enter")
     watch_previews(page)

@@ -25,6 +25,7 @@ from livesketch.webapp import views
 from livesketch.webapp.config import TINY, AppConfig
 from livesketch.webapp.jobs import JobRunner, QueueFullError
 from livesketch.webapp.priors import PriorProvider
+from livesketch.webapp.runs import FIT
 from livesketch.webapp.results import ResultStore
 from livesketch.webapp.share import share_router
 from livesketch.webapp.sketches import editor_payload, read_upload
@@ -196,6 +197,22 @@ def test_unavailable_prior_is_explained_and_the_page_keeps_working(tmp_path):
     assert "unavailable" in banner and "tiny" in banner and "reference video" in banner
     assert prior_banner(services) == banner
     assert services.runner.busy() == 0
+    services.runner.shutdown()
+
+
+def test_fit_to_a_reference_video_needs_no_prior(tmp_path):
+    services = _services(tmp_path, prior=str(tmp_path / "no-such-prior"))
+    sketch = two_strokes()
+    frames = np.stack([sketch.points + [3.0 * k, 0.0] for k in range(4)])
+    reference = livesketch.Animation(sketch, frames).write_gif(tmp_path / "reference.gif", size=32)
+    svg = livesketch.static_animation(sketch, 1).frame_svg(0)
+    args = _run_args(svg, services)
+    args[1], args[2] = "", FIT  # fit needs no prompt
+    updates = list(run_page(services, None, *args[:3], None, *args[4:]))
+    assert "needs a reference video" in updates[-1][0]
+    updates = list(run_page(services, None, *args[:3], str(reference), *args[4:]))
+    assert updates[-1][4].startswith("/a/"), updates[-1][0]
+    assert services.priors.failure(services.config.prior) is None  # no prior was touched
     services.runner.shutdown()
 
 

@@ -60,7 +60,7 @@ def test_no_network_and_not_cached_cli_error(tmp_path):
     env = {"HF_HOME": str(tmp_path / "hf"), "HF_ENDPOINT": "http://127.0.0.1:9"}
     result, elapsed = run_cli(["prior", "check", MODEL], env)
     assert_one_line_offline_error(result, elapsed)
-    assert "no connection" in result.stderr
+    assert "cannot reach the Hugging Face Hub" in result.stderr
 
 
 def _animate_available() -> bool:
@@ -108,6 +108,8 @@ def test_local_folder_errors(tmp_path, tiny_dir):
         resolve_checkpoint(tmp_path / "missing", prefer_fp16=False)
     with pytest.raises(PriorError, match="does not exist"):
         resolve_checkpoint("./no/such/folder", prefer_fp16=False)
+    with pytest.raises(PriorError, match="is a file"):
+        resolve_checkpoint(tiny_dir / "model_index.json", prefer_fp16=False)
     broken = tmp_path / "broken"
     shutil.copytree(tiny_dir, broken)
     (broken / "unet" / "diffusion_pytorch_model.safetensors").unlink()

@@ -191,7 +191,7 @@ def test_sds_steps_move_free_frames_to_the_target(scheduler):
         prior.sds_loss(frames, embedding, 1.0, gen).backward()
         with torch.no_grad():
             frames -= 0.25 * frames.grad
-    end = float((frames - target).abs().mean())
+    end = float((frames.detach() - target).abs().mean())
     assert end < 0.02 * start
 
 

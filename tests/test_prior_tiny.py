@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import shutil
 import json
 import time
 import weakref
@@ -149,6 +150,18 @@ def test_bfloat16_letterboxed_prior(tiny_dir):
     assert frames.grad.dtype == torch.float32 and torch.isfinite(frames.grad).all()
 
 
+def test_a_zeroscope_folder_scores_on_its_wide_canvas(tiny_dir, tmp_path):
+    """ZeroScope keeps ModelScope's configs; its 576x320 canvas is known by name (folder or Hub id)."""
+    folder = tmp_path / "zeroscope_v2_576w"
+    shutil.copytree(tiny_dir, folder)
+    zeroscope = load_prior(folder, device="cpu", num_frames=2)
+    assert zeroscope.resolution == (320, 576)
+    frames = torch.rand(2, 3, 64, 64, requires_grad=True)
+    step = zeroscope.sds_step(frames, zeroscope.encode_prompt("a boat"), 7.5)
+    step.loss.backward()
+    assert step.gradient.shape == (1, 4, 2, 40, 72) and frames.grad.abs().sum() > 0
+
+
 def test_default_prior_comes_from_the_environment(tiny_dir, monkeypatch):
     monkeypatch.setenv("LIVESKETCH_PRIOR", str(tiny_dir))
     assert load_prior(device="cpu").name == str(tiny_dir)
@@ -172,3 +185,16 @@ def test_prior_check_prints_one_json_line(tiny_dir, capsys):
 def test_bad_device_or_dtype_is_a_prior_error(tiny_dir, kwargs, message):
     with pytest.raises(PriorError, match=message):
         load_prior(tiny_dir, **kwargs)
+
+
+@pytest.mark.parametrize(
+    "damage", ["unet/diffusion_pytorch_model.safetensors", "vae/config.json", "text_encoder/model.safetensors"]
+)
+def test_damaged_checkpoint_is_a_one_line_prior_error(tiny_dir, tmp_path, damage):
+    broken = tmp_path / "broken"
+    shutil.copytree(tiny_dir, broken)
+    path = broken / damage
+    path.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(PriorError, match="damaged") as info:
+        load_prior(broken, device="cpu").encode_prompt("x")  # the text encoder loads on first use
+    assert "\n" not in str(info.value) and damage.split("/")[0] in str(info.value)

@@ -44,6 +44,12 @@ class Checkpoint:
     variants: dict[str, str | None]
 
 
+def _first_line(exc: BaseException, limit: int = 160) -> str:
+    """``Type: first line of the message``, short enough for a one-line error."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0][:limit]}" if text else type(exc).__name__
+
+
 def default_prior() -> str:
     """The prior used when none is named: ``$LIVESKETCH_PRIOR`` or the paper's ModelScope model."""
     return os.environ.get(ENV_PRIOR) or DEFAULT_PRIOR
@@ -103,7 +109,7 @@ _HUB_ID = re.compile(r"[A-Za-z0-9][\w.-]*(/[\w.-]+)?")
 
 def _looks_like_path(name: str) -> bool:
     """Hub ids are ``name`` or ``owner/name``; anything else (``./x``, ``/a/b``, ``a/b/c``) is a path."""
-    return _HUB_ID.fullmatch(name) is None or Path(name).exists()
+    return _HUB_ID.fullmatch(name) is None
 
 
 def resolve_checkpoint(name_or_path: str | Path, *, prefer_fp16: bool) -> Checkpoint:
@@ -119,6 +125,8 @@ def resolve_checkpoint(name_or_path: str | Path, *, prefer_fp16: bool) -> Checkp
                 "save one with TextToVideoSDPipeline.save_pretrained or `livesketch prior make-tiny DIR`"
             )
         return checkpoint
+    if folder.exists():
+        raise PriorError(f"prior {name} is a file, not a checkpoint folder; give the folder holding model_index.json")
     if isinstance(name_or_path, Path) or _looks_like_path(name):
         raise PriorError(f"prior folder {name} does not exist; give an existing folder or a Hugging Face model id")
     return _from_hub(name, prefer_fp16)
@@ -128,7 +136,7 @@ def _cached(repo_id: str, prefer_fp16: bool) -> Checkpoint | None:
     try:
         index = try_to_load_from_cache(repo_id, "model_index.json")
     except ValueError as exc:  # not a valid repo id
-        raise PriorError(f"{repo_id!r} is neither a folder nor a Hugging Face model id ({exc}); {_HOW_TO_POINT}")
+        raise PriorError(f"{repo_id!r} is neither a folder nor a Hugging Face model id ({_first_line(exc)}); {_HOW_TO_POINT}") from None
     if not isinstance(index, str):
         return None
     return _from_folder(repo_id, Path(index).parent, prefer_fp16)
@@ -149,11 +157,13 @@ def _from_hub(repo_id: str, prefer_fp16: bool) -> Checkpoint:
     except GatedRepoError:
         raise PriorError(f"prior {repo_id} is gated on the Hub; accept its licence and log in (hf auth login), or {_HOW_TO_POINT}") from None
     except RepositoryNotFoundError:
-        raise PriorError(f"prior {repo_id} is not a model on the Hugging Face Hub; check the id, or {_HOW_TO_POINT}") from None
-    except Exception as exc:  # noqa: BLE001 - any network failure means the same thing to the user
         raise PriorError(
-            f"cannot download prior {repo_id} ({type(exc).__name__}: no connection to the Hugging Face Hub) "
-            f"and it is not in {where}; connect to the internet, or {_HOW_TO_POINT}"
+            f"prior {repo_id} is not a model on the Hugging Face Hub (or it is private); check the id, or {_HOW_TO_POINT}"
+        ) from None
+    except Exception as exc:  # noqa: BLE001 - whatever broke the connection, the user's options are the same
+        raise PriorError(
+            f"cannot reach the Hugging Face Hub for prior {repo_id} ({_first_line(exc)}) and it is not in {where}; "
+            f"connect to the internet, or {_HOW_TO_POINT}"
         ) from None
     chosen = choose_weights(files, prefer_fp16)
     if chosen is None or _missing(set(files)):
@@ -162,5 +172,5 @@ def _from_hub(repo_id: str, prefer_fp16: bool) -> Checkpoint:
     try:
         folder = Path(snapshot_download(repo_id, allow_patterns=wanted))
     except Exception as exc:  # noqa: BLE001 - interrupted or refused downloads
-        raise PriorError(f"downloading prior {repo_id} failed ({type(exc).__name__}); retry, or {_HOW_TO_POINT}") from None
+        raise PriorError(f"downloading prior {repo_id} failed ({_first_line(exc)}); retry, or {_HOW_TO_POINT}") from None
     return Checkpoint(name=repo_id, folder=folder, variants={k: v for k, (v, _) in chosen.items()})

@@ -60,15 +60,19 @@ def transmittance_above(alpha: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor
 
 def over(alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
     """(G, C, T) stacks ``alpha`` (D, G, T) of ``colour`` (D, G, C) over ``background`` (C,)."""
-    out = torch.einsum("dgt,dgc->gct", alpha * above, colour)
-    return out + total[:, None, :] * background[None, :, None]
+    # Plain loops of elementwise ops (not einsum/BLAS), so results do not depend on batch size.
+    out = total[:, None, :] * background[None, :, None]
+    weight = alpha * above
+    for depth in range(len(alpha)):
+        out = out + weight[depth][:, None, :] * colour[depth][:, :, None]
+    return out
 
 
 def over_backward(grad: torch.Tensor, alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor) -> torch.Tensor:
     """(D, G, T) gradient wrt ``alpha`` given the gradient (G, C, T) of :func:`over`'s output."""
-    gc = torch.einsum("gct,dgc->dgt", grad, colour)
+    gc = (grad[None] * colour[..., None]).sum(dim=2)
     # run = grad . (what lies under layer l, background included), the forward recurrence again.
-    run = torch.einsum("gct,c->gt", grad, background)
+    run = (grad * background[None, :, None]).sum(dim=1)
     below = torch.empty_like(alpha)
     for depth in range(len(alpha)):
         below[depth] = run

@@ -29,8 +29,8 @@ def segment_counts(ctrl: torch.Tensor, tolerance: float) -> torch.Tensor:
 
 def _bernstein(k: int, like: torch.Tensor) -> torch.Tensor:
     """(k + 1, 4) cubic Bernstein weights at t = j / k; exact 0/1 at the ends so joints coincide."""
-    t = torch.arange(k + 1, dtype=like.dtype, device=like.device) / k
-    s = 1 - t
+    j = torch.arange(k + 1, dtype=like.dtype, device=like.device)
+    t, s = j / k, (k - j) / k
     return torch.stack([s**3, 3 * t * s**2, 3 * t**2 * s, t**3], dim=1)
 
 
@@ -51,7 +51,10 @@ def flatten(ctrl: torch.Tensor, counts: torch.Tensor) -> tuple[torch.Tensor, tor
         if idx.numel() == 0:
             continue
         f, m = idx[:, 0], idx[:, 1]
-        verts = torch.einsum("kj,njd->nkd", _bernstein(k, ctrl), ctrl[f, m])
+        w = _bernstein(k, ctrl)[None, :, :, None]
+        c = ctrl[f, m][:, None]
+        # Elementwise and end-symmetric, so a reversed curve and a lone frame round the same way.
+        verts = (w[:, :, 0] * c[:, :, 0] + w[:, :, 3] * c[:, :, 3]) + (w[:, :, 1] * c[:, :, 1] + w[:, :, 2] * c[:, :, 2])
         parts_a.append(verts[:, :-1].reshape(-1, 2))
         parts_b.append(verts[:, 1:].reshape(-1, 2))
         parts_f.append(f.repeat_interleave(k))

@@ -22,7 +22,8 @@ class Rasterizer:
     tensor, gradients flow back to it) and returns (F, 3, size, size) RGB in [0, 1] on white, on
     the device of ``points``. With ``alpha=True`` it returns (F, 4, size, size) *premultiplied*
     RGBA over transparent black (composite over a background ``bg`` as ``rgb + (1 - a) * bg``).
-    Geometry is computed in float64 when the points are float64, otherwise in float32.
+    Geometry is computed in float64 when the points are a float64 tensor, otherwise (numpy arrays
+    included) in float32.
     """
 
     def __init__(self, sketch: Sketch, size: int = 256, config: RasterConfig = RasterConfig()) -> None:
@@ -50,7 +51,8 @@ class Rasterizer:
 
         ``widths`` is (S,) or (F, S) full stroke widths in canvas px (default: the sketch's own).
         """
-        points = torch.as_tensor(points)
+        if not isinstance(points, torch.Tensor):
+            points = torch.as_tensor(np.asarray(points), dtype=torch.float32)
         if points.dim() == 2:
             points = points[None]
         if points.dim() != 3 or points.shape[1:] != (self.sketch.num_points, 2):

@@ -27,7 +27,8 @@ def read_upload(path: str | Path, max_bytes: int) -> Sketch:
         raise SketchError(
             f"The file is {size / 1e6:.1f} MB, over the {max_bytes / 1e6:.1f} MB limit: simplify the drawing or upload a smaller SVG."
         )
-    return livesketch.load_svg(Path(path), max_bytes=max_bytes)
+    # Bytes, not the path: the loader's messages then cannot repeat the uploaded file's name.
+    return livesketch.load_svg(Path(path).read_bytes(), max_bytes=max_bytes)
 
 
 def sketch_from_editor(svg: str | None, max_bytes: int) -> Sketch:
@@ -72,10 +73,11 @@ def describe(sketch: Sketch) -> str:
     lo = sketch.points.min(axis=0)
     hi = sketch.points.max(axis=0)
     segments = int(sketch.segments_per_stroke().sum())
+    widths = f"width {sketch.widths.min():.1f}" + (f" to {sketch.widths.max():.1f}" if np.ptp(sketch.widths) > 0.05 else "")
     return (
         f"{_plural(sketch.num_strokes, 'stroke')}, {_plural(segments, 'cubic segment')}, "
         f"{_plural(sketch.num_points, 'control point')}; "
-        f"x {lo[0]:.1f} to {hi[0]:.1f}, y {lo[1]:.1f} to {hi[1]:.1f} (canvas {sketch.canvas} px)"
+        f"x {lo[0]:.1f} to {hi[0]:.1f}, y {lo[1]:.1f} to {hi[1]:.1f}, {widths} (canvas {sketch.canvas} px)"
     )
 
 

@@ -46,12 +46,12 @@ class Services:
 
 
 def example_rows() -> list[list[str]]:
-    """[svg path, prompt] for each of the project's example sketches that has a prompt."""
+    """[svg path, prompt] for each of the project's example sketches (examples/prompts.json)."""
     prompts_file = EXAMPLES / "prompts.json"
     if not prompts_file.is_file():
         return []
     prompts = json.loads(prompts_file.read_text(encoding="utf-8"))
-    return [[str(EXAMPLES / f"{name}.svg"), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / f"{name}.svg").is_file()]
+    return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
 
 
 def prior_banner(services: Services) -> str:
@@ -112,13 +112,13 @@ def build_page(services: Services) -> gr.Blocks:
                     type="filepath",
                     elem_id="reference",
                 )
-                with gr.Accordion("Motion", open=False):
+                with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
                     motion = gr.Slider(0, 1, 0.5, step=0.05, label="Motion vs fidelity", info="Higher moves more; lower keeps closer to your drawing (the local learning rate).", elem_id="motion")
                     translation = gr.Slider(0, 2, 1.0, step=0.05, label="Translation weight", info="How far the whole sketch may travel.", elem_id="translation")
                     rotation = gr.Slider(0, 0.2, 0.01, step=0.005, label="Rotation weight", info="How much the whole sketch may turn.", elem_id="rotation")
                     scale = gr.Slider(0, 0.5, 0.05, step=0.01, label="Scale weight", info="How much the whole sketch may grow or shrink.", elem_id="scale")
                     shear = gr.Slider(0, 0.5, 0.1, step=0.01, label="Shear weight", info="How much the whole sketch may slant.", elem_id="shear")
-                with gr.Accordion("Run", open=False):
+                with gr.Accordion("Run settings", open=False, elem_id="run-settings"):
                     steps = gr.Slider(1, 2000, config.steps, step=1, label="Steps", info="Optimisation steps: 1000 in the paper, 500 is fast.", elem_id="steps")
                     frames = gr.Slider(2, 48, config.frames, step=1, label="Frames", info="Frames of the animation (24 in the paper).", elem_id="frames")
                     fps = gr.Slider(1, 30, config.fps, step=1, label="Frames per second", info="Playback speed of the result.", elem_id="fps")
@@ -131,7 +131,7 @@ def build_page(services: Services) -> gr.Blocks:
                 preview = gr.HTML(elem_id="preview")
         rows = example_rows()
         if rows:
-            gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run")
+            gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
         gr.Markdown("## Result")
         with gr.Row():
             result = gr.HTML(elem_id="result")
