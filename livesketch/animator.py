@@ -206,6 +206,8 @@ class Pass:
         augment: warp the frames before the loss.
         roll: circularly shift the frames by a random amount before the loss (loop seams).
         timing: label of the loss's time in the timings (``prior`` or ``loss``).
+        split: returns (and resets) milliseconds spent in named parts of the loss (``encode``);
+            they are reported on their own and taken out of ``timing``.
     """
 
     name: str
@@ -214,6 +216,7 @@ class Pass:
     augment: bool = False
     roll: bool = False
     timing: str = "loss"
+    split: Callable[[], dict[str, float]] | None = None
     optimizer: torch.optim.Optimizer | None = field(default=None, repr=False)
 
 
@@ -371,7 +374,10 @@ def run_passes(
     def animation(cancelled: bool, steps_done: int) -> Any:
         with torch.no_grad():
             frames = field_().detach().to("cpu", torch.float64).numpy()
+            glob = _global_transforms(field_)
         run_info = dict(info)
+        if glob is not None:
+            run_info["global_transforms"] = glob
         run_info.update(
             steps_done=steps_done,
             cancelled=cancelled,
@@ -422,6 +428,9 @@ def run_passes(
             loss = p.loss(frames, step)
             value = float(loss.detach())
             t0 = tick(p.timing, t0)
+            for label, ms in (p.split() if p.split is not None else {}).items():
+                step_t[label] = step_t.get(label, 0.0) + ms
+                step_t[p.timing] -= ms
             if not math.isfinite(value):
                 raise fail(step + 1, f"the {p.name} loss")
             loss.backward()
@@ -459,10 +468,61 @@ def run_passes(
     return result
 
 
+def _global_transforms(field_: torch.nn.Module) -> dict[str, list] | None:
+    """Per-frame translation (px), rotation (rad), scale and shear of a field's global path."""
+    if not isinstance(field_, DisplacementField) or field_.heads is None:
+        return None
+    t = field_.transforms()
+    return {k: np.round(t[k].detach().cpu().double().numpy(), 6).tolist() for k in ("translation", "rotation", "scale", "shear")}
+
+
 def _timing_summary(timings: dict[str, list[float]]) -> dict[str, Any]:
     """Mean milliseconds per step of each part, and the per-step totals."""
     mean = {k: round(float(np.mean(v)), 3) for k, v in timings.items() if v}
     return {"mean_per_step": mean, "per_step": list(timings.get("step", []))}
+
+
+class _EncodeClock:
+    """Times a prior's ``encode_frames`` (when it has one), so run.json splits the VAE encode from
+    the UNet inside ``sds_loss``. It shadows the method with an instance attribute for the run only.
+    """
+
+    def __init__(self, prior: Any, device: torch.device) -> None:
+        self.prior = prior
+        self.device = device
+        self.ms = 0.0
+        self.own = "encode_frames" in getattr(prior, "__dict__", {})
+        self.original = getattr(prior, "encode_frames", None)
+        self.active = False
+
+    def __enter__(self) -> "_EncodeClock":
+        if callable(self.original):
+
+            def timed(*args: Any, **kwargs: Any) -> Any:
+                t0 = time.perf_counter()
+                out = self.original(*args, **kwargs)
+                _sync(self.device)
+                self.ms += (time.perf_counter() - t0) * 1000.0
+                return out
+
+            try:
+                self.prior.encode_frames = timed
+                self.active = True
+            except AttributeError:  # a prior that forbids new attributes is simply not split
+                pass
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.active:
+            if self.own:
+                self.prior.encode_frames = self.original
+            else:
+                del self.prior.encode_frames
+
+    def take(self) -> dict[str, float]:
+        """Milliseconds spent encoding since the last call."""
+        ms, self.ms = self.ms, 0.0
+        return {"encode": ms} if self.active else {}
 
 
 def _load_sketch(sketch: "Sketch | str | Path") -> "Sketch":
@@ -545,27 +605,29 @@ def animate(
         return lambda frames, step: prior.sds_loss(frames, embedding, guidance, generator=generators["prior"])
 
     groups = field_groups(field_, config.local_lr(), config.lr_global)
+    clock = _EncodeClock(prior, device)
     passes = [
-        Pass(name, groups[name], sds(g), augment=config.augment, roll=config.loop, timing="prior")
+        Pass(name, groups[name], sds(g), augment=config.augment, roll=config.loop, timing="prior", split=clock.take)
         for name, g in (("local", config.guidance_local), ("global", config.guidance_global))
         if groups[name]
     ]
     info = base_info("animate", sketch, config, field_)
     info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
     fingerprint = _fingerprint("animate", sketch, config, {"prompt": prompt, "prior": prior.name})
-    return run_passes(
-        sketch,
-        field_,
-        passes,
-        config,
-        fingerprint=fingerprint,
-        info=info,
-        callback=callback,
-        cancel=cancel,
-        out_dir=out_dir,
-        resume=resume,
-        generators=generators,
-    )
+    with clock:
+        return run_passes(
+            sketch,
+            field_,
+            passes,
+            config,
+            fingerprint=fingerprint,
+            info=info,
+            callback=callback,
+            cancel=cancel,
+            out_dir=out_dir,
+            resume=resume,
+            generators=generators,
+        )
 
 
 def _default_prior() -> str:

@@ -20,6 +20,11 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   head, unlike the reference's bug): scale (2), shear (2), rotation (1), translation (2), each
   multiplied by its user weight (defaults 0.05, 0.1, 0.01 rad, 1.0 px). The frame's transform
   ``M = R(theta) Sh(shear) S(1 + scale)`` acts about the sketch's centre, plus the translation.
+* When both paths exist the local offsets are made mean-free per frame: the sketch's centroid
+  moves only by the global translation. Otherwise "local +d, global -d" is a null direction of the
+  loss along which Adam (which normalises tiny gradients up) lets the two paths drift apart by tens
+  of pixels while cancelling out; it also makes a translation weight of 0 mean "no translation".
+  With the global path off (ablation) the local path moves freely.
 * Output: ``initial + local + global`` with ``global = M p - p + t`` for the centre-relative initial
   point ``p`` (the transform acts on the still sketch, as in the paper's formulation).
 * Initialisation: the last layer of the local path and every global head are zero, so step 0 is
@@ -222,6 +227,10 @@ class DisplacementField(_FieldBase):
         if self.local_mlp is not None:
             context = f.mean(dim=1, keepdim=True).expand_as(f)
             local = self.px * self.local_mlp(torch.cat([f, context], dim=-1))
+            if self.global_mlp is not None:
+                # Translation belongs to the global path: otherwise the two paths share a null
+                # direction (local +d, global -d) along which Adam drifts without bound.
+                local = local - local.mean(dim=1, keepdim=True)
         else:
             local = zeros
         if self.global_mlp is not None:

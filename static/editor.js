@@ -276,8 +276,8 @@ function render() {
     if (state.mode === "select") {
       el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": HIT_WIDTH, class: "ls-hit" }, hitLayer);
     }
+    if (state.mode === "edit") overlay.appendChild(handlesOf(s, i));
   });
-  if (state.mode === "edit") renderHandles();
   hint.style.display = state.strokes.length ? "none" : "";
   for (const [m, b] of Object.entries(modeButtons)) b.setAttribute("aria-pressed", String(state.mode === m));
   delButton.disabled = state.selected < 0;
@@ -285,22 +285,29 @@ function render() {
   const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
   status.textContent = `${plural(state.strokes.length, "stroke")}, ${plural(segs, "cubic segment")}`;
 }
-function renderHandles() {
-  state.strokes.forEach((s, si) => {
-    const p = s.pts;
-    const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
-    for (let k = 0; k < count; k++) {
-      const a = p[3 * k], h1 = p[3 * k + 1], h2 = p[3 * k + 2], b = p[(3 * k + 3) % p.length];
-      el("line", { x1: a[0], y1: a[1], x2: h1[0], y2: h1[1], class: "ls-arm" }, overlay);
-      el("line", { x1: b[0], y1: b[1], x2: h2[0], y2: h2[1], class: "ls-arm" }, overlay);
-    }
-    p.forEach((q, pi) => {
-      const anchor = pi % 3 === 0;
-      el(anchor ? "rect" : "circle", anchor
-        ? { x: q[0] - 2.5, y: q[1] - 2.5, width: 5, height: 5, class: "ls-point ls-anchor", "data-stroke": si, "data-point": pi }
-        : { cx: q[0], cy: q[1], r: 2.5, class: "ls-point ls-handle", "data-stroke": si, "data-point": pi }, overlay);
-    });
+// Control points of one stroke: square anchors, round handles, and the arms between them.
+function handlesOf(s, si) {
+  const g = el("g", { "data-stroke": si });
+  const p = s.pts;
+  const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
+  for (let k = 0; k < count; k++) {
+    const a = p[3 * k], h1 = p[3 * k + 1], h2 = p[3 * k + 2], b = p[(3 * k + 3) % p.length];
+    el("line", { x1: a[0], y1: a[1], x2: h1[0], y2: h1[1], class: "ls-arm" }, g);
+    el("line", { x1: b[0], y1: b[1], x2: h2[0], y2: h2[1], class: "ls-arm" }, g);
+  }
+  p.forEach((q, pi) => {
+    const anchor = pi % 3 === 0;
+    el(anchor ? "rect" : "circle", anchor
+      ? { x: q[0] - 2.5, y: q[1] - 2.5, width: 5, height: 5, class: "ls-point ls-anchor", "data-stroke": si, "data-point": pi }
+      : { cx: q[0], cy: q[1], r: 2.5, class: "ls-point ls-handle", "data-stroke": si, "data-point": pi }, g);
   });
+  return g;
+}
+// While dragging, redraw only the stroke being edited: big sketches stay responsive.
+function renderStroke(si) {
+  const s = state.strokes[si];
+  strokeLayer.children[si].setAttribute("d", pathData(s));
+  overlay.replaceChild(handlesOf(s, si), overlay.children[si]);
 }
 
 // ---------------------------------------------------------------- pointer input
@@ -310,18 +317,18 @@ function canvasPoint(ev) {
   const p = new DOMPoint(ev.clientX, ev.clientY).matrixTransform(m.inverse());
   return [p.x, p.y];
 }
-let gesture = null; // {kind: "draw", samples} | {kind: "drag", stroke, point, before, last}
+let gesture = null; // {kind: "draw", pointer, samples} | {kind: "drag", pointer, stroke, point, before, last}
 
 svg.addEventListener("pointerdown", (ev) => {
-  if (ev.button !== undefined && ev.button > 0) return;
+  if (ev.button > 0 || gesture) return; // one pointer at a time: a second finger does not start a stroke
   ev.preventDefault();
-  svg.focus();
+  svg.focus({ preventScroll: true });
   const target = ev.target;
   if (state.mode === "draw") {
-    gesture = { kind: "draw", samples: [canvasPoint(ev)] };
+    gesture = { kind: "draw", pointer: ev.pointerId, samples: [canvasPoint(ev)] };
   } else if (state.mode === "edit" && target.classList.contains("ls-point")) {
     const p = canvasPoint(ev);
-    gesture = { kind: "drag", stroke: +target.dataset.stroke, point: +target.dataset.point, before: snapshot(), last: p };
+    gesture = { kind: "drag", pointer: ev.pointerId, stroke: +target.dataset.stroke, point: +target.dataset.point, before: snapshot(), last: p };
   } else if (state.mode === "select") {
     state.selected = target.dataset && target.dataset.stroke !== undefined ? +target.dataset.stroke : -1;
     render();
@@ -339,7 +346,7 @@ svg.addEventListener("pointerdown", (ev) => {
 });
 
 svg.addEventListener("pointermove", (ev) => {
-  if (!gesture) return;
+  if (!gesture || ev.pointerId !== gesture.pointer) return;
   ev.preventDefault();
   const events = ev.getCoalescedEvents ? ev.getCoalescedEvents() : [ev];
   if (gesture.kind === "draw") {
@@ -349,12 +356,12 @@ svg.addEventListener("pointermove", (ev) => {
     const p = canvasPoint(ev);
     moveControlPoint(gesture.stroke, gesture.point, sub(p, gesture.last));
     gesture.last = p;
-    render();
+    renderStroke(gesture.stroke);
   }
 });
 
 function finishGesture(ev) {
-  if (!gesture) return;
+  if (!gesture || ev.pointerId !== gesture.pointer) return;
   const g = gesture;
   gesture = null;
   if (svg.hasPointerCapture(ev.pointerId)) svg.releasePointerCapture(ev.pointerId);

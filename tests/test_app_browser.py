@@ -1,18 +1,23 @@
 """The web app in Debian's chromium: draw, run, preview, result, downloads, share, upload, edit, cancel.
 
-One server per module, started here on a free port with the tiny prior and tiny settings.
+One server for the module, started here on a free port with the tiny prior and tiny settings (and
+one more without a usable prior).
 """
 
 from __future__ import annotations
 
+import math
 import re
+from contextlib import contextmanager
 import socket
 import threading
 import time
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
+import svgpathtools
 import torch
 from lxml import etree
 from playwright.sync_api import expect
@@ -24,6 +29,8 @@ pytestmark = pytest.mark.browser
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 MAX_UPLOAD = 100_000
+#: ms to wait for the page or the server (a loaded 2-core CI box is slow; passing tests do not wait)
+WAIT = 20_000
 HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
   onload="window.__pwned = 1">
   <script>window.__pwned = 2</script>
@@ -37,16 +44,14 @@ HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www
 HOSTILE_WORDS = ("<script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript:", "evilmarker", "127.0.0.1:9")
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    """The app on a free port: tiny prior, 64 px, 4 frames, 6 steps, a preview every 2 steps."""
+@contextmanager
+def serve(results_dir: Path, prior: str):
+    """Start the app on a free port (tiny settings) and yield its URL and services until done."""
     import uvicorn
 
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # two shared cores: oversubscribed threads stall the tiny prior badly
     config = AppConfig(
-        prior=TINY,
-        results_dir=tmp_path_factory.mktemp("results"),
+        prior=prior,
+        results_dir=results_dir,
         device="cpu",
         steps=6,
         frames=4,
@@ -63,14 +68,31 @@ def server(tmp_path_factory):
     thread = threading.Thread(target=uv.run, daemon=True)
     thread.start()
     deadline = time.monotonic() + 60
-    while not uv.started or services.runner.busy():  # also wait for the tiny prior to be made and loaded
+    while not uv.started or services.runner.busy():  # also wait for the prior's warm-up load
         assert time.monotonic() < deadline and thread.is_alive(), "the app did not start"
         time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}", services
-    uv.should_exit = True
-    thread.join(timeout=10)
-    services.runner.shutdown()
+    try:
+        yield f"http://127.0.0.1:{port}", services
+    finally:
+        uv.should_exit = True
+        thread.join(timeout=10)
+        services.runner.shutdown()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_torch_thread():
+    """Two shared cores: oversubscribed torch threads stall the tiny prior badly."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
     torch.set_num_threads(threads)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """The app with the tiny prior: 64 px, 4 frames, 6 steps, a preview every 2 steps."""
+    with serve(tmp_path_factory.mktemp("results"), TINY) as running:
+        yield running
 
 
 @pytest.fixture
@@ -102,8 +124,8 @@ def draw_strokes(page, count: int) -> None:
         for i in range(1, 16):
             page.mouse.move(x0 + 12 * ((i % 4) - 1.5), y0 + 14 * i)
         page.mouse.up()
-        expect(editor_status(page)).to_contain_text(f"{k + 1} stroke")
-    expect(python_view(page)).to_contain_text(f"{count} stroke")
+        expect(editor_status(page)).to_contain_text(f"{k + 1} stroke", timeout=WAIT)
+    expect(python_view(page)).to_contain_text(f"{count} stroke", timeout=WAIT)
 
 
 def watch_previews(page) -> None:
@@ -122,7 +144,7 @@ def watch_previews(page) -> None:
 def run_and_wait(page, timeout_ms: int = 90_000) -> None:
     page.locator("#run").click()
     expect(page.locator("#result img")).to_be_visible(timeout=timeout_ms)
-    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"))
+    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"), timeout=WAIT)
 
 
 def share_link(page) -> str:
@@ -178,7 +200,7 @@ def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path
     path.write_text(HOSTILE_SVG, encoding="utf-8")
     page.locator("#upload input[type=file]").set_input_files(str(path))
     expect(python_view(page)).to_contain_text("stroke", timeout=20_000)
-    expect(editor_status(page)).not_to_contain_text("0 strokes")
+    expect(editor_status(page)).not_to_contain_text("0 strokes", timeout=WAIT)
     page.locator("#prompt textarea").fill("It moves.")
     run_and_wait(page)
     assert page.evaluate("window.__pwned") is None
@@ -187,8 +209,10 @@ def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path
         low = text.lower()
         return not any(word in low for word in HOSTILE_WORDS)
 
-    for elem in ("#sketch-editor", "#sketch-info", "#preview", "#result", "#progress", "#downloads"):
+    for elem in ("#sketch-editor", "#sketch-info", "#upload-info", "#preview", "#result", "#progress", "#downloads"):
         assert clean(page.locator(elem).inner_html()), elem
+    body = page.evaluate("document.body.innerHTML").lower()
+    assert not any(word in body for word in ("evilmarker", "__pwned", "foreignobject", "127.0.0.1:9"))
     assert clean(download(page, "animation.svg").decode("utf-8"))
     result_id = share_link(page).rsplit("/", 1)[1][: -len(".svg")]
     folder = server[1].store.root / result_id
@@ -198,13 +222,13 @@ def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path
 
 def test_an_example_opens_in_the_editor_with_its_prompt(page):
     rows = page.locator("#examples tbody tr")
-    expect(rows.first).to_be_visible()
+    expect(rows.first).to_be_visible(timeout=WAIT)
     assert rows.count() >= 3
-    rows.first.click()
-    expect(editor_status(page)).not_to_have_text(re.compile(r"^0 strokes"))
-    expect(page.locator("#prompt textarea")).not_to_have_value("")
-    count = int(editor_status(page).inner_text().split()[0])
-    expect(python_view(page)).to_contain_text(f"{count} stroke", timeout=10_000)  # the editor's SVG reached Python
+    rows.nth(1).click()  # the fish: open and closed strokes
+    expect(editor_status(page)).not_to_have_text(re.compile(r"^0 strokes"), timeout=WAIT)
+    expect(page.locator("#prompt textarea")).not_to_have_value("", timeout=WAIT)
+    # The editor's own SVG reached Python with the same strokes and segments (closed ones included).
+    expect(python_view(page)).to_contain_text(editor_status(page).inner_text(), timeout=10_000)
 
 
 def test_oversized_upload_is_refused_with_a_message(page, tmp_path):
@@ -214,8 +238,9 @@ def test_oversized_upload_is_refused_with_a_message(page, tmp_path):
     path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 256 256">{body}</svg>', encoding="utf-8")
     assert path.stat().st_size > MAX_UPLOAD
     page.locator("#upload input[type=file]").set_input_files(str(path))
-    expect(python_view(page)).to_contain_text("Upload refused", timeout=20_000)
-    expect(python_view(page)).to_contain_text("limit")
+    refusal = page.locator("#upload-info .ls-message")
+    expect(refusal).to_contain_text("Upload refused", timeout=20_000)
+    expect(refusal).to_contain_text("limit", timeout=WAIT)
     expect(editor_status(page)).to_contain_text("1 stroke,")  # the editor keeps what it had
 
 
@@ -224,7 +249,7 @@ def test_dragging_a_control_point_reaches_python_and_undo_restores_it(page):
     before = python_view(page).inner_text()
     page.locator('#sketch-editor [data-action="edit"]').click()
     anchors = page.locator("#sketch-editor .ls-anchor")
-    expect(anchors.first).to_be_visible()
+    expect(anchors.first).to_be_visible(timeout=WAIT)
     end = anchors.last.bounding_box()
     canvas = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
     page.mouse.move(end["x"] + end["width"] / 2, end["y"] + end["height"] / 2)
@@ -232,13 +257,82 @@ def test_dragging_a_control_point_reaches_python_and_undo_restores_it(page):
     target = (canvas["x"] + canvas["width"] * 0.9, canvas["y"] + canvas["height"] * 0.95)
     page.mouse.move(*target, steps=8)
     page.mouse.up()
-    expect(python_view(page)).not_to_have_text(before)
+    expect(python_view(page)).not_to_have_text(before, timeout=WAIT)
     moved = python_view(page).inner_text()
     assert re.search(r"x [\d.]+ to 2[0-9]{2}\.\d", moved), moved  # the end point now reaches the far right
     page.locator('#sketch-editor [data-action="undo"]').click()
-    expect(python_view(page)).to_have_text(before)
+    expect(python_view(page)).to_have_text(before, timeout=WAIT)
     page.locator('#sketch-editor [data-action="redo"]').click()
-    expect(python_view(page)).to_have_text(moved)
+    expect(python_view(page)).to_have_text(moved, timeout=WAIT)
+
+
+def synthetic_stroke(page, pointer_type: str, pointer_id: int, y: float) -> None:
+    """A stroke from a pen or a finger, as the pointer events the browser would send."""
+    page.evaluate(
+        """([type, id, y]) => {
+        const svg = document.querySelector('#sketch-editor svg.ls-canvas');
+        const r = svg.getBoundingClientRect();
+        const send = (kind, fx, fy, buttons) => svg.dispatchEvent(new PointerEvent(kind, {
+          pointerId: id, pointerType: type, isPrimary: true, bubbles: true, cancelable: true,
+          button: 0, buttons, pressure: buttons ? 0.5 : 0, clientX: r.left + fx * r.width, clientY: r.top + fy * r.height}));
+        send('pointerdown', 0.2, y, 1);
+        for (let i = 1; i <= 12; i++) send('pointermove', 0.2 + 0.05 * i, y + 0.1 * Math.sin(i / 2), 1);
+        send('pointerup', 0.8, y + 0.1 * Math.sin(6), 0);
+      }""",
+        [pointer_type, pointer_id, y],
+    )
+
+
+def test_pen_and_touch_strokes_select_delete_clear_width_undo(page):
+    synthetic_stroke(page, "pen", 7, 0.3)
+    expect(python_view(page)).to_contain_text("1 stroke,", timeout=WAIT)
+    synthetic_stroke(page, "touch", 8, 0.6)
+    expect(python_view(page)).to_contain_text("2 strokes", timeout=WAIT)
+    two = python_view(page).inner_text()
+    assert "width 3.0 (" in two
+
+    page.locator('#sketch-editor [data-action="select"]').click()
+    expect(page.locator("#sketch-editor .ls-hit")).to_have_count(2, timeout=WAIT)
+    canvas = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
+    page.mouse.click(canvas["x"] + canvas["width"] * 0.2, canvas["y"] + canvas["height"] * 0.3)  # the pen stroke's start
+    expect(page.locator("#sketch-editor .ls-selected")).to_have_count(1, timeout=WAIT)
+    page.locator('#sketch-editor [data-action="delete"]').click()
+    expect(python_view(page)).to_contain_text("1 stroke,", timeout=WAIT)
+    page.locator('#sketch-editor [data-action="undo"]').click()
+    expect(python_view(page)).to_have_text(two, timeout=WAIT)
+
+    page.locator('#sketch-editor [data-action="clear"]').click()
+    expect(python_view(page)).to_contain_text("The editor is empty", timeout=WAIT)
+    page.locator('#sketch-editor [data-action="undo"]').click()
+    expect(python_view(page)).to_have_text(two, timeout=WAIT)
+
+    page.locator('#sketch-editor [data-action="draw"]').click()
+    page.evaluate(
+        """() => { const w = document.querySelector('#sketch-editor [data-control="width"]');
+        w.value = '8'; w.dispatchEvent(new Event('input')); w.dispatchEvent(new Event('change')); }"""
+    )
+    synthetic_stroke(page, "mouse", 1, 0.85)
+    expect(python_view(page)).to_contain_text("3 strokes", timeout=WAIT)
+    expect(python_view(page)).to_contain_text("width 3.0 to 8.0", timeout=WAIT)
+
+
+def test_freehand_strokes_are_fitted_closely_by_few_cubics(page):
+    box = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
+    scale = 256 / box["width"]
+    samples = [(40 + 4 * i, 128 + 60 * math.sin(i / 6)) for i in range(45)]  # canvas px
+    page.mouse.move(box["x"] + samples[0][0] / scale, box["y"] + samples[0][1] / scale)
+    page.mouse.down()
+    for x, y in samples[1:]:
+        page.mouse.move(box["x"] + x / scale, box["y"] + y / scale)
+    page.mouse.up()
+    expect(python_view(page)).to_contain_text("1 stroke,", timeout=WAIT)
+    d = page.locator("#sketch-editor .ls-strokes path").first.get_attribute("d")
+    path = svgpathtools.parse_path(d)
+    assert all(isinstance(seg, svgpathtools.CubicBezier) for seg in path)
+    assert len(path) <= 8  # 45 samples become a handful of cubics
+    curve = np.array([[p.real, p.imag] for p in (path.point(t) for t in np.linspace(0, 1, 4000))])
+    worst = max(np.min(np.hypot(*(curve - s).T)) for s in np.array(samples))
+    assert worst < 2.0, worst  # the fit tolerance is 1.5 canvas px (plus mouse rounding)
 
 
 def test_cancel_stops_a_run_and_the_next_run_works(page):
@@ -250,7 +344,7 @@ def test_cancel_stops_a_run_and_the_next_run_works(page):
     watch_previews(page)
     page.locator("#run").click()
     expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
-    expect(page.locator("#preview img")).to_be_visible()
+    expect(page.locator("#preview img")).to_be_visible(timeout=WAIT)
     clicked = time.monotonic()
     page.locator("#cancel").click()
     expect(page.locator("#progress")).to_contain_text("Cancelled", timeout=5_000)
@@ -261,4 +355,18 @@ def test_cancel_stops_a_run_and_the_next_run_works(page):
     page.locator("#steps input[type=number]").fill("4")
     page.locator("#steps input[type=number]").press("Enter")
     run_and_wait(page)
-    expect(page.locator("#progress")).to_contain_text("step 4 / 4")
+    expect(page.locator("#progress")).to_contain_text("step 4 / 4", timeout=WAIT)
+
+
+def test_without_its_prior_the_page_says_so_and_runs_with_the_tiny_one(browser, tmp_path):
+    with serve(tmp_path / "results", str(tmp_path / "missing-prior")) as (url, _):
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page.goto(url)
+        banner = page.locator("#prior-status .ls-notice")
+        expect(banner).to_contain_text("could not be loaded", timeout=30_000)
+        assert banner.inner_text().count(". ") == 0  # one sentence (the reason is folded away)
+        expect(page.locator("#prior input[value=tiny]")).to_be_checked(timeout=WAIT)
+        draw_strokes(page, 1)
+        page.locator("#prompt textarea").fill("A line waving.")
+        run_and_wait(page)
+        page.close()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import threading
+import time
 import zipfile
 from pathlib import Path
 
@@ -24,12 +25,13 @@ from livesketch.errors import AnimationError
 from livesketch.webapp import views
 from livesketch.webapp.config import TINY, AppConfig
 from livesketch.webapp.jobs import JobRunner, QueueFullError
-from livesketch.webapp.priors import PriorProvider
+from livesketch.webapp.priors import PriorProvider, watch_download
 from livesketch.webapp.runs import FIT
 from livesketch.webapp.results import ResultStore
 from livesketch.webapp.share import share_router
 from livesketch.webapp.sketches import editor_payload, read_upload
-from livesketch.webapp.ui import DEFAULT_CHOICE, Services, prior_banner, run_page
+from livesketch.webapp.handlers import RunForm, page_state, prior_banner, run_page
+from livesketch.webapp.services import DEFAULT_CHOICE, Services
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
@@ -183,18 +185,22 @@ def _services(tmp_path: Path, prior: str, **overrides) -> Services:
     return Services(config, JobRunner(config.queue_size), PriorProvider(config.results_dir / "cache", "cpu"), ResultStore(config.results_dir))
 
 
-def _run_args(sketch_svg: str, services: Services) -> list:
+def _form(sketch_svg: str, services: Services, **changes) -> RunForm:
     c = services.config
-    return [sketch_svg, "a thing waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, c.steps, c.frames, c.fps, 7, False]
+    form = RunForm(sketch_svg, "a thing waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, c.steps, c.frames, c.fps, 7, False)
+    for name, value in changes.items():
+        setattr(form, name, value)
+    return form
 
 
 def test_unavailable_prior_is_explained_and_the_page_keeps_working(tmp_path):
     services = _services(tmp_path, prior=str(tmp_path / "no-such-prior"))
     svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
-    updates = list(run_page(services, None, *_run_args(svg, services)))
+    updates = list(run_page(services, _form(svg, services)))
     progress, banner = updates[-1][0], updates[-1][6]
     assert "does not exist" in progress and 'data-kind="error"' in progress
-    assert "unavailable" in banner and "tiny" in banner and "reference video" in banner
+    assert "could not be loaded" in banner and "tiny test prior" in banner and "reference video" in banner
+    assert page_state(services)[1] == TINY  # the page preselects the prior that works
     assert prior_banner(services) == banner
     assert services.runner.busy() == 0
     services.runner.shutdown()
@@ -206,14 +212,45 @@ def test_fit_to_a_reference_video_needs_no_prior(tmp_path):
     frames = np.stack([sketch.points + [3.0 * k, 0.0] for k in range(4)])
     reference = livesketch.Animation(sketch, frames).write_gif(tmp_path / "reference.gif", size=32)
     svg = livesketch.static_animation(sketch, 1).frame_svg(0)
-    args = _run_args(svg, services)
-    args[1], args[2] = "", FIT  # fit needs no prompt
-    updates = list(run_page(services, None, *args[:3], None, *args[4:]))
+    updates = list(run_page(services, _form(svg, services, prompt="", prior=FIT)))  # fit needs no prompt
     assert "needs a reference video" in updates[-1][0]
-    updates = list(run_page(services, None, *args[:3], str(reference), *args[4:]))
+    updates = list(run_page(services, _form(svg, services, prompt="", prior=FIT, reference=str(reference))))
     assert updates[-1][4].startswith("/a/"), updates[-1][0]
     assert services.priors.failure(services.config.prior) is None  # no prior was touched
     services.runner.shutdown()
+
+
+def test_leaving_the_page_mid_run_cancels_the_job(tmp_path):
+    services = _services(tmp_path, prior=TINY)
+    svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
+    updates = run_page(services, _form(svg, services, steps=2000))  # far more steps than the test waits for
+    for update in updates:
+        if "<progress" in str(update[0]):
+            break
+    updates.close()  # what Gradio does with the generator of a page that went away
+    deadline = time.monotonic() + 10
+    while services.runner.busy() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert services.runner.busy() == 0
+    services.runner.shutdown()
+
+
+def test_download_progress_is_reported_as_the_cache_grows(tmp_path):
+    folder = tmp_path / "models--org--model"
+    messages: list[str] = []
+    stop = threading.Event()
+    watcher = threading.Thread(target=watch_download, args=(folder, messages.append, stop, 0.02))
+    watcher.start()
+    time.sleep(0.1)
+    assert messages == []  # nothing arrived, nothing said
+    (folder / "blobs").mkdir(parents=True)
+    (folder / "blobs" / "a.incomplete").write_bytes(b"x" * 30_000_000)
+    deadline = time.monotonic() + 5
+    while not messages and time.monotonic() < deadline:
+        time.sleep(0.02)
+    stop.set()
+    watcher.join()
+    assert messages and "0.03 GB so far" in messages[-1]
 
 
 def _rss_mb() -> float:
@@ -225,7 +262,7 @@ def test_twenty_runs_through_the_page_handler_do_not_grow_memory(tmp_path):
     svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
     rss = []
     for i in range(20):
-        updates = list(run_page(services, None, *_run_args(svg, services)))
+        updates = list(run_page(services, _form(svg, services)))
         share = updates[-1][4]
         assert share.startswith("/a/") and share.endswith(".svg"), (i, updates[-1][0])
         assert any('<img alt="preview' in str(u[1]) for u in updates)

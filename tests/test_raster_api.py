@@ -52,6 +52,8 @@ def test_bad_input_is_refused_with_one_line():
     sketch = two_strokes()
     with pytest.raises(ValueError, match="points must be"):
         Rasterizer(sketch, 24)(torch.zeros(3, 5, 2))
+    with pytest.raises(ValueError, match="widths must be"):
+        Rasterizer(sketch, 24)(torch.tensor(sketch.points), torch.ones(3))
     with pytest.raises(TypeError, match="unknown render option"):
         livesketch.render(sketch, size=24, supersampling=2)
     with pytest.raises(ValueError):

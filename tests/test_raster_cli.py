@@ -61,7 +61,11 @@ def test_bench_raster_prints_one_json_line(tmp_path, capsys):
 def test_bench_refuses_cuda_without_a_gpu(tmp_path, capsys):
     if torch.cuda.is_available():
         pytest.skip("a GPU is present")
-    assert main(["bench", "raster", "--device", "cuda", "--sketch", str(write_sketch(tmp_path))]) == 2
+    threads = torch.get_num_threads()
+    try:
+        assert main(["bench", "raster", "--device", "cuda", "--sketch", str(write_sketch(tmp_path))]) == 2
+    finally:
+        torch.set_num_threads(threads)
     assert "CUDA" in capsys.readouterr().err
 
 

@@ -4,7 +4,8 @@ Prints one JSON line. ``peak_mb`` is the memory one forward+backward of all fram
 of what was allocated before it, measured on the first (cold) call: on CUDA from
 ``torch.cuda.max_memory_allocated``; on CPU (where tracemalloc cannot see torch's allocator) from
 the resident set size sampled every 0.5 ms in a thread. ``process_peak_rss_mb`` is the whole
-process's lifetime peak RSS from ``getrusage`` (Python, torch and cairosvg included). Timings are
+process's lifetime peak RSS from ``getrusage`` (Python, torch and cairosvg included). By default
+torch gets one thread, as cairosvg renders on one core (``--threads`` changes it). Timings are
 medians over ``--repeat`` runs after a warm-up; cairosvg's forward is ``svg2png`` (parse, render
 and PNG encoding) of frame SVGs with the same moving points, in the same process.
 """
@@ -36,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=256)
     p.add_argument("--sketch", type=Path, default=None, help="SVG to render (default: a shared paper sketch, else a project example)")
     p.add_argument("--repeat", type=int, default=5, help="timed repetitions; the median is reported")
-    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's own choice)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1: cairosvg renders on one core too)")
     p.set_defaults(func=run)
 
 
@@ -96,10 +97,9 @@ def run(args: argparse.Namespace) -> int:
     from livesketch.raster import Rasterizer
     from livesketch.raster.reference import sketch_svg
 
-    if args.threads is not None:
-        if args.threads < 1:
-            raise livesketch.LiveSketchError("--threads must be at least 1")
-        torch.set_num_threads(args.threads)
+    if args.threads < 1:
+        raise livesketch.LiveSketchError("--threads must be at least 1")
+    torch.set_num_threads(args.threads)
     if args.frames < 1 or args.size < 1 or args.repeat < 1:
         raise livesketch.LiveSketchError("--frames, --size and --repeat must be at least 1")
     if args.device == "cuda" and not torch.cuda.is_available():

@@ -76,12 +76,16 @@ class _Bar:
     """A tqdm bar fed by the progress callback; Ctrl-C sets the cancel flag instead of killing."""
 
     def __init__(self, total: int, label: str) -> None:
-        from tqdm import tqdm
-
-        self.bar = tqdm(total=total, desc=label, unit="step", file=sys.stderr, dynamic_ncols=True)
+        self.total = total
+        self.label = label
+        self.bar = None  # made at the first step, so setup errors print one clean line
         self.cancel = threading.Event()
 
     def __call__(self, progress) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, desc=self.label, unit="step", file=sys.stderr, dynamic_ncols=True)
         self.bar.n = progress.step
         self.bar.set_postfix(loss=f"{progress.loss:.4g}", refresh=False)
         self.bar.refresh()
@@ -95,7 +99,8 @@ class _Bar:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-            self.bar.close()
+            if self.bar is not None:
+                self.bar.close()
 
 
 def _finish(animation, out: Path) -> int:

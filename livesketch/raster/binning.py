@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import torch
 
+from livesketch.raster.coverage import piece_columns
+
 
 @dataclass
 class Pairs:
@@ -24,7 +26,7 @@ class Pairs:
 
 
 def bin_pieces(a: torch.Tensor, b: torch.Tensor, reach: torch.Tensor, tile: int, grid: int) -> Pairs:
-    """Pair each piece ``a -> b`` (P, 2) with the tiles within ``reach`` (P,) px of its box.
+    """Pair each piece ``a -> b`` (P, 2) with the tiles within ``reach`` (P,) px of it.
 
     ``grid`` is the number of tiles along each side; tiles off the canvas are never paired.
     """
@@ -33,22 +35,25 @@ def bin_pieces(a: torch.Tensor, b: torch.Tensor, reach: torch.Tensor, tile: int,
         hi = torch.floor((torch.maximum(a, b) + reach[:, None]) / tile).clamp(min=-1, max=grid - 1)
         lo, hi = lo.long(), hi.long()
         span = (hi - lo + 1).clamp(min=0)
-        nx, ny = span[:, 0], span[:, 1]
-        count = nx * ny
+        nx = span[:, 0]
+        count = nx * span[:, 1]
         piece = torch.repeat_interleave(torch.arange(len(a), device=a.device), count)
         start = torch.cumsum(count, 0) - count
-        j = torch.arange(len(piece), device=a.device) - start[piece]
-        width = nx[piece]
-        tx = lo[piece, 0] + j % width
-        ty = lo[piece, 1] + torch.div(j, width, rounding_mode="floor")
+        j = torch.arange(len(piece), device=a.device) - start.index_select(0, piece)
+        width = nx.index_select(0, piece)
+        row = torch.div(j, width, rounding_mode="floor")
+        tx = lo[:, 0].index_select(0, piece) + (j - row * width)
+        ty = lo[:, 1].index_select(0, piece) + row
+
         # Exact distance from the tile centre to the piece; a pixel centre of the tile is at most
         # (tile - 1) / sqrt(2) from it, so beyond reach + that the tile cannot be touched.
+        ax, ay, ex, ey, inv = (c[:, 0] for c in piece_columns(a, b, piece))
+        bound = (reach + (tile - 1) * 0.7072 + 1e-3).index_select(0, piece)
         half = tile / 2
-        pa, pb = a[piece], b[piece]
-        e = pb - pa
-        w = torch.stack([tx * tile + half, ty * tile + half], dim=1).to(a.dtype) - pa
-        len2 = (e * e).sum(1)
-        t = ((w * e).sum(1) / len2.clamp(min=1e-30)).clamp(0, 1)
-        dist = (w - t[:, None] * e).norm(dim=1)
-        keep = dist <= reach[piece] + (tile - 1) * 0.7072 + 1e-3
-        return Pairs(piece[keep], tx[keep], ty[keep])
+        wx = (tx * tile).to(a.dtype) + (half - ax)
+        wy = (ty * tile).to(a.dtype) + (half - ay)
+        t = ((wx * ex + wy * ey) * inv).clamp_(0, 1)
+        dx = wx - t * ex
+        dy = wy - t * ey
+        keep = (dx * dx + dy * dy <= bound * bound).nonzero().squeeze(1)
+        return Pairs(piece.index_select(0, keep), tx.index_select(0, keep), ty.index_select(0, keep))

@@ -19,14 +19,16 @@ class RasterConfig:
             ramp becomes ``1 + 2 * softness`` px, so pixels that far outside a stroke still receive
             a gradient (reach). 0 is the cairo-faithful box profile.
         chunk: frames rendered at once; bounds memory for many frames or large canvases.
-        tile: side in px of the square tiles that segments are binned into (cost follows ink).
-        tolerance: flattening tolerance in output px for Wang's segment-count formula.
+        tile: side in px of the square tiles that pieces are binned into (cost follows ink);
+            4 was fastest for the paper's width-3 sketches at 256 px on a 2-core CPU.
+        tolerance: flattening tolerance in output px for Wang's segment-count formula (cairo's
+            own default is 0.1; 0.2 already costs fill edges fidelity).
     """
 
     supersample: int = 1
     softness: float = 0.0
     chunk: int = 24
-    tile: int = 8
+    tile: int = 4
     tolerance: float = 0.1
 
     def __post_init__(self) -> None:
@@ -41,7 +43,3 @@ class RasterConfig:
         if not self.tolerance > 0:
             raise ValueError("tolerance must be > 0")
 
-    @property
-    def ramp(self) -> float:
-        """Half width in px of the coverage ramp across an edge."""
-        return 0.5 + float(self.softness)

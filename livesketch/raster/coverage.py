@@ -17,19 +17,28 @@ def tile_offsets(tile: int, dtype: torch.dtype, device: torch.device) -> tuple[t
     return off.repeat(tile), off.repeat_interleave(tile)
 
 
-def nearest_on_piece(a: torch.Tensor, b: torch.Tensor, ox: torch.Tensor, oy: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor):
+def piece_columns(a: torch.Tensor, b: torch.Tensor, index: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """``(ax, ay, ex, ey, inv)`` (Q, 1) of pieces ``a -> b`` picked by ``index``.
+
+    ``e = b - a`` and ``inv = 1 / |e|^2`` (0 for a zero-length piece). Each is a contiguous
+    column gathered by a 1-D ``index_select``, the fast path for per-pair broadcasting.
+    """
+    e = b - a
+    len2 = (e * e).sum(1)
+    inv = torch.where(len2 > 0, 1 / torch.where(len2 > 0, len2, torch.ones_like(len2)), torch.zeros_like(len2))
+    return tuple(c.contiguous().index_select(0, index)[:, None] for c in (a[:, 0], a[:, 1], e[:, 0], e[:, 1], inv))
+
+
+def nearest_on_piece(columns: tuple[torch.Tensor, ...], ox: torch.Tensor, oy: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor):
     """Squared distance from pixels to pieces and what its derivative needs.
 
-    ``a``, ``b`` are (Q, 2) piece ends; the pixel centres are ``(cx + ox, cy + oy)``, broadcast
-    from a per-row origin ``cx``, ``cy`` (Q, 1) and offsets ``ox``, ``oy`` ((T,) or (Q, 1)).
-    Returns ``(d2, dx, dy, t)``: squared distance, the offset pixel - nearest point, and the
-    clamped projection parameter. A zero-length piece is a point (t = 0), which is what makes a
-    collapsed stroke a round dot.
+    ``columns`` come from :func:`piece_columns`; the pixel centres are ``(cx + ox, cy + oy)``,
+    broadcast from a per-row origin ``cx``, ``cy`` (Q, 1) and offsets ``ox``, ``oy`` ((T,) or
+    (Q, 1)). Returns ``(d2, dx, dy, t)``: squared distance, the offset pixel - nearest point, and
+    the clamped projection parameter. A zero-length piece is a point (t = 0), which is what makes
+    a collapsed stroke a round dot.
     """
-    ax, ay = a[:, 0:1], a[:, 1:2]
-    ex, ey = b[:, 0:1] - ax, b[:, 1:2] - ay
-    len2 = ex * ex + ey * ey
-    inv = torch.where(len2 > 0, 1 / torch.where(len2 > 0, len2, torch.ones_like(len2)), torch.zeros_like(len2))
+    ax, ay, ex, ey, inv = columns
     # Subtract the piece start from the row origin first: one broadcast op per coordinate.
     wx = (cx - ax) + ox
     wy = (cy - ay) + oy

@@ -1,12 +1,12 @@
 """The per-pixel work as one autograd Function: binned distances, coverage, compositing.
 
-Forward keeps only per-slot results (a slot is one layer on one tile of one frame); backward
-recomputes the (piece, tile) distances instead of storing them, which keeps memory lean. The
-minimum distance within a layer takes the union of its pieces (round joins and caps for free).
-Forward records which piece is nearest to each pixel of each slot; backward then works on slots,
-not pairs, and only where the coverage actually has a slope. Where pieces tie for the minimum (a
-pixel nearest to a vertex two pieces share) the lowest-numbered one gets the whole gradient,
-which reaches the shared vertex either way, so it is counted once, not once per piece.
+The minimum distance within a layer takes the union of its pieces (round joins and caps for
+free). Forward keeps only per-slot results (a slot is one layer on one tile of one frame): the
+minimum distance and which (piece, tile) pair gave it, never the per-pair tensors, which keeps
+memory lean. Backward works on slots, and only on the pixels where the coverage has a slope: for
+each it recomputes the offset to its nearest piece. Where pieces tie for the minimum (a pixel
+nearest to a vertex two pieces share) the lowest-numbered one gets the whole gradient, which
+reaches the shared vertex either way, so it is counted once, not once per piece.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import torch
 
 from livesketch.raster.binning import bin_pieces
-from livesketch.raster.composite import over, over_backward, pad, stack_slots, transmittance_above
-from livesketch.raster.coverage import nearest_on_piece, ramp, ramp_slope, stroke_coverage, stroke_coverage_grads, tile_offsets
+from livesketch.raster.composite import over, over_backward, stack_slots, transmittance_above
+from livesketch.raster.coverage import nearest_on_piece, piece_columns, ramp, ramp_slope, stroke_coverage, stroke_coverage_grads, tile_offsets
 from livesketch.raster.winding import inside_mask
 
 # Squared distance standing for "no piece of this layer nearby" (a fill's interior tiles).
@@ -36,10 +36,11 @@ class Scene:
         frame: (P,) frame of each piece.
         layer: (P,) layer of each piece (fill ``2s``, stroke ``2s + 1``).
         fill_of_stroke: (S,) index among filled strokes, -1 where not filled.
+        fills: number of filled strokes (known on the host, so no device sync is needed).
         colours: (L, C) layer colours: RGB for output on a background, RGBA (alpha 1) for
             premultiplied output.
         opacities: (L,) layer opacities.
-        background: (C,) what shows where nothing is drawn (white, or transparent black).
+        fill: the value of every channel where nothing is drawn: 1 (white) or 0 (transparent).
     """
 
     frames: int
@@ -49,9 +50,15 @@ class Scene:
     frame: torch.Tensor
     layer: torch.Tensor
     fill_of_stroke: torch.Tensor
+    fills: int
     colours: torch.Tensor
     opacities: torch.Tensor
-    background: torch.Tensor
+    fill: float
+
+    @property
+    def background(self) -> torch.Tensor:
+        """(C,) the background colour."""
+        return torch.full((self.colours.shape[1],), self.fill, dtype=self.colours.dtype, device=self.colours.device)
 
     @property
     def layers(self) -> int:
@@ -86,7 +93,7 @@ class RasterFunction(torch.autograd.Function):
         pair_key = ((scene.frame[pairs.piece] * grid + pairs.ty) * grid + pairs.tx) * layers + scene.layer[pairs.piece]
         keys = [pair_key]
 
-        fills = int((scene.fill_of_stroke >= 0).sum())
+        fills = scene.fills
         inside = None
         if fills:
             # Winding numbers over the whole raster: interiors reach tiles no boundary piece touches.
@@ -102,15 +109,17 @@ class RasterFunction(torch.autograd.Function):
 
         ox, oy = tile_offsets(tile, a.dtype, a.device)
         cx, cy = (pairs.tx * tile).to(a.dtype)[:, None], (pairs.ty * tile).to(a.dtype)[:, None]
-        d2, _, _, _ = nearest_on_piece(a[pairs.piece], b[pairs.piece], ox, oy, cx, cy)
+        d2, _, _, _ = nearest_on_piece(piece_columns(a, b, pairs.piece), ox, oy, cx, cy)
         index = pair_slot[:, None].expand_as(d2)
         d2min = torch.full((len(slot_key), tile * tile), _FAR2, dtype=a.dtype, device=a.device)
         d2min.scatter_reduce_(0, index, d2, reduce="amin")
-        # The nearest pair of every slot pixel (lowest index on ties); len(pairs) = none.
-        npairs = len(pairs.piece)
-        candidate = torch.where(d2 == d2min.gather(0, index), torch.arange(npairs, device=a.device, dtype=torch.int32)[:, None], npairs)
-        nearest = torch.full(d2min.shape, npairs, dtype=torch.int32, device=a.device)
-        nearest.scatter_reduce_(0, index, candidate, reduce="amin")
+        nearest = None
+        if any(ctx.needs_input_grad[:2]):
+            # The nearest pair of every slot pixel (lowest index on ties); len(pairs) = none.
+            npairs = len(pairs.piece)
+            candidate = torch.where(d2 == d2min.gather(0, index), torch.arange(npairs, device=a.device, dtype=torch.int32)[:, None], npairs)
+            nearest = torch.full(d2min.shape, npairs, dtype=torch.int32, device=a.device)
+            nearest.scatter_reduce_(0, index, candidate, reduce="amin")
         d = d2min.sqrt()
 
         slot_layer = slot_key % layers
@@ -129,20 +138,20 @@ class RasterFunction(torch.autograd.Function):
         alpha = opacity * coverage
 
         stacks = stack_slots(slot_key, layers)
-        alpha_pad = pad(alpha, stacks)
-        colour_pad = pad(scene.colours[slot_layer], stacks)
-        above, total = transmittance_above(alpha_pad)
+        alpha_s = alpha[stacks.order]
+        colour_s = scene.colours[slot_layer[stacks.order]]
+        above, total = transmittance_above(alpha_s, stacks)
         channels = len(scene.background)
-        out = scene.background.to(a.dtype)[None, :, None].expand(scene.frames, channels, scene.size * scene.size).contiguous()
+        out = torch.full((scene.frames, channels, scene.size * scene.size), scene.fill, dtype=a.dtype, device=a.device)
         # Write the active tiles straight into the (F, C, H, W) image through a tiled view.
         tiled = out.view(scene.frames, channels, grid, tile, grid, tile)
         gf, gy, gx = _tile_coords(stacks.group, grid)
-        tiled[gf, :, gy, :, gx, :] = over(alpha_pad, colour_pad, scene.background, above, total).view(-1, channels, tile, tile)
+        tiled[gf, :, gy, :, gx, :] = over(alpha_s, colour_s, scene.background, above, total, stacks).view(-1, channels, tile, tile)
 
         ctx.save_for_backward(a, b, radii)
         ctx.scene, ctx.pairs, ctx.nearest = scene, pairs, nearest
         ctx.slot = (slot_frame, slot_stroke, slot_is_stroke, r, sign, opacity, d)
-        ctx.stacks, ctx.alpha_pad, ctx.colour_pad, ctx.above = stacks, alpha_pad, colour_pad, above
+        ctx.stacks, ctx.alpha_s, ctx.colour_s, ctx.above = stacks, alpha_s, colour_s, above
         return out.view(scene.frames, channels, scene.size, scene.size)
 
     @staticmethod
@@ -155,25 +164,28 @@ class RasterFunction(torch.autograd.Function):
         channels = len(scene.background)
         gf, gy, gx = _tile_coords(stacks.group, grid)
         g = grad.reshape(scene.frames, channels, grid, tile, grid, tile)[gf, :, gy, :, gx, :].reshape(-1, channels, tile * tile)
-        g_alpha_pad = over_backward(g, ctx.alpha_pad, ctx.colour_pad, scene.background, ctx.above)
-        g_cov = g_alpha_pad[stacks.depth, stacks.slot_group] * opacity
+        g_alpha = torch.empty_like(d)
+        g_alpha[stacks.order] = over_backward(g, ctx.alpha_s, ctx.colour_s, scene.background, ctx.above, stacks)
+        g_cov = g_alpha * opacity
 
         dcov_dd, dcov_dr = stroke_coverage_grads(d, r, h)
-        g_d = g_cov * torch.where(slot_is_stroke, dcov_dd, sign * ramp_slope(sign * d, h))
         g_radii = None
         if ctx.needs_input_grad[2]:
             g_r = (g_cov * dcov_dr * slot_is_stroke).sum(dim=1)
             g_radii = torch.zeros_like(radii).index_put_((slot_frame, slot_stroke), g_r, accumulate=True)
             # Negative widths render as zero width, so they get no gradient either.
             g_radii = g_radii * (radii > 0)
+        if ctx.nearest is None:
+            return None, None, g_radii, None
 
+        g_d = g_cov * torch.where(slot_is_stroke, dcov_dd, sign * ramp_slope(sign * d, h))
         # Only slot pixels on a slope of the profile move; find their nearest piece again.
         slot, pixel = g_d.nonzero(as_tuple=True)
         pair = ctx.nearest[slot, pixel].long()
         piece = pairs.piece[pair]
         ox, oy = tile_offsets(tile, a.dtype, a.device)
         cx, cy = (pairs.tx[pair] * tile).to(a.dtype)[:, None], (pairs.ty[pair] * tile).to(a.dtype)[:, None]
-        _, dx, dy, t = nearest_on_piece(a[piece], b[piece], ox[pixel][:, None], oy[pixel][:, None], cx, cy)
+        _, dx, dy, t = nearest_on_piece(piece_columns(a, b, piece), ox[pixel][:, None], oy[pixel][:, None], cx, cy)
         dist = d[slot, pixel][:, None]
         coef = torch.where(dist > 0, g_d[slot, pixel][:, None] / torch.where(dist > 0, dist, torch.ones_like(dist)), torch.zeros_like(dist))
         # d dist / d a = -(1 - t) (p - q) / dist, d dist / d b = -t (p - q) / dist.

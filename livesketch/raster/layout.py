@@ -39,11 +39,6 @@ class Layout:
     widths: torch.Tensor
 
     @property
-    def num_strokes(self) -> int:
-        """S."""
-        return len(self.widths)
-
-    @property
     def num_fills(self) -> int:
         """Number of filled strokes."""
         return int((self.fill_of_stroke >= 0).sum())

@@ -33,6 +33,7 @@ class Rasterizer:
         self.size = int(size)
         self.config = config
         self._layout = Layout.from_sketch(sketch)
+        self._fills = self._layout.num_fills
         self._cache: dict[tuple, Layout] = {}
 
     @property
@@ -64,7 +65,12 @@ class Rasterizer:
         if widths is None:
             widths = layout.widths
         widths = torch.as_tensor(widths, device=points.device).to(dtype)
-        widths = widths.expand(frames, self.sketch.num_strokes)
+        s = self.sketch.num_strokes
+        if widths.shape not in ((s,), (frames, s)):
+            raise ValueError(f"widths must be ({s},) or ({frames}, {s}), got {tuple(widths.shape)}")
+        widths = widths.expand(frames, s)
+        if frames == 0:
+            return points.new_zeros((0, 4 if alpha else 3, self.size, self.size))
         chunk = self.config.chunk
         out = [self._render(points[i : i + chunk], widths[i : i + chunk], layout, alpha) for i in range(0, frames, chunk)]
         return torch.cat(out) if len(out) > 1 else out[0]
@@ -87,8 +93,8 @@ class Rasterizer:
             frame = segment = torch.zeros(0, dtype=torch.long, device=pts.device)
         stroke = layout.segment_stroke[segment]
         parts_a, parts_b, parts_f, parts_l = [a], [b], [frame], [2 * stroke + 1]
-        filled = layout.fill_of_stroke[stroke] >= 0
-        if bool(filled.any()) or len(layout.closing):
+        if self._fills:
+            filled = layout.fill_of_stroke[stroke] >= 0
             # A fill's boundary: the stroke's own pieces plus the implicit closing edge if open.
             fr = torch.arange(frames, device=pts.device)
             parts_a += [a[filled], pts[:, layout.closing[:, 1]].reshape(-1, 2)]
@@ -103,9 +109,10 @@ class Rasterizer:
             frame=torch.cat(parts_f),
             layer=torch.cat(parts_l),
             fill_of_stroke=layout.fill_of_stroke,
+            fills=self._fills,
             colours=layout.colours if alpha else layout.colours[:, :3],
             opacities=layout.opacities,
-            background=layout.colours.new_zeros(4) if alpha else layout.colours.new_ones(3),
+            fill=0.0 if alpha else 1.0,
         )
         image = RasterFunction.apply(torch.cat(parts_a), torch.cat(parts_b), radii, scene)
         image = image[:, :, :inner, :inner]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 from livesketch.errors import PriorError
@@ -23,6 +24,31 @@ def free_memory() -> None:
         return
     if torch.cuda.is_available():
         torch.cuda.empty_cache()
+
+
+def hub_folder(name: str) -> Path:
+    """Where the Hugging Face cache keeps the model ``name`` (it may not exist yet)."""
+    from huggingface_hub import constants
+
+    return Path(constants.HF_HUB_CACHE) / ("models--" + name.replace("/", "--"))
+
+
+def folder_bytes(folder: Path) -> int:
+    """Bytes of the files under ``folder`` (0 when it does not exist)."""
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()) if folder.is_dir() else 0
+
+
+def watch_download(folder: Path, report: Callable[[str], None], stop: threading.Event, interval_s: float = 2.0) -> None:
+    """Report how much of a download has arrived, each time ``folder`` grew, until ``stop`` is set.
+
+    The hub client's own progress bars go to the server's terminal; this gives the page a number.
+    """
+    start = last = folder_bytes(folder)
+    while not stop.wait(interval_s):
+        size = folder_bytes(folder)
+        if size > last:
+            report(f"Downloading the prior: {(size - start) / 1e9:.2f} GB so far (ModelScope is about 5 GB; only the first use downloads).")
+            last = size
 
 
 class PriorProvider:
@@ -48,8 +74,8 @@ class PriorProvider:
             make_tiny(folder)
         return str(folder)
 
-    def get(self, name: str, num_frames: int) -> object:
-        """The prior ``name`` loaded for ``num_frames`` frames.
+    def get(self, name: str, num_frames: int, report: Callable[[str], None] | None = None) -> object:
+        """The prior ``name`` loaded for ``num_frames`` frames; ``report`` hears of download progress.
 
         Raises PriorError (one line), and remembers it, when the prior cannot be had.
         """
@@ -63,6 +89,9 @@ class PriorProvider:
                 self._held = None  # drop the old one first: two models may not fit on the GPU together
                 free_memory()
             self.loading = name
+            stop = threading.Event()
+            if report is not None and name != TINY and not Path(name).expanduser().exists():
+                threading.Thread(target=watch_download, args=(hub_folder(name), report, stop), daemon=True).start()
             try:
                 prior = load_prior(self.resolve(name), device=self.device, num_frames=num_frames)
             except PriorError as exc:
@@ -73,6 +102,7 @@ class PriorProvider:
                 self._failures[name] = message
                 raise PriorError(message) from exc
             finally:
+                stop.set()
                 self.loading = None
             self._failures.pop(name, None)
             self._held = (key, prior)

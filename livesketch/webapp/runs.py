@@ -70,7 +70,7 @@ def make_task(request: RunRequest, priors: PriorProvider, app: AppConfig) -> Tas
             ctx.status("Fitting the sketch to the reference video.")
             return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel)
         ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
-        prior = priors.get(request.prior, config.frames)
+        prior = priors.get(request.prior, config.frames, report=ctx.status)
         ctx.status("Optimising.")
         return animate(
             request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel

@@ -8,11 +8,10 @@ import gradio as gr
 from fastapi import FastAPI
 
 from livesketch.webapp.config import AppConfig
-from livesketch.webapp.jobs import JobContext, JobRunner
-from livesketch.webapp.priors import PriorProvider
-from livesketch.webapp.results import ResultStore
+from livesketch.webapp.jobs import JobContext
+from livesketch.webapp.services import Services, create_services
 from livesketch.webapp.share import share_router
-from livesketch.webapp.ui import EXAMPLES, STATIC, Services, build_page
+from livesketch.webapp.ui import STATIC, build_page
 
 log = logging.getLogger(__name__)
 
@@ -31,13 +30,7 @@ def _warm_up(services: Services) -> None:
 
 def create_app(config: AppConfig) -> tuple[FastAPI, Services]:
     """Build the FastAPI app serving the page and the share links, and its services."""
-    config.results_dir.mkdir(parents=True, exist_ok=True)
-    services = Services(
-        config=config,
-        runner=JobRunner(config.queue_size),
-        priors=PriorProvider(config.results_dir / "cache", device=config.device),
-        store=ResultStore(config.results_dir),
-    )
+    services = create_services(config)
     page = build_page(services)
     # Runs queue in the job layer; Gradio's own queue only bounds everything else.
     page.queue(max_size=max(4 * config.queue_size, 16), default_concurrency_limit=4)

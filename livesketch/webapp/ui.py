@@ -1,48 +1,25 @@
-"""The Gradio page: editor, prompt and controls, streamed run, result with downloads and share link.
+"""The Gradio page: the layout and its wiring. What the events do lives in handlers.py.
 
-Everything shown is built from numbers and the project's own text (views.py); uploaded markup
-never reaches the page. The handlers are thin: parsing lives in sketches.py, running in jobs.py and
-runs.py, storing in results.py.
+Every component that tests or users address has a stable elem_id. The editor is a gr.HTML whose
+JavaScript (static/editor.js) owns the drawing; its value is the SVG it writes.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import gradio as gr
 
-from livesketch.errors import LiveSketchError, SketchError
-from livesketch.webapp import views
-from livesketch.webapp.config import TINY, AppConfig
-from livesketch.webapp.jobs import JobRunner
-from livesketch.webapp.priors import PriorProvider
-from livesketch.webapp.results import ResultStore
-from livesketch.webapp.runs import FIT, RunRequest, make_task
-from livesketch.webapp.share import share_path
-from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp import handlers, views
+from livesketch.webapp.config import TINY
+from livesketch.webapp.runs import FIT
+from livesketch.webapp.services import DEFAULT_CHOICE, Services
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
-#: prior choices besides the configured one
-DEFAULT_CHOICE = "default"
-
-
-@dataclass
-class Services:
-    """What the page's handlers use; one of each per server."""
-
-    config: AppConfig
-    runner: JobRunner
-    priors: PriorProvider
-    store: ResultStore
-
-    def prior_name(self, choice: str) -> str:
-        """The prior (or FIT) a radio choice stands for."""
-        return self.config.prior if choice == DEFAULT_CHOICE else choice
 
 
 def example_rows() -> list[list[str]]:
@@ -52,31 +29,6 @@ def example_rows() -> list[list[str]]:
         return []
     prompts = json.loads(prompts_file.read_text(encoding="utf-8"))
     return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
-
-
-def prior_banner(services: Services) -> str:
-    """One sentence about the configured prior when it is loading or cannot be loaded, else nothing."""
-    name = services.config.prior
-    failure = services.priors.failure(name)
-    if failure:
-        return (
-            f"**The prior `{name}` is unavailable** ({failure.rstrip('.')}); the page still works with the tiny "
-            "test prior or by fitting your sketch to a reference video."
-        )
-    if services.priors.loading == name:
-        return f"The prior `{name}` is loading (a first use downloads it from the Hugging Face hub); runs start once it is ready."
-    return ""
-
-
-def share_url(request: gr.Request | None, result_id: str) -> str:
-    """The absolute share URL as this client reached the server (proxies' forwarded headers first)."""
-    path = share_path(result_id)
-    if request is None:
-        return path
-    headers = request.headers
-    host = headers.get("x-forwarded-host") or headers.get("host")
-    scheme = headers.get("x-forwarded-proto") or "http"
-    return f"{scheme}://{host}{path}" if host else path
 
 
 def build_page(services: Services) -> gr.Blocks:
@@ -92,7 +44,7 @@ def build_page(services: Services) -> gr.Blocks:
             "# livesketch\nDraw a sketch (or upload an SVG), describe how it should move, and watch it come alive "
             "as one animated SVG that plays in any browser."
         )
-        banner = gr.Markdown(elem_id="prior-status")
+        banner = gr.HTML(elem_id="prior-status")
         with gr.Row():
             with gr.Column():
                 editor = gr.HTML(
@@ -103,6 +55,7 @@ def build_page(services: Services) -> gr.Blocks:
                 )
                 sketch_info = gr.HTML(views.message("The editor is empty: draw, upload an SVG or pick an example."), elem_id="sketch-info")
                 upload = gr.File(label="Upload an SVG (opens in the editor)", file_types=[".svg"], type="filepath", elem_id="upload")
+                upload_info = gr.HTML(elem_id="upload-info")
             with gr.Column():
                 prompt = gr.Textbox(label="Prompt", placeholder="The cat is playing.", info="What should happen, in a short sentence.", elem_id="prompt")
                 prior_choice = gr.Radio(choices, value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
@@ -140,116 +93,28 @@ def build_page(services: Services) -> gr.Blocks:
                 share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
                 embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
 
-        def on_editor(svg: str) -> str:
-            try:
-                return views.message(describe(sketch_from_editor(svg, config.max_upload_bytes)))
-            except SketchError as exc:
-                return views.message(str(exc), "error")
-
-        def on_upload(path: str | None):
-            if not path:
-                return gr.skip(), gr.skip()
-            try:
-                sketch = read_upload(path, config.max_upload_bytes)
-            except SketchError as exc:
-                return gr.skip(), views.message(f"Upload refused: {exc}", "error")
-            return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
-
-        editor.change(on_editor, editor, sketch_info, trigger_mode="always_last", concurrency_limit=None, show_progress="hidden")
-        upload.change(on_upload, upload, [editor, sketch_info], concurrency_limit=None, show_progress="hidden")
-
-        outputs = [progress, preview, result, downloads, share, embed, banner]
+        editor.change(
+            lambda svg: handlers.describe_editor(services, svg), editor, sketch_info,
+            trigger_mode="always_last", concurrency_limit=None, show_progress="hidden",
+        )
+        upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], concurrency_limit=None, show_progress="hidden")
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
-            yield from run_page(services, request, svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
+            form = handlers.RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
+            yield from handlers.run_page(services, form, request)
 
         run.click(
             on_run,
             [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
-            outputs,
+            [progress, preview, result, downloads, share, embed, banner],
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             show_progress="hidden",
             api_name="run",
         )
 
         def on_cancel(request: gr.Request) -> None:
-            services.runner.cancel(request.session_hash)
+            handlers.cancel_runs(services, request)
 
         cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
-        page.load(lambda: prior_banner(services), None, banner, show_progress="hidden")
+        page.load(lambda: handlers.page_state(services), None, [banner, prior_choice], show_progress="hidden")
     return page
-
-
-def _updates(**changed) -> tuple:
-    names = ("progress", "preview", "result", "downloads", "share", "embed", "banner")
-    return tuple(changed.get(n, gr.skip()) for n in names)
-
-
-def run_page(services: Services, request: gr.Request | None, svg, text, choice, ref, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop):
-    """The Run button's generator: validate, queue the job, stream its progress, store the result."""
-    config = services.config
-    name = services.prior_name(choice)
-    try:
-        sketch = sketch_from_editor(svg, config.max_upload_bytes)
-        if name != FIT and not (text or "").strip():
-            raise SketchError("The prompt is empty: describe the motion, e.g. 'The cat is playing.'")
-        if name == FIT:
-            if not ref:
-                raise SketchError("Fit needs a reference video: upload a GIF, MP4 or animated SVG first.")
-            if Path(ref).stat().st_size > config.max_video_bytes:
-                raise SketchError(f"The reference video is over the {config.max_video_bytes / 1e6:.0f} MB limit: upload a shorter or smaller one.")
-        run_request = RunRequest(
-            sketch=sketch,
-            prompt=(text or "").strip(),
-            prior=name,
-            reference=Path(ref) if ref else None,
-            motion=motion,
-            translation=translation,
-            rotation=rotation,
-            scale=scale,
-            shear=shear,
-            steps=int(steps),
-            frames=int(frames),
-            fps=float(fps),
-            seed=int(seed if seed is not None else 0),
-            loop=bool(loop),
-        )
-        job = services.runner.submit(make_task(run_request, services.priors, config), owner=request.session_hash if request else None)
-    except LiveSketchError as exc:
-        yield _updates(progress=views.message(str(exc), "error"))
-        return
-    yield _updates(progress=views.message("Queued."), result="", downloads=None, share="", embed="")
-
-    last_step, total, ended = 0, int(steps), False
-    try:
-        for event in job.stream():
-            if event.kind == "queued":
-                yield _updates(progress=views.message(f"Waiting for the GPU: {event.position} run(s) ahead."))
-            elif event.kind == "status":
-                yield _updates(progress=views.message(event.message), banner=prior_banner(services))
-            elif event.kind == "progress":
-                p = event.progress
-                last_step, total = p.step, p.total
-                yield _updates(
-                    progress=views.progress_bar(p.step, p.total, p.eta_s),
-                    preview=views.animation_img(p.animation.to_svg(precision=1), f"preview at step {p.step}"),
-                )
-            elif event.kind == "done":
-                yield _updates(progress=views.message("Saving animation.svg, MP4, GIF and frames."))
-                stored = services.store.save(event.animation, export_size=config.export_size)
-                url = share_url(request, stored.id)
-                yield _updates(
-                    progress=views.progress_bar(total, total, 0.0, "done"),
-                    result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
-                    downloads=[str(p) for p in stored.downloads()],
-                    share=url,
-                    embed=views.embed_snippet(url, 256),
-                )
-            elif event.kind == "cancelled":
-                yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; the preview shows the last state."))
-            else:
-                yield _updates(progress=views.message(event.message, "error"), banner=prior_banner(services))
-        ended = True
-    finally:
-        if not ended:  # the page went away mid-run: free the GPU
-            job.cancel.set()

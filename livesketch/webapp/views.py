@@ -41,6 +41,12 @@ def message(text: str, kind: str = "info") -> str:
     return f'<div class="ls-message ls-{kind}" data-kind="{kind}">{html.escape(text)}</div>'
 
 
+def notice(text: str, detail: str = "") -> str:
+    """A banner sentence, with an optional technical reason folded away."""
+    more = f"<details><summary>Why</summary>{html.escape(detail)}</details>" if detail else ""
+    return f'<div class="ls-notice" role="status">{html.escape(text)}{more}</div>'
+
+
 def embed_snippet(url: str, size: int) -> str:
     """The markup a user pastes into a web page to show a shared animation."""
     return f'<img src="{html.escape(url, quote=True)}" width="{int(size)}" height="{int(size)}" alt="animated sketch">'

@@ -1,0 +1,155 @@
+"""``livesketch animate`` and ``livesketch fit`` end to end, offline, with the tiny checkpoint."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import cairosvg
+import imageio.v3 as iio
+import numpy as np
+import pytest
+import torch
+
+import livesketch
+from livesketch.cli import main
+from livesketch.cli import animate as cli_animate
+from livesketch.prior import make_tiny
+
+OUTPUTS = ("animation.svg", "animation.gif", "animation.mp4", "run.json", "checkpoint.pt")
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    return make_tiny(tmp_path_factory.mktemp("tiny"))
+
+
+@pytest.fixture(scope="module")
+def sketch_path(shared_sketch_dir):
+    return shared_sketch_dir / "cat2_16_scaled1.svg"
+
+
+def test_animate_offline_with_the_tiny_prior_writes_everything(tiny, sketch_path, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("LIVESKETCH_PRIOR", str(tiny))  # the default prior comes from the environment
+    out = tmp_path / "out"
+    args = ["animate", str(sketch_path), "--prompt", "The cat is playing.", "-o", str(out)]
+    args += ["--steps", "20", "--frames", "8", "--size", "64", "--device", "cpu"]
+    t0 = time.perf_counter()
+    assert main(args) == 0
+    print(f"\nlivesketch animate, 20 steps, 8 frames, 64x64, tiny prior: {time.perf_counter() - t0:.1f} s")
+    for name in OUTPUTS:
+        assert (out / name).stat().st_size > 0, name
+    assert sorted(p.name for p in (out / "frames").iterdir()) == [f"frame_{i:03d}.svg" for i in range(8)]
+    assert livesketch.load_animation(out / "animation.svg").num_frames == 8
+    assert iio.imread(out / "animation.gif", index=None).shape[0] >= 8
+    assert iio.imread(out / "animation.mp4", index=None, plugin="pyav" if _has_pyav() else None).shape[0] >= 8
+    run = json.loads((out / "run.json").read_text())
+    assert run["prior"] == str(tiny) and run["seed"] == 1000 and run["prompt"] == "The cat is playing."
+    cfg = run["config"]
+    for key in ("steps", "frames", "fps", "size", "seed", "motion", "lr_global", "guidance_local", "guidance_global",
+                "translation", "rotation", "scale", "shear", "local", "global_path", "net", "loop", "augment", "device"):
+        assert key in cfg, key
+    assert cfg["steps"] == 20 and cfg["frames"] == 8 and cfg["size"] == 64
+    assert {"torch", "numpy", "diffusers", "transformers", "livesketch", "python"} <= set(run["versions"])
+    assert len(run["loss"]["local"]) == len(run["loss"]["global"]) == 20
+    mean = run["timings_ms"]["mean_per_step"]
+    assert {"render", "encode", "prior", "backward", "step"} <= set(mean) and len(run["timings_ms"]["per_step"]) == 20
+    assert all(v >= 0 for v in mean.values())
+    assert run["steps_done"] == 20 and run["cancelled"] is False and run["resumed_from"] is None
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    assert state["steps_done"] == 20
+
+    # --resume with more steps continues from the checkpoint instead of starting over
+    assert main(args[:-8] + ["--steps", "22", "--frames", "8", "--size", "64", "--device", "cpu", "--resume"]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["resumed_from"] == 20 and run["steps_done"] == 22 and len(run["loss"]["local"]) == 22
+    assert "wrote" in capsys.readouterr().out
+
+
+def _has_pyav() -> bool:
+    try:
+        import av  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--motion", "2"], "motion"),
+        (["--prior", "/nonexistent/prior/folder"], "prior"),
+        (["--frames", "0"], "frames"),
+    ],
+)
+def test_animate_errors_exit_2_with_one_line(sketch_path, tmp_path, capsys, extra, needle, tiny):
+    args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "o"), "--prior", str(tiny), "--steps", "1"]
+    assert main(args + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("livesketch: error:") and "\n" not in err and needle in err.lower()
+    assert "Traceback" not in err
+
+
+def test_ablation_flags_are_exclusive(sketch_path, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path), "--no-local", "--no-global"])
+    assert exc.value.code == 2
+
+
+def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
+    seen = {}
+
+    def fake_animate(sketch, prompt, *, prior, config, callback, cancel, out_dir, resume):
+        seen.update(config=config, prior=prior, resume=resume)
+        anim = livesketch.static_animation(livesketch.load_svg(sketch), config.frames)
+        anim.info.update(cancelled=False, steps_done=0, wall_s=0.0, timings_ms={"mean_per_step": {}})
+        return anim
+
+    monkeypatch.setattr("livesketch.animator.animate", fake_animate)
+    args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path), "--prior", "p", "--fast", "--no-net",
+            "--loop", "--no-augment", "--seed", "7", "--fps", "12", "--motion", "1", "--translation", "0.5",
+            "--rotation", "0.02", "--scale", "0.1", "--shear", "0.2", "--checkpoint-every", "50"]
+    assert main(args) == 0
+    c = seen["config"]
+    assert (c.steps, c.net, c.loop, c.augment, c.seed, c.fps, c.motion) == (500, False, True, False, 7, 12.0, 1.0)
+    assert (c.translation, c.rotation, c.scale, c.shear, c.checkpoint_every) == (0.5, 0.02, 0.1, 0.2, 50)
+    assert seen["prior"] == "p" and seen["resume"] is False
+
+
+def test_ctrl_c_saves_the_run_and_exits_130(tiny, sketch_path, tmp_path, monkeypatch, capsys):
+    original = cli_animate._Bar.__call__
+
+    def interrupt_at_3(self, progress):
+        original(self, progress)
+        if progress.step == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(cli_animate._Bar, "__call__", interrupt_at_3)
+    out = tmp_path / "out"
+    args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(out), "--prior", str(tiny)]
+    assert main(args + ["--steps", "10", "--frames", "4", "--size", "32", "--device", "cpu"]) == 130
+    assert "--resume" in capsys.readouterr().err
+    assert torch.load(out / "checkpoint.pt", weights_only=True)["steps_done"] == 3
+    assert json.loads((out / "run.json").read_text())["cancelled"] is True
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
+def test_fit_command_follows_a_gif(sketch_path, tmp_path):
+    sketch = livesketch.load_svg(sketch_path)
+    frames = []
+    for dx in (0.0, 4.0, 8.0, 12.0):
+        anim = livesketch.Animation(sketch, (sketch.points + [dx, 0.0])[None])
+        png = cairosvg.svg2png(bytestring=anim.frame_svg(0).encode(), output_width=64, output_height=64, background_color="white")
+        frames.append(iio.imread(png, extension=".png")[..., :3])
+    iio.imwrite(tmp_path / "ref.gif", np.stack(frames), duration=125, loop=0)
+    out = tmp_path / "fit"
+    args = ["fit", str(sketch_path), "--reference", str(tmp_path / "ref.gif"), "-o", str(out)]
+    assert main(args + ["--steps", "40", "--frames", "4", "--size", "64", "--device", "cpu"]) == 0
+    for name in OUTPUTS:
+        assert (out / name).exists(), name
+    run = json.loads((out / "run.json").read_text())
+    assert run["kind"] == "fit" and run["reference"]["frames"] == 4 and len(run["loss"]["image"]) == 40
+    moved = np.array(run["global_transforms"]["translation"])[:, 0]
+    assert moved[-1] - moved[0] > 4.0  # it follows the reference's rightward motion
