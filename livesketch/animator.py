@@ -18,9 +18,10 @@ swapped (its local rate is below the supplement's range), so the local rate foll
 supplement: the ``motion`` knob in [0, 1] maps log-linearly onto exactly that range,
 ``lr_local = 1e-3 * 5 ** motion`` (0 -> 1e-3, 0.5 -> 2.2e-3 (default), 1 -> 5e-3 = the code's).
 The global rate is 1e-3: the code's 1e-4 relied on its random initialisation already moving the
-sketch by up to ~9 px, while this field starts at exactly the identity and at 1e-4 its heads could
-travel only a few pixels in a whole run; 1e-3 lets the translation reach tens of pixels over 1000
-steps without the text's 5e-3 letting noisy SDS gradients throw the sketch around.
+sketch by up to ~9 px, while this field starts at exactly the identity. Measured with the tests'
+point-mass prior pulling steadily towards a 40 px translation (global path only, 1000 steps): at
+1e-4 the sketch had moved 4.8 px at the end; at 1e-3 it moved 16.5 px by step 250 and reached the
+40 px by step 750. The text's 5e-3 would let noisy SDS gradients throw the sketch around.
 Both rates follow :func:`livesketch.schedule.lr_multiplier`. Adam with betas (0.9, 0.9), eps 1e-6.
 
 Loop option: the field's frame encoding becomes periodic and every pass shows the prior the video
@@ -29,7 +30,8 @@ circularly shifted by a random number of frames, so the seam from the last frame
 
 Robustness: a checkpoint (``checkpoint.pt``: field, optimisers, random generators, losses) is
 written atomically every ``checkpoint_every`` steps, at the end and on cancel; ``resume`` continues
-from it and gives exactly the uninterrupted result. A NaN or inf in a loss or a gradient stops the
+from it and gives exactly the uninterrupted result (``steps`` may be raised on resume; the
+schedule then follows the new total). A NaN or inf in a loss or a gradient stops the
 run with :class:`~livesketch.errors.AnimationError` naming the step; the last good checkpoint is
 left untouched. The same seed on the same device gives the same result.
 """
@@ -302,6 +304,139 @@ def _load_checkpoint(path: Path, fingerprint: dict) -> dict:
     return state
 
 
+class _Run:
+    """The state of one optimisation run: field, optimisers, generators, curves, checkpoint."""
+
+    def __init__(self, sketch: "Sketch", field_: torch.nn.Module, passes: list[Pass], settings: RunSettings,
+                 fingerprint: dict, info: dict, generators: dict[str, torch.Generator], out: Path | None) -> None:
+        from livesketch.raster import Rasterizer
+
+        self.sketch, self.field, self.passes, self.settings = sketch, field_, passes, settings
+        self.fingerprint, self.info, self.generators = fingerprint, info, generators
+        self.device = settings.resolved_device()
+        field_.to(self.device)
+        self.rasterizer = Rasterizer(sketch, size=settings.size)
+        for p in passes:
+            p.optimizer = torch.optim.Adam(
+                [{"params": ps, "lr": lr, "base_lr": lr} for ps, lr in p.groups], betas=settings.betas, eps=settings.eps
+            )
+        self.ckpt = out / CHECKPOINT if out is not None else None
+        self.losses: dict[str, list[float]] = {p.name: [] for p in passes}
+        self.timings: dict[str, list[float]] = {}
+        self.steps_done = 0
+        self.last_good: int | None = None
+
+    def restore(self) -> None:
+        """Continue from the checkpoint (its settings must match this run's)."""
+        state = _load_checkpoint(self.ckpt, self.fingerprint)
+        self.field.load_state_dict(state["field"])
+        for p, opt_state in zip(self.passes, state["optimizers"]):
+            p.optimizer.load_state_dict(opt_state)
+        for name, gen_state in state["generators"].items():
+            self.generators[name].set_state(gen_state)
+        self.losses = {k: list(v) for k, v in state["losses"].items()}
+        self.timings = {k: list(v) for k, v in state["timings"].items()}
+        self.steps_done = self.last_good = int(state["steps_done"])
+
+    def checkpoint(self) -> None:
+        """Write everything a resume needs (atomically); a no-op without an output folder."""
+        if self.ckpt is None:
+            return
+        _save_checkpoint(
+            self.ckpt,
+            {
+                "version": _CHECKPOINT_VERSION,
+                "fingerprint": self.fingerprint,
+                "steps_done": self.steps_done,
+                "field": self.field.state_dict(),
+                "optimizers": [p.optimizer.state_dict() for p in self.passes],
+                "generators": {k: g.get_state() for k, g in self.generators.items()},
+                "losses": self.losses,
+                "timings": self.timings,
+            },
+        )
+        self.last_good = self.steps_done
+
+    def animation(self, cancelled: bool) -> Any:
+        """The current frames as a livesketch.Animation with the run's info (copied, not shared)."""
+        import livesketch
+
+        with torch.no_grad():
+            frames = self.field().detach().to("cpu", torch.float64).numpy()
+            glob = _global_transforms(self.field)
+        info = dict(self.info)
+        if glob is not None:
+            info["global_transforms"] = glob
+        info.update(
+            steps_done=self.steps_done,
+            cancelled=cancelled,
+            loss={k: list(v) for k, v in self.losses.items()},
+            timings_ms=_timing_summary(self.timings),
+        )
+        return livesketch.Animation(self.sketch, frames, fps=self.settings.fps, info=info)
+
+    def _fail(self, step: int, what: str) -> AnimationError:
+        kept = (
+            f"the last good checkpoint (step {self.last_good}) is kept in {self.ckpt}"
+            if self.last_good
+            else "no checkpoint was saved yet"
+        )
+        return AnimationError(
+            f"step {step}: {what} is not finite (NaN or inf); {kept}; lower the learning rates (--motion) or try another --seed"
+        )
+
+    def step(self, step: int) -> float:
+        """Run every pass of optimisation step ``step``; return the mean of its losses."""
+        mult = lr_multiplier(step, self.settings.steps)
+        times: dict[str, float] = {}
+        values = []
+
+        def tick(label: str, t0: float) -> float:
+            _sync(self.device)
+            now = time.perf_counter()
+            times[label] = times.get(label, 0.0) + (now - t0) * 1000.0
+            return now
+
+        t_step = time.perf_counter()
+        for p in self.passes:
+            for group in p.optimizer.param_groups:
+                group["lr"] = group["base_lr"] * mult
+            self.field.zero_grad(set_to_none=True)  # each pass sees only its own gradient
+            t0 = time.perf_counter()
+            points = self.field()
+            t0 = tick("field", t0)
+            frames = self.rasterizer(points)
+            t0 = tick("render", t0)
+            if p.roll:
+                shift = int(torch.randint(0, self.settings.frames, (1,), generator=self.generators["augment"]))
+                frames = torch.roll(frames, shift, dims=0)
+            if p.augment:
+                frames = augment_frames(frames, self.generators["augment"])
+                t0 = tick("augment", t0)
+            loss = p.loss(frames, step)
+            value = float(loss.detach())
+            t0 = tick(p.timing, t0)
+            for label, ms in (p.split() if p.split is not None else {}).items():
+                times[label] = times.get(label, 0.0) + ms
+                times[p.timing] -= ms
+            if not math.isfinite(value):
+                raise self._fail(step + 1, f"the {p.name} loss")
+            loss.backward()
+            t0 = tick("backward", t0)
+            grads = [q.grad for g in p.optimizer.param_groups for q in g["params"] if q.grad is not None]
+            if grads and not bool(torch.stack([torch.isfinite(g).all() for g in grads]).all()):
+                raise self._fail(step + 1, f"the {p.name} gradient")
+            p.optimizer.step()
+            tick("optimiser", t0)
+            self.losses[p.name].append(value)
+            values.append(value)
+        times["step"] = (time.perf_counter() - t_step) * 1000.0
+        for k, v in times.items():
+            self.timings.setdefault(k, []).append(round(v, 3))
+        self.steps_done = step + 1
+        return float(np.mean(values))
+
+
 def run_passes(
     sketch: "Sketch",
     field_: torch.nn.Module,
@@ -322,145 +457,29 @@ def run_passes(
     in checkpoints so a resumed run replays exactly. ``info`` is extended and becomes
     ``animation.info`` (and run.json when ``out_dir`` is given).
     """
-    import livesketch
-    from livesketch.raster import Rasterizer
-
-    device = settings.resolved_device()
-    field_.to(device)
-    rasterizer = Rasterizer(sketch, size=settings.size)
-    for p in passes:
-        p.optimizer = torch.optim.Adam(
-            [{"params": params, "lr": lr, "base_lr": lr} for params, lr in p.groups], betas=settings.betas, eps=settings.eps
-        )
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    ckpt_path = out / CHECKPOINT if out is not None else None
-    losses: dict[str, list[float]] = {p.name: [] for p in passes}
-    timings: dict[str, list[float]] = {}
-    start_step = 0
-    last_good: int | None = None
-    if resume and ckpt_path is not None and ckpt_path.exists():
-        state = _load_checkpoint(ckpt_path, fingerprint)
-        field_.load_state_dict(state["field"])
-        for p, opt_state in zip(passes, state["optimizers"]):
-            p.optimizer.load_state_dict(opt_state)
-        for name, gen_state in state["generators"].items():
-            generators[name].set_state(gen_state)
-        losses = {k: list(v) for k, v in state["losses"].items()}
-        timings = {k: list(v) for k, v in state["timings"].items()}
-        start_step = last_good = int(state["steps_done"])
-    info.update(resumed_from=start_step if start_step else None)
-
-    def checkpoint(steps_done: int) -> None:
-        nonlocal last_good
-        if ckpt_path is None:
-            return
-        _save_checkpoint(
-            ckpt_path,
-            {
-                "version": _CHECKPOINT_VERSION,
-                "fingerprint": fingerprint,
-                "steps_done": steps_done,
-                "field": field_.state_dict(),
-                "optimizers": [p.optimizer.state_dict() for p in passes],
-                "generators": {k: g.get_state() for k, g in generators.items()},
-                "losses": losses,
-                "timings": timings,
-            },
-        )
-        last_good = steps_done
-
-    def animation(cancelled: bool, steps_done: int) -> Any:
-        with torch.no_grad():
-            frames = field_().detach().to("cpu", torch.float64).numpy()
-            glob = _global_transforms(field_)
-        run_info = dict(info)
-        if glob is not None:
-            run_info["global_transforms"] = glob
-        run_info.update(
-            steps_done=steps_done,
-            cancelled=cancelled,
-            loss=losses,
-            timings_ms=_timing_summary(timings),
-        )
-        return livesketch.Animation(sketch, frames, fps=settings.fps, info=run_info)
-
-    def fail(step: int, what: str) -> AnimationError:
-        kept = f"the last good checkpoint (step {last_good}) is kept in {ckpt_path}" if last_good else "no checkpoint was saved yet"
-        return AnimationError(
-            f"step {step}: {what} is not finite (NaN or inf); {kept}; lower the learning rate (--motion) or try another --seed"
-        )
-
+    run = _Run(sketch, field_, passes, settings, fingerprint, info, generators, out)
+    if resume and run.ckpt is not None and run.ckpt.exists():
+        run.restore()
+    start = run.steps_done
+    info.update(resumed_from=start or None)
     t_session = time.perf_counter()
-    steps_done = start_step
     cancelled = False
-    for step in range(start_step, settings.steps):
+    for step in range(start, settings.steps):
         if cancel is not None and cancel.is_set():
             cancelled = True
             break
-        mult = lr_multiplier(step, settings.steps)
-        step_t: dict[str, float] = {}
-        step_losses = []
-
-        def tick(label: str, t0: float) -> float:
-            _sync(device)
-            now = time.perf_counter()
-            step_t[label] = step_t.get(label, 0.0) + (now - t0) * 1000.0
-            return now
-
-        t_step = time.perf_counter()
-        for p in passes:
-            for group in p.optimizer.param_groups:
-                group["lr"] = group["base_lr"] * mult
-            field_.zero_grad(set_to_none=True)
-            t0 = time.perf_counter()
-            points = field_()
-            t0 = tick("field", t0)
-            frames = rasterizer(points)
-            t0 = tick("render", t0)
-            if p.roll:
-                shift = int(torch.randint(0, settings.frames, (1,), generator=generators["augment"]))
-                frames = torch.roll(frames, shift, dims=0)
-            if p.augment:
-                frames = augment_frames(frames, generators["augment"])
-                t0 = tick("augment", t0)
-            loss = p.loss(frames, step)
-            value = float(loss.detach())
-            t0 = tick(p.timing, t0)
-            for label, ms in (p.split() if p.split is not None else {}).items():
-                step_t[label] = step_t.get(label, 0.0) + ms
-                step_t[p.timing] -= ms
-            if not math.isfinite(value):
-                raise fail(step + 1, f"the {p.name} loss")
-            loss.backward()
-            t0 = tick("backward", t0)
-            grads = [q.grad for g in p.optimizer.param_groups for q in g["params"] if q.grad is not None]
-            if grads and not bool(torch.stack([torch.isfinite(g).all() for g in grads]).all()):
-                raise fail(step + 1, f"the {p.name} gradient")
-            p.optimizer.step()
-            tick("optimiser", t0)
-            losses[p.name].append(value)
-            step_losses.append(value)
-        step_t["step"] = (time.perf_counter() - t_step) * 1000.0
-        for k, v in step_t.items():
-            timings.setdefault(k, []).append(round(v, 3))
-        steps_done = step + 1
-        if steps_done % settings.checkpoint_every == 0 and steps_done < settings.steps:
-            checkpoint(steps_done)
-        if callback is not None and (steps_done % settings.preview_every == 0 or steps_done == settings.steps):
-            rate = (time.perf_counter() - t_session) / (steps_done - start_step)
-            callback(
-                Progress(
-                    step=steps_done,
-                    total=settings.steps,
-                    loss=float(np.mean(step_losses)),
-                    eta_s=rate * (settings.steps - steps_done),
-                    animation=animation(False, steps_done),
-                )
-            )
-    checkpoint(steps_done)
-    result = animation(cancelled, steps_done)
+        loss = run.step(step)
+        done = run.steps_done
+        if done % settings.checkpoint_every == 0 and done < settings.steps:
+            run.checkpoint()
+        if callback is not None and (done % settings.preview_every == 0 or done == settings.steps):
+            rate = (time.perf_counter() - t_session) / (done - start)
+            callback(Progress(step=done, total=settings.steps, loss=loss, eta_s=rate * (settings.steps - done), animation=run.animation(False)))
+    run.checkpoint()
+    result = run.animation(cancelled)
     result.info["wall_s"] = round(time.perf_counter() - t_session, 3)
     if out is not None:
         result.save(out)

@@ -62,7 +62,7 @@ class FitConfig(RunSettings):
         super().validate()
         if not 0 <= self.levels <= 8:
             raise AnimationError(f"levels must be between 0 and 8, not {self.levels}")
-        if not (self.lr_local > 0 and self.lr_global >= 0):
+        if not (self.lr_local is not None and self.lr_local > 0 and self.lr_global >= 0):
             raise AnimationError("lr_local must be > 0 and lr_global >= 0")
 
 

@@ -272,3 +272,18 @@ def test_loop_applies_the_schedule_and_adam_settings(sketch, tmp_path, monkeypat
     assert AnimateConfig().local_lr() == pytest.approx(1e-3 * 5**0.5)
     assert AnimateConfig(motion=1.0).local_lr() == pytest.approx(5e-3) and AnimateConfig(motion=0.0).local_lr() == pytest.approx(1e-3)
     assert AnimateConfig.fast().steps == 500 and AnimateConfig().steps == 1000
+
+
+def test_loop_option_wires_periodic_frames_and_shifted_passes(sketch, monkeypatch):
+    captured = {}
+
+    def capture(sketch_, field, passes, settings, **kw):
+        captured.update(field=field, passes=passes)
+        return "ran"
+
+    monkeypatch.setattr("livesketch.animator.run_passes", capture)
+    target = translated_target(sketch, SHIFTS)
+    assert animate(sketch, "m", prior=PointMassPrior(target), config=short(loop=True)) == "ran"
+    assert captured["field"].loop and all(p.roll for p in captured["passes"])
+    animate(sketch, "m", prior=PointMassPrior(target), config=short())
+    assert not captured["field"].loop and not any(p.roll for p in captured["passes"])

@@ -24,6 +24,7 @@ from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY, AppConfig
 from livesketch.webapp.server import create_app
+from livesketch.webapp.ui import EXAMPLES
 
 pytestmark = pytest.mark.browser
 
@@ -193,6 +194,18 @@ def test_draw_run_preview_result_download_share(page, browser):
     )
     shared.close()
     assert len(ds[0]) == 3 and ds[0] != ds[1]  # the result animates
+
+
+def test_the_run_api_works_through_gradio_client(server):
+    from gradio_client import Client
+
+    client = Client(server[0], verbose=False)
+    assert set(client.view_api(return_format="dict")["named_endpoints"]) == {"/run", "/cancel"}
+    svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")
+    job = client.submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 4, 4, 8, 1, False, api_name="/run")
+    final = job.result(timeout=90)
+    assert re.search(r"/a/[A-Za-z0-9_-]{22}\.svg$", final[4])
+    assert sorted(Path(f).name for f in final[3]) == ["animation.gif", "animation.mp4", "animation.svg", "frames.zip"]
 
 
 def test_hostile_upload_yields_a_clean_sketch_and_outputs(page, server, tmp_path):

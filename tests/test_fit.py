@@ -74,16 +74,22 @@ def test_fit_recovers_cairo_rendered_motion_within_a_pixel(sketch, tmp_path):
     truth = true_motion(sketch)
     write_png_folder(sketch, truth, tmp_path / "ref")
     still_error = np.linalg.norm(truth - sketch.points[None], axis=-1).mean()
-    t0 = time.perf_counter()
-    anim = fit(sketch, tmp_path / "ref", config=FitConfig(frames=FRAMES, size=SIZE, steps=300, device="cpu"))
-    elapsed = time.perf_counter() - t0
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # one core, so the CPU time below is this fit's own work
+    try:
+        wall, cpu = time.perf_counter(), time.process_time()
+        anim = fit(sketch, tmp_path / "ref", config=FitConfig(frames=FRAMES, size=SIZE, steps=300, device="cpu"))
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    finally:
+        torch.set_num_threads(threads)
     error = np.linalg.norm(anim.frames - truth, axis=-1)
     print(f"fit: mean control-point error {error.mean():.3f} px (still sketch {still_error:.2f} px), "
-          f"max {error.max():.2f} px, {anim.info['wall_s']:.1f} s loop, {elapsed:.1f} s total")
+          f"max {error.max():.2f} px, {cpu:.1f} s CPU, {wall:.1f} s wall")
     assert still_error > 5.0
     assert error.mean() < 1.0
     assert anim.info["steps_done"] == 300 and anim.info["kind"] == "fit"
-    assert anim.info["wall_s"] < 60.0  # the budget for 300 steps on CPU (a hang guard)
+    # the budget: 300 steps within 60 s on CPU (CPU time, so a busy machine cannot fail it)
+    assert cpu < 60.0
 
 
 def test_the_local_path_is_needed_for_the_wiggle(sketch):

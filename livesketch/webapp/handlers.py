@@ -172,7 +172,7 @@ def _finish(services: Services, request: gr.Request | None, animation: object, t
     stored = services.store.save(animation, export_size=services.config.export_size)
     url = share_url(request, stored.id)
     return _updates(
-        progress=views.progress_bar(total, total, 0.0, "done"),
+        progress=views.progress_bar(total, total, None, "done"),
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
         downloads=[str(p) for p in stored.downloads()],
         share=url,

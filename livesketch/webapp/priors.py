@@ -74,6 +74,11 @@ class PriorProvider:
             make_tiny(folder)
         return str(folder)
 
+    def holds(self, name: str, num_frames: int) -> bool:
+        """Whether ``name`` is loaded for ``num_frames`` frames already (get() will be instant)."""
+        held = self._held
+        return held is not None and held[0] == (name, num_frames)
+
     def get(self, name: str, num_frames: int, report: Callable[[str], None] | None = None) -> object:
         """The prior ``name`` loaded for ``num_frames`` frames; ``report`` hears of download progress.
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from livesketch.animator import AnimateConfig, RunSettings, animate
-from livesketch.fit import FitConfig, fit
+from livesketch import AnimateConfig, FitConfig, animate, fit
+from livesketch.animator import RunSettings
 from livesketch.sketch import Sketch
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobContext, Task
@@ -69,7 +69,8 @@ def make_task(request: RunRequest, priors: PriorProvider, app: AppConfig) -> Tas
         if request.prior == FIT:
             ctx.status("Fitting the sketch to the reference video.")
             return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel)
-        ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
+        if not priors.holds(request.prior, config.frames):
+            ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
         prior = priors.get(request.prior, config.frames, report=ctx.status)
         ctx.status("Optimising.")
         return animate(

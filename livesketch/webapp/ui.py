@@ -95,9 +95,9 @@ def build_page(services: Services) -> gr.Blocks:
 
         editor.change(
             lambda svg: handlers.describe_editor(services, svg), editor, sketch_info,
-            trigger_mode="always_last", concurrency_limit=None, show_progress="hidden",
+            trigger_mode="always_last", concurrency_limit=None, show_progress="hidden", api_visibility="private",
         )
-        upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], concurrency_limit=None, show_progress="hidden")
+        upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], concurrency_limit=None, show_progress="hidden", api_visibility="private")
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = handlers.RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
@@ -116,5 +116,5 @@ def build_page(services: Services) -> gr.Blocks:
             handlers.cancel_runs(services, request)
 
         cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
-        page.load(lambda: handlers.page_state(services), None, [banner, prior_choice], show_progress="hidden")
+        page.load(lambda: handlers.page_state(services), None, [banner, prior_choice], show_progress="hidden", api_visibility="private")
     return page
