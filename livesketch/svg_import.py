@@ -24,7 +24,7 @@ from svgpathtools.parser import parse_transform
 from livesketch.errors import SketchError
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
 from livesketch.svg_path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
-from livesketch.svg_style import Style, cascade, parse_length, parse_number, parse_numbers
+from livesketch.svg_style import Style, cascade, parse_length, parse_numbers
 
 SVG_NS = "http://www.w3.org/2000/svg"
 MAX_COORDINATE = 1e6  # user units after transforms; beyond this a file is broken or hostile
