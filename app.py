@@ -7,13 +7,13 @@ import logging
 
 import uvicorn
 
-from livesketch.webapp.config import PRIOR_ENV, AppConfig, default_prior
+from livesketch.webapp.config import PRIOR_ENV, AppConfig
 from livesketch.webapp.server import create_app
 
 
 def parse_args(argv: list[str] | None = None) -> AppConfig:
     """The server's settings from the command line (the prior also from $LIVESKETCH_PRIOR)."""
-    defaults = AppConfig(prior=default_prior())
+    defaults = AppConfig()  # its prior defaults to $LIVESKETCH_PRIOR, else ModelScope
     parser = argparse.ArgumentParser(description="The livesketch web app: draw or upload a sketch, animate it, share the animated SVG.")
     parser.add_argument("--prior", default=defaults.prior, help=f"hub id, local diffusers folder, or 'tiny' (default: ${PRIOR_ENV} or {defaults.prior})")
     parser.add_argument("--host", default=defaults.host, help="address to listen on (0.0.0.0 for every interface)")

@@ -378,7 +378,7 @@ class _Run:
     def _fail(self, step: int, what: str) -> AnimationError:
         kept = (
             f"the last good checkpoint (step {self.last_good}) is kept in {self.ckpt}"
-            if self.last_good
+            if self.last_good is not None
             else "no checkpoint was saved yet"
         )
         return AnimationError(
@@ -615,16 +615,19 @@ def animate(
         prior = load_prior(name, device=str(device), num_frames=config.frames)
     embedding = prior.encode_prompt(prompt)
     field_ = build_field(sketch, config)
+    # The prior's noise is drawn where the prior computes (a CUDA generator cannot fill CPU
+    # tensors); priors that do not say where they live get the run's device.
+    prior_device = torch.device(getattr(prior, "device", device))
     generators = {
         "augment": torch.Generator().manual_seed(config.seed + 1),
-        "prior": torch.Generator(device=device).manual_seed(config.seed + 2),
+        "prior": torch.Generator(device=prior_device).manual_seed(config.seed + 2),
     }
 
     def sds(guidance: float) -> LossFn:
         return lambda frames, step: prior.sds_loss(frames, embedding, guidance, generator=generators["prior"])
 
     groups = field_groups(field_, config.local_lr(), config.lr_global)
-    clock = _EncodeClock(prior, device)
+    clock = _EncodeClock(prior, prior_device)
     passes = [
         Pass(name, groups[name], sds(g), augment=config.augment, roll=config.loop, timing="prior", split=clock.take)
         for name, g in (("local", config.guidance_local), ("global", config.guidance_global))
@@ -632,7 +635,9 @@ def animate(
     ]
     info = base_info("animate", sketch, config, field_)
     info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
-    fingerprint = _fingerprint("animate", sketch, config, {"prompt": prompt, "prior": prior.name})
+    # the prior generator's device is part of its saved state: a resume must draw on the same one
+    extra = {"prompt": prompt, "prior": prior.name, "prior_device": str(prior_device)}
+    fingerprint = _fingerprint("animate", sketch, config, extra)
     with clock:
         return run_passes(
             sketch,

@@ -17,11 +17,12 @@ order of magnitude (pooling averages the ink away).
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -40,6 +41,9 @@ from livesketch.animator import (
 )
 from livesketch.errors import AnimationError
 from livesketch.reference import load_reference
+
+if TYPE_CHECKING:
+    from livesketch.sketch import Sketch
 
 
 @dataclass
@@ -62,8 +66,8 @@ class FitConfig(RunSettings):
         super().validate()
         if not 0 <= self.levels <= 8:
             raise AnimationError(f"levels must be between 0 and 8, not {self.levels}")
-        if not (self.lr_local is not None and self.lr_local > 0 and self.lr_global >= 0):
-            raise AnimationError("lr_local must be > 0 and lr_global >= 0")
+        if not (self.lr_local is not None and math.isfinite(self.lr_local) and self.lr_local > 0):
+            raise AnimationError(f"lr_local must be a positive number, not {self.lr_local}")
 
 
 def pyramid_loss(frames: torch.Tensor, target: torch.Tensor, levels: int, coarse_weight: float) -> torch.Tensor:
@@ -80,7 +84,7 @@ def pyramid_loss(frames: torch.Tensor, target: torch.Tensor, levels: int, coarse
 
 
 def fit(
-    sketch: Any,
+    sketch: "Sketch | str | Path",
     reference: str | Path | np.ndarray,
     *,
     config: FitConfig | None = None,

@@ -79,14 +79,21 @@ def _video_images(path: Path) -> list[Image.Image]:
     return images
 
 
-def _folder_images(path: Path) -> list[Image.Image]:
+def _decoded(path: Path) -> Image.Image:
+    with Image.open(path) as image:
+        image.load()  # decode now, so a damaged file fails here and the file is closed
+        return image.copy()
+
+
+def _folder_images(path: Path, frames: int) -> list[Image.Image]:
+    """The ``frames`` files of the folder at the sampled times, decoded (the others are never opened)."""
     files = sorted((p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
     if not files:
         raise AnimationError(f"the reference folder {path} holds no PNG/JPEG frames; {_HOW}")
     if len(files) > MAX_FRAMES:
         raise AnimationError(f"the reference folder has more than {MAX_FRAMES} frames; keep fewer")
     try:
-        return [Image.open(p) for p in files]
+        return [_decoded(files[i]) for i in sample_times(len(files), frames)]
     except Exception as exc:
         raise AnimationError(f"cannot read a frame in {path} ({type(exc).__name__}); {_HOW}") from None
 
@@ -126,7 +133,7 @@ def load_reference(source: str | Path | np.ndarray, frames: int, size: int) -> t
         if not path.exists():
             raise AnimationError(f"the reference {path} does not exist; {_HOW}")
         if path.is_dir():
-            images = _folder_images(path)
+            images = _folder_images(path, frames)  # already one per output frame: sampling below keeps them
         elif path.suffix.lower() == ".svg":
             return torch.from_numpy(_svg_frames(path, frames, size)).permute(0, 3, 1, 2).contiguous()
         elif path.suffix.lower() in VIDEO_SUFFIXES:

@@ -139,10 +139,8 @@ class Sketch:
         Closed strokes wrap: their last segment ends on the stroke's first point.
         """
         rows = []
-        for s in range(self.num_strokes):
-            start, stop = int(self.offsets[s]), int(self.offsets[s + 1])
-            count = stop - start
-            n = count // 3 if self.closed[s] else (count - 1) // 3
+        for s, n in enumerate(self.segments_per_stroke().tolist()):
+            start, count = int(self.offsets[s]), int(self.offsets[s + 1] - self.offsets[s])
             k = np.arange(n)[:, None] * 3 + np.arange(4)[None, :]
             if self.closed[s]:
                 k = k % count

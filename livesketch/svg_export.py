@@ -51,10 +51,9 @@ def _stroke_order(sketch: Sketch) -> tuple[np.ndarray, str]:
     """Point indices in writing order (closed strokes repeat their first point) and the format."""
     order: list[np.ndarray] = []
     formats: list[str] = []
-    for s in range(sketch.num_strokes):
+    for s, segments in enumerate(sketch.segments_per_stroke().tolist()):
         start, stop = int(sketch.offsets[s]), int(sketch.offsets[s + 1])
         idx = np.arange(start, stop)
-        segments = (stop - start) // 3 if sketch.closed[s] else (stop - start - 1) // 3
         if sketch.closed[s]:
             idx = np.append(idx, start)
         order.append(idx)
@@ -69,11 +68,12 @@ def path_data(sketch: Sketch, frames: np.ndarray, precision: int = 2) -> list[li
         frames = frames[None]
     if frames.shape[1:] != sketch.points.shape or not np.all(np.isfinite(frames)):
         raise AnimationError(f"frames must be finite with shape (F, {sketch.num_points}, 2); check the animation")
+    places = decimals(sketch, precision)
     order, template = _stroke_order(sketch)
-    fmt = template.replace("{p}", f"%.{decimals(sketch, precision)}f")
+    fmt = template.replace("{p}", f"%.{places}f")
     user = sketch.viewbox.to_user(frames[:, order])
     # Rounding first and adding 0.0 turns -0.0 into 0.0, so no "-0.00" is written.
-    user = np.round(user, decimals(sketch, precision)) + 0.0
+    user = np.round(user, places) + 0.0
     return [(fmt % tuple(frame.ravel().tolist())).split(_SEP) for frame in user]
 
 
@@ -83,14 +83,10 @@ def _header(sketch: Sketch) -> str:
         '<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
         f'width="{_num(vb.doc_width)}" height="{_num(vb.doc_height)}" '
         f'viewBox="{_num(vb.x)} {_num(vb.y)} {_num(vb.width)} {_num(vb.height)}" '
-        f'preserveAspectRatio="{_par(vb.preserve_aspect_ratio)}">\n'
+        # Re-validated here too: only the fixed keyword set ever reaches the output.
+        f'preserveAspectRatio="{parse_preserve_aspect_ratio(vb.preserve_aspect_ratio)}">\n'
         '<g fill="none" stroke-linecap="round" stroke-linejoin="round">\n'
     )
-
-
-def _par(value: str) -> str:
-    # Re-validated here too: only the fixed keyword set ever reaches the output.
-    return parse_preserve_aspect_ratio(value)
 
 
 def _style(sketch: Sketch, s: int) -> str:

@@ -61,19 +61,27 @@ _IGNORED_KIND = {
 
 def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
     """The raw bytes of ``source`` (SVG text when a str starts with ``<``, else a file path)."""
+    too_big = f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes"
     if isinstance(source, (bytes, bytearray)):
         data = bytes(source)
-    elif isinstance(source, str) and source.lstrip().startswith("<"):
-        data = source.encode("utf-8")
+    elif isinstance(source, str) and source.removeprefix("\ufeff").lstrip().startswith("<"):
+        data = source.encode("utf-8")  # a byte-order mark stays in front, which lxml accepts
     else:
         path = Path(source)
-        if not path.is_file():
+        try:
+            is_file = path.is_file()
+        except (OSError, ValueError):  # a name too long for the OS or with a NUL: SVG text, not a path
+            raise SketchError("the source is neither SVG text starting with '<' nor an existing file; give SVG text or a path") from None
+        if not is_file:
             raise SketchError(f"cannot read {str(path)!r}: no such file; give the path of an SVG file")
-        if path.stat().st_size > max_bytes:
-            raise SketchError(f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes")
-        data = path.read_bytes()
+        try:
+            if path.stat().st_size > max_bytes:
+                raise SketchError(too_big)
+            data = path.read_bytes()
+        except OSError:
+            raise SketchError(f"cannot read {str(path)!r}: the file is not readable; check its permissions") from None
     if len(data) > max_bytes:
-        raise SketchError(f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes")
+        raise SketchError(too_big)
     return data
 
 
@@ -389,7 +397,9 @@ class _Reader:
                 start += len(points)
         self.pending = []
 
-    def _keyframes(self, element, matrix, subpaths, tol_scale) -> tuple[list[list[np.ndarray]], Keyframes] | None:
+    def _keyframes(
+        self, element: etree._Element, matrix: np.ndarray, subpaths: list[Subpath], tol_scale: float
+    ) -> tuple[list[list[np.ndarray]], Keyframes] | None:
         """The path's ``<animate attributeName="d">`` keyframes, each split like its ``d``."""
         for child in element:
             if _name(child) == "animate" and child.get("attributeName") == "d" and child.get("values"):

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from svgpathtools import Arc
@@ -26,7 +27,7 @@ MAX_ARC_PIECES = 1024
 MAX_SEGMENTS = 200_000
 
 _TOKENS = re.compile(r"[MmZzLlHhVvCcSsQqTtAa]|[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[^\s,]")
-_ARGS = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
+_ARGS_LETTERS = frozenset("MmZzLlHhVvCcSsQqTtAa")
 
 
 @dataclass
@@ -122,6 +123,7 @@ class PathBuilder:
         self.subpaths.append(Subpath(pts, closed))
 
 
+@lru_cache(maxsize=4096)  # shapes repeat the same few piece angles (ellipses: quarter turns)
 def _unit_arc_error(angle: float) -> float:
     """Largest radial error of svgpathtools' cubic for a unit-circle arc of ``angle`` radians."""
     alpha = math.sin(angle) * (math.sqrt(4 + 3 * math.tan(angle / 2) ** 2) - 1) / 3
@@ -151,8 +153,11 @@ def parse_path_data(d: str, builder: PathBuilder) -> bool:
         tok = tokens[pos]
         if not (tok[0].isdigit() or tok[0] in "+-."):
             raise _PathDataError
+        try:
+            value = float(tok)
+        except ValueError:  # a lone sign or dot ("L - 5"), or what a split flag left ("1.")
+            raise _PathDataError from None
         pos += 1
-        value = float(tok)
         if not math.isfinite(value):
             raise SketchError("the SVG has a path coordinate too large to be a number; fix the path data")
         return value
@@ -234,9 +239,6 @@ def parse_path_data(d: str, builder: PathBuilder) -> bool:
     except _PathDataError:
         return False
     return True
-
-
-_ARGS_LETTERS = frozenset("MmZzLlHhVvCcSsQqTtAa")
 
 
 def polyline(builder: PathBuilder, points: list[complex], closed: bool) -> None:

@@ -28,7 +28,8 @@ _LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(px|pt|p
 _UNIT_PX = {"": 1.0, "px": 1.0, "pt": 4 / 3, "pc": 16.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "em": 16.0, "ex": 8.0}
 _HEX = re.compile(r"#([0-9a-f]{3,8})")
 _FUNC = re.compile(r"(rgba?)\(\s*([^)]*)\)")
-_URL = re.compile(r"url\([^)]*\)\s*(.*)", re.S)
+# One or more url(...) references and the fallback after them (a hostile chain is one match).
+_URL = re.compile(r"(?:url\([^)]*\)\s*)+(.*)", re.S)
 # Gradients and patterns are not drawn; shapes that use them get this plain grey instead.
 UNSUPPORTED_PAINT: RGB = (0.5, 0.5, 0.5)
 
@@ -110,9 +111,11 @@ def parse_color(text: str) -> Paint | None:
             scale = 100.0 if percent else (1.0 if i == 3 else 255.0)
             channels.append(min(max(value / scale, 0.0), 1.0))
         return Paint((channels[0], channels[1], channels[2]), channels[3] if len(channels) == 4 else 1.0)
-    hex_name = ImageColor.colormap.get(text)
-    if isinstance(hex_name, str) and hex_name.startswith("#"):
-        return parse_color(hex_name)
+    named = ImageColor.colormap.get(text)
+    if isinstance(named, tuple):  # Pillow replaces a name's "#rrggbb" by (r, g, b) once it used it
+        return Paint((named[0] / 255.0, named[1] / 255.0, named[2] / 255.0))
+    if isinstance(named, str) and named.startswith("#"):
+        return parse_color(named)
     return None
 
 
@@ -154,18 +157,17 @@ def _opacity(text: str) -> float | None:
 
 def _paint(text: str, color: Paint, warnings: Counter) -> Paint | None:
     text = text.strip()
+    match = _URL.fullmatch(text)
+    if match:  # "url(#id) fallback": only the fallback can be drawn
+        text = match.group(1).strip()
+        if not text:
+            warnings["gradient or pattern paint is not supported; those shapes are drawn in grey"] += 1
+            return Paint(UNSUPPORTED_PAINT)
     low = text.lower()
     if low == "none":
         return NONE
     if low == "currentcolor":
         return color
-    match = _URL.fullmatch(text)
-    if match:
-        fallback = match.group(1).strip()
-        if fallback:
-            return _paint(fallback, color, warnings)
-        warnings["gradient or pattern paint is not supported; those shapes are drawn in grey"] += 1
-        return Paint(UNSUPPORTED_PAINT)
     return parse_color(text)
 
 
@@ -179,7 +181,7 @@ def cascade(parent: Style, attrib: dict[str, str], percent_base: float, warnings
         return parent  # nothing declared: everything inherits (opacity included, as a product)
     if decl.get("display", "").strip().lower() == "none":
         return None
-    changes: dict[str, object] = {"opacity": parent.opacity}
+    changes: dict[str, object] = {}
     value = decl.get("opacity")
     if value is not None and (op := _opacity(value)) is not None:
         changes["opacity"] = parent.opacity * op
@@ -187,12 +189,12 @@ def cascade(parent: Style, attrib: dict[str, str], percent_base: float, warnings
     if "color" in decl and decl["color"].strip().lower() != "inherit":
         color = parse_color(decl["color"]) or parent.color
         changes["color"] = color
-    for name, attr in (("stroke", "stroke"), ("fill", "fill")):
+    for name in ("stroke", "fill"):
         text = decl.get(name)
         if text is not None and text.strip().lower() != "inherit":
             paint = _paint(text, color, warnings)
             if paint is not None:
-                changes[attr] = paint
+                changes[name] = paint
     for name, attr in (("stroke-opacity", "stroke_opacity"), ("fill-opacity", "fill_opacity")):
         text = decl.get(name)
         if text is not None and (op := _opacity(text)) is not None:

@@ -172,6 +172,8 @@ const state = {
   redo: [],
 };
 const snapshot = () => JSON.parse(JSON.stringify(state.strokes));
+// Cubic segments of a stroke: shared end points, and a closed stroke's last one wraps to its start.
+const segmentCount = (s) => (s.closed ? s.pts.length / 3 : (s.pts.length - 1) / 3);
 function commit(before) {
   state.undo.push(before);
   if (state.undo.length > 200) state.undo.shift();
@@ -179,8 +181,9 @@ function commit(before) {
 }
 
 // ---------------------------------------------------------------- DOM
+const HTML_TAGS = new Set(["div", "button", "input", "label", "span"]); // the toolbar; the rest is SVG
 function el(tag, attrs, parent) {
-  const node = document.createElementNS(tag === "div" || tag === "button" || tag === "input" || tag === "label" || tag === "span" ? "http://www.w3.org/1999/xhtml" : NS, tag);
+  const node = document.createElementNS(HTML_TAGS.has(tag) ? "http://www.w3.org/1999/xhtml" : NS, tag);
   for (const [k, v] of Object.entries(attrs || {})) node.setAttribute(k, String(v));
   if (parent) parent.appendChild(node);
   return node;
@@ -227,8 +230,7 @@ const num = (v) => {
 function pathData(s) {
   const p = s.pts;
   let d = `M ${num(p[0][0])} ${num(p[0][1])}`;
-  const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
-  for (let k = 0; k < count; k++) {
+  for (let k = 0; k < segmentCount(s); k++) {
     const a = p[3 * k + 1], b = p[3 * k + 2], c = p[(3 * k + 3) % p.length];
     d += ` C ${num(a[0])} ${num(a[1])} ${num(b[0])} ${num(b[1])} ${num(c[0])} ${num(c[1])}`;
   }
@@ -281,7 +283,7 @@ function render() {
   hint.style.display = state.strokes.length ? "none" : "";
   for (const [m, b] of Object.entries(modeButtons)) b.setAttribute("aria-pressed", String(state.mode === m));
   delButton.disabled = state.selected < 0;
-  const segs = state.strokes.reduce((n, s) => n + (s.closed ? s.pts.length / 3 : (s.pts.length - 1) / 3), 0);
+  const segs = state.strokes.reduce((n, s) => n + segmentCount(s), 0);
   const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
   status.textContent = `${plural(state.strokes.length, "stroke")}, ${plural(segs, "cubic segment")}`;
 }
@@ -289,8 +291,7 @@ function render() {
 function handlesOf(s, si) {
   const g = el("g", { "data-stroke": si });
   const p = s.pts;
-  const count = s.closed ? p.length / 3 : (p.length - 1) / 3;
-  for (let k = 0; k < count; k++) {
+  for (let k = 0; k < segmentCount(s); k++) {
     const a = p[3 * k], h1 = p[3 * k + 1], h2 = p[3 * k + 2], b = p[(3 * k + 3) % p.length];
     el("line", { x1: a[0], y1: a[1], x2: h1[0], y2: h1[1], class: "ls-arm" }, g);
     el("line", { x1: b[0], y1: b[1], x2: h2[0], y2: h2[1], class: "ls-arm" }, g);

@@ -241,7 +241,7 @@ def test_an_example_opens_in_the_editor_with_its_prompt(page):
     expect(editor_status(page)).not_to_have_text(re.compile(r"^0 strokes"), timeout=WAIT)
     expect(page.locator("#prompt textarea")).not_to_have_value("", timeout=WAIT)
     # The editor's own SVG reached Python with the same strokes and segments (closed ones included).
-    expect(python_view(page)).to_contain_text(editor_status(page).inner_text(), timeout=10_000)
+    expect(python_view(page)).to_contain_text(editor_status(page).inner_text(), timeout=WAIT)
 
 
 def test_oversized_upload_is_refused_with_a_message(page, tmp_path):

@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from livesketch.animation import Animation
+from livesketch.errors import LiveSketchError
 from livesketch.svg_import import load_svg
 
 
@@ -34,7 +36,7 @@ def generated_sketch(strokes: int, seed: int = 0) -> str:
     return f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="256" height="256"><g>\n{paths}</g></svg>'
 
 
-def _median_ms(fn, repeats: int) -> float:
+def _median_ms(fn: Callable[[], object], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -45,6 +47,8 @@ def _median_ms(fn, repeats: int) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Print one JSON line: median load and write times in milliseconds, and the output size."""
+    if args.strokes < 1 or args.frames < 1 or args.repeats < 1:
+        raise LiveSketchError("--strokes, --frames and --repeats must be at least 1")
     text = generated_sketch(args.strokes)
     sketch = load_svg(text)
     rng = np.random.default_rng(1)

@@ -36,7 +36,7 @@ def _add_common(p: argparse.ArgumentParser, steps_default: int) -> None:
     p.add_argument("--checkpoint-every", type=int, default=100, help="steps between checkpoints (default 100)")
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``animate`` and ``fit``."""
     a = subparsers.add_parser("animate", help="animate a sketch from a text prompt (text-to-video SDS)")
     _add_common(a, 1000)

@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     import livesketch
 
     if not 1 <= args.size <= 8192:
-        raise LiveSketchError("--size must be from 1 to 8192 pixels; pass a smaller --size")
+        raise LiveSketchError("--size must be from 1 to 8192 pixels; pass a --size in that range")
     if not args.output.parent.is_dir():
         raise LiveSketchError("the output folder does not exist; create it or pick another -o path")
     sketch = livesketch.load_svg(args.sketch)

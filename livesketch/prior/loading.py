@@ -16,7 +16,7 @@ from safetensors import SafetensorError
 
 from livesketch.errors import PriorError
 from livesketch.prior.base import SDSConfig
-from livesketch.prior.checkpoint import Checkpoint, default_prior, resolve_checkpoint
+from livesketch.prior.checkpoint import Checkpoint, _first_line, default_prior, resolve_checkpoint
 
 if TYPE_CHECKING:
     from diffusers import AutoencoderKL, UNet3DConditionModel
@@ -39,6 +39,8 @@ def resolve_device(device: str | torch.device) -> torch.device:
         raise PriorError(f"unknown device {device!r}; use auto, cpu, cuda or cuda:N") from None
     if device.type == "cuda" and not torch.cuda.is_available():
         raise PriorError("CUDA was requested but no CUDA GPU is available; use --device cpu or install a CUDA build of torch")
+    if device.type == "cuda" and device.index is not None and device.index >= torch.cuda.device_count():
+        raise PriorError(f"there is no GPU {device}; this machine has {torch.cuda.device_count()}: use cuda:0 .. cuda:{torch.cuda.device_count() - 1}")
     return device
 
 
@@ -64,9 +66,8 @@ def _load(checkpoint: Checkpoint, what: str, load: Callable[[], object]):
     try:
         return load()
     except (OSError, ValueError, RuntimeError, KeyError, SafetensorError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise PriorError(
-            f"cannot load the {what} of prior {checkpoint.name} from {checkpoint.folder} ({first[:200]}); "
+            f"cannot load the {what} of prior {checkpoint.name} from {checkpoint.folder} ({_first_line(exc, 200)}); "
             "its files look damaged: download or save the checkpoint again"
         ) from None
 
@@ -131,7 +132,7 @@ def load_prior(
             lambda: CLIPTextModel.from_pretrained(
                 folder,
                 subfolder="text_encoder",
-                torch_dtype=torch_dtype,
+                dtype=torch_dtype,  # transformers 5 name (torch_dtype is deprecated there)
                 variant=variants["text_encoder"],
                 attn_implementation="sdpa",
                 local_files_only=True,

@@ -49,7 +49,7 @@ def stack_slots(keys: torch.Tensor, layers: int) -> Stacks:
     return Stacks(group[by_height], order, starts)
 
 
-def _spans(stacks: Stacks):
+def _spans(stacks: Stacks) -> list[tuple[int, int]]:
     return [(stacks.starts[l], stacks.starts[l + 1]) for l in range(len(stacks.starts) - 1)]
 
 

@@ -29,7 +29,9 @@ def piece_columns(a: torch.Tensor, b: torch.Tensor, index: torch.Tensor) -> tupl
     return tuple(c.contiguous().index_select(0, index)[:, None] for c in (a[:, 0], a[:, 1], e[:, 0], e[:, 1], inv))
 
 
-def nearest_on_piece(columns: tuple[torch.Tensor, ...], ox: torch.Tensor, oy: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor):
+def nearest_on_piece(
+    columns: tuple[torch.Tensor, ...], ox: torch.Tensor, oy: torch.Tensor, cx: torch.Tensor, cy: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Squared distance from pixels to pieces and what its derivative needs.
 
     ``columns`` come from :func:`piece_columns`; the pixel centres are ``(cx + ox, cy + oy)``,

@@ -5,6 +5,7 @@ Handlers return HTML built by views.py from numbers and the project's own text, 
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,8 @@ from livesketch.webapp.runs import FIT, RunRequest, make_task
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+
+log = logging.getLogger(__name__)
 
 #: the Run event's outputs, in order
 OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner")
@@ -169,7 +172,13 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
 
 
 def _finish(services: Services, request: gr.Request | None, animation: object, total: int) -> tuple:
-    stored = services.store.save(animation, export_size=services.config.export_size)
+    try:
+        stored = services.store.save(animation, export_size=services.config.export_size)
+    except Exception:  # e.g. a full disk or a failing encoder: one line in the page, the traceback in the log
+        log.exception("saving a result failed")
+        return _updates(
+            progress=views.message("Saving the result failed (the server log says why); check the results folder's disk space and run again.", "error")
+        )
     url = share_url(request, stored.id)
     return _updates(
         progress=views.progress_bar(total, total, None, "done"),

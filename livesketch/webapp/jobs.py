@@ -81,6 +81,10 @@ class Job:
             try:
                 event = self.events.get(timeout=poll_s)
             except queue.Empty:
+                if self.finished.is_set() and self.events.empty():
+                    # The final event is put before finished is set, so the worker ended without one.
+                    yield JobEvent("failed", message="The run stopped unexpectedly; the server log has the details. Try again.")
+                    return
                 if not self.finished.is_set() and self.position != last_position and self.position > 0:
                     last_position = self.position
                     yield JobEvent("queued", position=self.position)
@@ -106,6 +110,7 @@ class JobRunner:
         """Queue ``task``; raises QueueFullError when ``max_waiting`` jobs already wait."""
         job = Job(task, owner)
         with self._lock:
+            self._drop_cancelled()  # a cancelled waiting job (its page went away) must not hold a place
             if len(self._pending) >= self.max_waiting:
                 raise QueueFullError(
                     f"The queue is full ({len(self._pending)} runs are waiting for the GPU); try again in a minute."
@@ -119,8 +124,9 @@ class JobRunner:
         """Cancel the waiting or running jobs of ``owner``; True when there was one."""
         with self._lock:
             jobs = [j for j in [self._running, *self._pending] if j is not None and j.owner == owner]
-        for job in jobs:
-            job.cancel.set()
+            for job in jobs:
+                job.cancel.set()
+            self._drop_cancelled()  # waiting ones end now, not when the running job is done
         return bool(jobs)
 
     def busy(self) -> int:
@@ -134,6 +140,7 @@ class JobRunner:
             self._stop = True
             for job in self._pending:
                 job.cancel.set()
+            self._drop_cancelled()
             self._lock.notify_all()
         self._thread.join(timeout=30)
 
@@ -141,6 +148,18 @@ class JobRunner:
         ahead = 1 if self._running is not None else 0
         for i, job in enumerate(self._pending):
             job.position = ahead + i
+
+    def _drop_cancelled(self) -> None:
+        """Take cancelled jobs out of the queue (call with the lock held): each gets its final event now."""
+        kept = collections.deque(j for j in self._pending if not j.cancel.is_set())
+        if len(kept) == len(self._pending):
+            return
+        for job in self._pending:
+            if job.cancel.is_set():
+                job.events.put(JobEvent("cancelled", message="Cancelled before it started."))
+                job.finished.set()
+        self._pending = kept
+        self._renumber()
 
     def _work(self) -> None:
         while True:
@@ -175,8 +194,10 @@ class JobRunner:
         except Exception as exc:  # the slot must be freed whatever broke; the log has the traceback
             log.exception("run failed")
             final = JobEvent("failed", message=_unexpected(exc))
-        finally:
+        try:
             free_memory()
+        except Exception:  # e.g. empty_cache on a broken CUDA context: the page must still hear the end
+            log.exception("freeing memory after a run failed")
         job.events.put(final)
 
 

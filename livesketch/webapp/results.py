@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import secrets
+import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,12 +48,15 @@ class ResultStore:
         result_id = secrets.token_urlsafe(ID_BYTES)
         directory = self.root / result_id
         directory.mkdir()
-        written = animation.save(directory, frames=True, gif=True, mp4=True, size=export_size)
-        frames = sorted((directory / "frames").glob("*.svg"))
         frames_zip = directory / "frames.zip"
-        with zipfile.ZipFile(frames_zip, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            for frame in frames:
-                zf.write(frame, arcname=f"frames/{frame.name}")
+        try:
+            written = animation.save(directory, frames=True, gif=True, mp4=True, size=export_size)
+            with zipfile.ZipFile(frames_zip, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+                for frame in sorted((directory / "frames").glob("*.svg")):
+                    zf.write(frame, arcname=f"frames/{frame.name}")
+        except BaseException:  # no half-written result stays on disk
+            shutil.rmtree(directory, ignore_errors=True)
+            raise
         return Result(
             id=result_id,
             directory=directory,

@@ -39,7 +39,9 @@ def build_page(services: Services) -> gr.Blocks:
         choices.append(("Tiny test prior (offline; its motion means nothing)", TINY))
     choices.append(("Fit to a reference video (no prior)", FIT))
 
-    with gr.Blocks(title="livesketch") as page:
+    # Gradio copies every download into its own cache; without this, each run's copies stay forever.
+    # The originals (and the share links) live on in the results folder.
+    with gr.Blocks(title="livesketch", delete_cache=(3600, 86400)) as page:
         gr.Markdown(
             "# livesketch\nDraw a sketch (or upload an SVG), describe how it should move, and watch it come alive "
             "as one animated SVG that plays in any browser."
