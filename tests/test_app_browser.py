@@ -348,12 +348,30 @@ def test_freehand_strokes_are_fitted_closely_by_few_cubics(page):
     assert worst < 2.0, worst  # the fit tolerance is 1.5 canvas px (plus mouse rounding)
 
 
+def set_steps(page, steps: int) -> None:
+    """Type a step count until the slider's state holds it (its range input follows).
+
+    Right after the accordion opens the slider may still be mounting and drop a typed value, so
+    the typing is repeated until the state shows it.
+    """
+    box, state = page.locator("#steps input[type=number]"), page.locator("#steps input[type=range]")
+    deadline = time.monotonic() + WAIT / 1000
+    while True:
+        box.fill(str(steps))
+        box.press("Enter")
+        try:
+            expect(state).to_have_value(str(steps), timeout=1_000)
+            return
+        except AssertionError:
+            if time.monotonic() > deadline:
+                raise
+
+
 def test_cancel_stops_a_run_and_the_next_run_works(page):
     draw_strokes(page, 2)
     page.locator("#prompt textarea").fill("Waving.")
     page.locator("#run-settings .label-wrap").click()
-    page.locator("#steps input[type=number]").fill("2000")
-    page.locator("#steps input[type=number]").press("Enter")
+    set_steps(page, 2000)
     watch_previews(page)
     page.locator("#run").click()
     expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
@@ -365,8 +383,7 @@ def test_cancel_stops_a_run_and_the_next_run_works(page):
     expect(page.locator("#preview img")).to_be_visible()  # the last preview stays
     assert page.locator("#result img").count() == 0
 
-    page.locator("#steps input[type=number]").fill("4")
-    page.locator("#steps input[type=number]").press("Enter")
+    set_steps(page, 4)
     run_and_wait(page)
     expect(page.locator("#progress")).to_contain_text("step 4 / 4", timeout=WAIT)
 
