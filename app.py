@@ -7,7 +7,8 @@ import logging
 
 import uvicorn
 
-from livesketch.webapp.config import PRIOR_ENV, AppConfig
+from livesketch.prior.checkpoint import ENV_PRIOR
+from livesketch.webapp.config import AppConfig
 from livesketch.webapp.server import create_app
 
 
@@ -15,7 +16,7 @@ def parse_args(argv: list[str] | None = None) -> AppConfig:
     """The server's settings from the command line (the prior also from $LIVESKETCH_PRIOR)."""
     defaults = AppConfig()  # its prior defaults to $LIVESKETCH_PRIOR, else ModelScope
     parser = argparse.ArgumentParser(description="The livesketch web app: draw or upload a sketch, animate it, share the animated SVG.")
-    parser.add_argument("--prior", default=defaults.prior, help=f"hub id, local diffusers folder, or 'tiny' (default: ${PRIOR_ENV} or {defaults.prior})")
+    parser.add_argument("--prior", default=defaults.prior, help=f"hub id, local diffusers folder, or 'tiny' (default: ${ENV_PRIOR} or {defaults.prior})")
     parser.add_argument("--host", default=defaults.host, help="address to listen on (0.0.0.0 for every interface)")
     parser.add_argument("--port", type=int, default=defaults.port, help="port to listen on")
     parser.add_argument("--results-dir", default=str(defaults.results_dir), help="where results, share links and caches are kept")

@@ -2,21 +2,14 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-#: the paper's text-to-video model, downloaded from the Hugging Face hub on first use
-MODELSCOPE = "damo-vilab/text-to-video-ms-1.7b"
+# The default prior (``$LIVESKETCH_PRIOR``, else ModelScope) is the library's own rule.
+from livesketch.prior.checkpoint import default_prior
+
 #: name of the tiny random test prior, made on demand in the cache folder
 TINY = "tiny"
-#: environment variable that sets the default prior (app.py's --prior overrides it)
-PRIOR_ENV = "LIVESKETCH_PRIOR"
-
-
-def default_prior() -> str:
-    """The prior named by LIVESKETCH_PRIOR, else ModelScope."""
-    return os.environ.get(PRIOR_ENV) or MODELSCOPE
 
 
 @dataclass
