@@ -246,7 +246,8 @@ def test_download_progress_is_reported_as_the_cache_grows(tmp_path):
     (folder / "blobs").mkdir(parents=True)
     (folder / "blobs" / "a.incomplete").write_bytes(b"x" * 30_000_000)
     deadline = time.monotonic() + 5
-    while not messages and time.monotonic() < deadline:
+    # the watcher may see the file half-written and report the growth in steps: wait for the end
+    while not (messages and "0.03 GB so far" in messages[-1]) and time.monotonic() < deadline:
         time.sleep(0.02)
     stop.set()
     watcher.join()
