@@ -76,3 +76,20 @@ def test_the_motion_follows_the_prompt(prior, tmp_path):
             measured[name, motion] = measure_svg(animation.write_svg(tmp_path / name / motion / "animation.svg")).motion
     wrong = {pair: got for pair, got in measured.items() if got != pair[1]}
     assert len(wrong) <= 1, f"motions that did not follow the prompt (prompted -> measured): {wrong}"
+
+
+def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
+    import torch
+
+    from livesketch.bench.vocabulary import ink_motion, shows
+
+    frames = torch.ones(2, 3, 32, 32)
+    frames[0, 0, 10:12, 8:10], frames[0, 2, 10:12, 16:18] = 0.0, 0.0  # a dot moving 8 px right
+    frames[1, 0, 15:17, 15:17] = 0.0  # a 2 px square growing to 6 px about the same centre
+    frames[1, 2, 13:19, 13:19] = 0.0
+    dx, dy, ratio = ink_motion(frames)
+    assert abs(float(dx[0]) - 8 / 32) < 1e-6 and abs(float(dy[0])) < 1e-6 and abs(float(ratio[0]) - 1) < 1e-6
+    # rms distance to the centre: sqrt(2 * 0.25) for the 2 px square, sqrt(2 * (0.25 + 2.25 + 6.25) / 3) for 6 px
+    assert abs(float(dx[1])) < 1e-6 and abs(float(ratio[1]) - (35 / 3) ** 0.5) < 1e-5
+    assert shows("right", float(dx[0]), float(dy[0]), float(ratio[0])) and not shows("left", float(dx[0]), 0.0, 1.0)
+    assert shows("growing", 0.0, 0.0, float(ratio[1])) and shows("clockwise", 0.0, 0.0, 1.0) is None

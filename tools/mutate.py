@@ -41,6 +41,9 @@ class Mutation:
     what: str
 
 
+#: the end-to-end check that the toy prior moves sketches the way the prompt says
+FOLLOW = "tests/test_toy_prior.py::test_the_motion_follows_the_prompt"
+
 MUTATIONS = (
     Mutation(
         "vae-input-range",
@@ -148,6 +151,36 @@ MUTATIONS = (
         (('"prior": torch.Generator(device=prior_device).manual_seed(config.seed + 2)', '"prior": torch.Generator(device=prior_device).manual_seed(2)'),),
         ("tests/test_loop_inputs.py::test_the_priors_noise_follows_the_seed",),
         "the prior's noise ignores --seed",
+    ),
+    # The whole chain with the trained toy prior: each of these passes every unit test of its stage
+    # that it does not target, and must fail the end-to-end prompt-following check.
+    Mutation(
+        "follow-guidance-halves-swap",
+        "livesketch/prior/sds.py",
+        (("noise_uncond, noise_cond = both.chunk(2)", "noise_cond, noise_uncond = both.chunk(2)"),),
+        (FOLLOW,),
+        "classifier-free guidance with the halves swapped, seen end to end",
+    ),
+    Mutation(
+        "follow-sds-sign-flip",
+        "livesketch/prior/sds.py",
+        (("* (noise_pred - noise)", "* (noise - noise_pred)"),),
+        (FOLLOW,),
+        "the SDS gradient points away from the data, seen end to end",
+    ),
+    Mutation(
+        "follow-frames-channels-transposed",
+        "livesketch/prior/diffusers_prior.py",
+        (("return latents.permute(1, 0, 2, 3).unsqueeze(0)", "return latents.reshape(latents.shape[1], latents.shape[0], *latents.shape[2:]).unsqueeze(0)"),),
+        (FOLLOW,),
+        "the UNet gets frames and channels mixed up (a reshape where a permute belongs)",
+    ),
+    Mutation(
+        "follow-text-dropped",
+        "livesketch/prior/sds.py",
+        (("prompt.cond.expand(batch, -1, -1)])", "prompt.uncond.expand(batch, -1, -1)])"),),
+        (FOLLOW,),
+        "the prompt's text embedding never reaches the UNet (the empty prompt's in its place)",
     ),
     # Controls: bugs the suite already caught when the audit was made; they must stay killed.
     Mutation(

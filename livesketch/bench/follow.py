@@ -160,7 +160,7 @@ def follow(
         "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        "settings": {k: v for k, v in vars(config).items() if k in ("steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment")}
+        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding")}
         | {"lr_local": config.local_lr()},
         "results": results,
     }
@@ -173,6 +173,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--limit", type=int, default=None, help="use only the first N sketches (sorted by name)")
     p.add_argument("--motions", default=None, help="comma-separated motions (default: the whole vocabulary)")
     p.add_argument("--prior", default="toy", help="the prior (default toy: the vocabulary is the toy prior's)")
+    p.add_argument("--recipe", default=None, help="optimisation recipe: paper or fast (default paper)")
     p.add_argument("--steps", type=int, default=None, help="optimisation steps (default: the prior's recommended)")
     p.add_argument("--seed", type=int, default=None, help="seed of every animation (default the animator's)")
     p.add_argument("--lr-local", type=float, default=None, help="local learning rate (default: the prior's recommended)")
@@ -181,6 +182,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ablation.add_argument("--no-local", action="store_true", help="global transforms only (ablation)")
     ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")
     ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
+    p.add_argument("--no-mean-free", action="store_true", help="let local offsets move each frame's centroid (ablation)")
+    p.add_argument("--symmetric-encoding", action="store_true", help="frame and point codes on the same channels (ablation)")
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.set_defaults(func=run)
@@ -199,8 +202,9 @@ def run(args: argparse.Namespace) -> int:
     unknown = [m for m in motions if m not in vocabulary()]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
-    overrides = {k: v for k, v in (("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local), ("lr_global", args.lr_global)) if v is not None}
-    overrides.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net)
+    overrides = {k: v for k, v in (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local), ("lr_global", args.lr_global)) if v is not None}
+    overrides.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net,
+                     mean_free=not args.no_mean_free, split_encoding=not args.symmetric_encoding)
     report = follow(sketches, motions, prior=args.prior, overrides=overrides, out_dir=args.out, progress=True)
     if not args.results:
         report.pop("results")

@@ -1,0 +1,176 @@
+"""``livesketch bench vocabulary``: does a toy-world prior know its motions, before any SDS?
+
+``bench follow`` judges the whole chain; when it fails, this tells whether the prior itself is the
+cause. Two measurements, on the prior's own components (tokenizer, text encoder, UNet, VAE with
+its decoder, DDIM), no rasterizer, field or optimiser:
+
+* *Generation*: for every motion, ``samples`` clips drawn by DDIM (``ddim_steps``, classifier-free
+  guidance ``guidance``) for "A cat {phrase}.", decoded, and measured by their ink (1 - brightness):
+  the ink centroid's move from the first to the last frame (fraction of the side, y down) and the
+  ratio of the ink's spread (root mean squared distance to the centroid). A motion is *shown* by a
+  sample when that sample moves at least 5 % of the side in the prompted direction (translations)
+  or changes its spread by at least 10 % the prompted way (growing / shrinking). Rotation leaves
+  both nearly unchanged and is not scored here.
+* *Denoising*: on held-out world clips (a seed training never uses), the epsilon loss at fixed
+  timesteps with the clip's caption, with the caption of the same motion played backwards ("left"
+  for a clip moving right; "still" clips are left out) and with the empty prompt. A prior that
+  knows the arrow of time has ``reversed`` clearly above ``right``; one that only knows "something
+  moves" has them equal, and its samples move in random directions.
+
+One JSON line: per motion the mean and spread of the measured move and spread ratio and the share
+of samples showing the motion, and the three losses per timestep.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+#: held-out clips of the denoising measurement are drawn with this seed (training uses seed 0..)
+HELD_OUT_SEED = 12345
+#: the motion each one becomes when its clip plays backwards
+REVERSED = {
+    "left": "right",
+    "right": "left",
+    "up": "down",
+    "down": "up",
+    "clockwise": "counterclockwise",
+    "counterclockwise": "clockwise",
+    "growing": "shrinking",
+    "shrinking": "growing",
+}
+
+
+def _components(prior: str):
+    from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
+    from transformers import CLIPTextModel, CLIPTokenizer
+
+    from livesketch.prior.checkpoint import resolve_checkpoint
+    from livesketch.prior.logs import quiet_libraries
+
+    quiet_libraries()
+    folder = resolve_checkpoint(prior, prefer_fp16=False).folder
+    return (
+        CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer"),
+        CLIPTextModel.from_pretrained(folder, subfolder="text_encoder").eval(),
+        UNet3DConditionModel.from_pretrained(folder, subfolder="unet").eval(),
+        AutoencoderKL.from_pretrained(folder, subfolder="vae").eval(),
+        DDIMScheduler.from_pretrained(folder, subfolder="scheduler"),
+    )
+
+
+def ink_motion(frames):
+    """(dx, dy, spread ratio) per clip of (B, F, H, W) grey frames in [0, 1]: the ink centroid's
+    move from the first to the last frame (fraction of the width / height) and its spread ratio."""
+    import torch
+
+    ink = (1.0 - frames).clamp(min=0.0)
+    h, w = frames.shape[-2:]
+    ys, xs = torch.meshgrid(torch.arange(h, dtype=frames.dtype), torch.arange(w, dtype=frames.dtype), indexing="ij")
+    mass = ink.sum((-1, -2)).clamp(min=1e-6)
+    cx, cy = (ink * xs).sum((-1, -2)) / mass, (ink * ys).sum((-1, -2)) / mass
+    spread = ((((xs - cx[..., None, None]) ** 2 + (ys - cy[..., None, None]) ** 2) * ink).sum((-1, -2)) / mass).sqrt()
+    return (cx[:, -1] - cx[:, 0]) / w, (cy[:, -1] - cy[:, 0]) / h, spread[:, -1] / spread[:, 0].clamp(min=1e-6)
+
+
+def shows(motion: str, dx: float, dy: float, ratio: float) -> bool | None:
+    """Whether one sample shows ``motion`` (None: not scored here)."""
+    checks = {
+        "left": dx <= -0.05, "right": dx >= 0.05, "up": dy <= -0.05, "down": dy >= 0.05,
+        "growing": ratio >= 1.1, "shrinking": ratio <= 1 / 1.1,
+        "still": abs(dx) < 0.05 and abs(dy) < 0.05 and 1 / 1.1 < ratio < 1.1,
+    }
+    return checks.get(motion)
+
+
+def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance: float = 5.0,
+            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0) -> dict:
+    """Both measurements (module docstring) as a dict."""
+    import torch
+
+    from livesketch.prior.toy.world import MOTIONS, WorldConfig, caption, render_clips
+
+    tokenizer, text, unet, vae, scheduler = _components(prior)
+    scale = vae.config.scaling_factor
+    rng = np.random.default_rng(seed)
+
+    def embed(prompts: list[str]) -> torch.Tensor:
+        ids = tokenizer(prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt")
+        return text(ids.input_ids)[0]
+
+    world = WorldConfig()
+    frames, side = world.frames, unet.config.sample_size
+    report: dict = {"bench": "vocabulary", "prior": prior, "samples": samples, "ddim_steps": ddim_steps, "guidance": guidance}
+    generation = {}
+    gen = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        empty = embed([""] * samples)
+        for motion, phrase in MOTIONS.items():
+            cond = embed([f"A cat {phrase}."] * samples)
+            z = torch.randn((samples, unet.config.in_channels, frames, side, side), generator=gen)
+            scheduler.set_timesteps(ddim_steps)
+            for t in scheduler.timesteps:
+                e_u, e_c = unet(torch.cat([z, z]), t, encoder_hidden_states=torch.cat([empty, cond])).sample.chunk(2)
+                z = scheduler.step(e_u + guidance * (e_c - e_u), t, z).prev_sample
+            images = vae.decode((z / scale).permute(0, 2, 1, 3, 4).flatten(0, 1)).sample
+            grey = ((images.clamp(-1, 1) + 1) / 2).mean(1).reshape(samples, frames, *images.shape[-2:])
+            dx, dy, ratio = (v.numpy() for v in ink_motion(grey))
+            shown = [shows(motion, *v) for v in zip(dx.tolist(), dy.tolist(), ratio.tolist())]
+            generation[motion] = {
+                "dx": [round(float(dx.mean()), 3), round(float(dx.std()), 3)],
+                "dy": [round(float(dy.mean()), 3), round(float(dy.std()), 3)],
+                "spread_ratio": [round(float(ratio.mean()), 3), round(float(ratio.std()), 3)],
+                "shown": None if shown[0] is None else round(sum(shown) / samples, 3),
+            }
+        report["generation"] = generation
+
+        videos, labels = render_clips(clips, HELD_OUT_SEED, world)
+        names = list(MOTIONS)
+        keep = [i for i, label in enumerate(labels) if names[label] in REVERSED]
+        x = videos[keep].float() / 127.5 - 1.0
+        n = len(keep)
+        latents = vae.encode(x.flatten(0, 1)).latent_dist.mean
+        latents = latents.reshape(n, frames, *latents.shape[1:]).permute(0, 2, 1, 3, 4) * scale
+        prompts = {
+            "right": [caption(names[labels[i]], rng) for i in keep],
+            "reversed": [caption(REVERSED[names[labels[i]]], rng) for i in keep],
+            "empty": [""] * n,
+        }
+        denoising = {}
+        for t in timesteps:
+            noise = torch.randn(latents.shape, generator=gen)
+            steps = torch.full((n,), t)
+            noisy = scheduler.add_noise(latents, noise, steps)
+            losses = {}
+            for kind, texts in prompts.items():
+                err = [
+                    (unet(noisy[i : i + 30], steps[i : i + 30], encoder_hidden_states=embed(texts[i : i + 30])).sample - noise[i : i + 30]).pow(2).mean()
+                    * len(texts[i : i + 30])
+                    for i in range(0, n, 30)
+                ]
+                losses[kind] = round(float(sum(err) / n), 6)
+            denoising[str(t)] = losses
+        report["denoising"] = denoising | {"clips": n}
+    return report
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``bench vocabulary``."""
+    p = subparsers.add_parser("vocabulary", help="does a toy-world prior know its motions (DDIM samples, denoising loss by caption)?")
+    p.add_argument("--prior", default="toy", help="toy (default) or a folder written by `livesketch prior train-toy`")
+    p.add_argument("--samples", type=int, default=6, help="DDIM samples per motion (default 6)")
+    p.add_argument("--guidance", type=float, default=5.0, help="classifier-free guidance of the samples (default 5)")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark and print one JSON line."""
+    import torch
+
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    print(json.dumps(measure(args.prior, samples=args.samples, guidance=args.guidance)))
+    return 0
