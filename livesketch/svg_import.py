@@ -14,15 +14,17 @@ import io
 import math
 import re
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from lxml import etree
 from svgpathtools.parser import parse_transform
 
+from livesketch import clip
 from livesketch.errors import SketchError
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
+from livesketch.svg_css import StyleSheet
 from livesketch.svg_path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
 from livesketch.svg_style import Style, cascade, parse_length, parse_numbers
 
@@ -43,7 +45,6 @@ _IGNORED = {
     "script": "removed {n} script(s)",
     "foreignObject": "removed {n} foreignObject element(s)",
     "use": "ignored {n} <use> reference(s); expand them into paths to animate them",
-    "style": "ignored {n} style sheet(s); only style attributes and presentation attributes are read",
     "defs": "ignored {n} definition block(s) (<defs>, <symbol>, gradients, markers, ...)",
     "title": "ignored {n} title, description or metadata element(s)",
     "animate": "ignored {n} animation element(s) of the input",
@@ -52,7 +53,7 @@ _IGNORED = {
 }
 _IGNORED_KIND = {
     "text": "text", "tspan": "text", "textPath": "text", "image": "image", "script": "script",
-    "foreignObject": "foreignObject", "use": "use", "style": "style",
+    "foreignObject": "foreignObject", "use": "use",
     "defs": "defs", "symbol": "defs", "clipPath": "defs", "mask": "defs", "marker": "defs", "pattern": "defs",
     "linearGradient": "defs", "radialGradient": "defs", "filter": "defs",
     "title": "title", "desc": "title", "metadata": "title",
@@ -62,7 +63,7 @@ _IGNORED_KIND = {
 
 def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
     """The raw bytes of ``source`` (SVG text when a str starts with ``<``, else a file path)."""
-    too_big = f"the SVG is larger than {max_bytes} bytes; simplify the drawing or raise max_bytes"
+    too_big = f"the SVG is larger than {max_bytes / 1e6:.1f} MB; simplify the drawing (fewer points or shapes) or split it"
     if isinstance(source, (bytes, bytearray)):
         data = bytes(source)
     elif isinstance(source, str) and source.removeprefix("\ufeff").lstrip().startswith("<"):
@@ -109,7 +110,7 @@ def parse_document(source: str | Path | bytes, *, max_bytes: int = 5_000_000, ma
         for _, element in events:
             count += 1
             if count > max_elements:
-                raise SketchError(f"the SVG has more than {max_elements} elements; simplify the drawing or raise max_elements")
+                raise SketchError(f"the SVG has more than {max_elements} elements; simplify the drawing (merge shapes, drop empty groups)")
             if root is None:
                 root = element
     except etree.XMLSyntaxError as exc:
@@ -254,6 +255,7 @@ class _Reader:
     def __init__(self, root: etree._Element, canvas: int, animated: bool) -> None:
         self.warnings: Counter = Counter()
         self.viewbox = root_viewbox(root, canvas, self.warnings)
+        self.sheet = StyleSheet(root, self.warnings).by_element
         self.percent_base = math.hypot(self.viewbox.width, self.viewbox.height) / math.sqrt(2)
         self.animated = animated
         self.strokes: list[Stroke] = []
@@ -268,14 +270,16 @@ class _Reader:
             if isinstance(element.tag, str):
                 self.ignored["foreign"] += 1
             return
+        if name == "style":
+            return  # read up front by StyleSheet
         if name in _IGNORED_KIND:
-            if not (name == "defs" and len(element) == 0):  # an empty <defs/> ignores nothing
+            if not (name == "defs" and all(_name(child) == "style" for child in element)):  # <defs/> or sheets only
                 self.ignored[_IGNORED_KIND[name]] += 1
             return
         if name not in _SHAPES and name not in _GROUPS and name != "svg":
             self.ignored["other"] += 1
             return
-        style = cascade(parent, element.attrib, self.percent_base, self.warnings)
+        style = cascade(parent, element.attrib, self.percent_base, self.warnings, self.sheet.get(element))
         if style is None:
             return  # display: none hides the element and everything in it
         if element.getparent() is not None:
@@ -431,14 +435,59 @@ class _Reader:
         return out
 
 
-def read_strokes(root: etree._Element, canvas: int, animated: bool = False) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
-    """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes."""
+def visible_box(viewbox: ViewBox, canvas: int) -> clip.Box:
+    """The canvas pixels the document's viewport shows: its viewBox under preserveAspectRatio."""
+    vb = viewbox
+    m = viewbox_matrix((vb.x, vb.y, vb.width, vb.height), vb.doc_width, vb.doc_height, vb.preserve_aspect_ratio)
+    corners = np.array([[0.0, 0.0, 1.0], [vb.doc_width, vb.doc_height, 1.0]]) @ np.linalg.inv(m).T
+    lo, hi = vb.to_canvas(corners[:, :2])
+    return max(lo[0], 0.0), max(lo[1], 0.0), min(hi[0], float(canvas)), min(hi[1], float(canvas))
+
+
+def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> list[Stroke]:
+    """The strokes cut to what ``box`` shows (livesketch.clip); warnings count what changed.
+
+    A filled and stroked shape across the edge becomes its clipped fill and its outline's runs.
+    """
+    out: list[Stroke] = []
+    for stroke in strokes:
+        margin = stroke.width / 2 + 1.0 if stroke.opacity > 0 else 0.0
+        filled = stroke.fill_opacity > 0 and stroke.closed
+        if not clip.crosses(stroke.points, box, margin if not filled else 0.0):
+            out.append(stroke)
+            continue
+        fill = clip.clip_fill(stroke.points, box) if filled else None
+        grown = (box[0] - margin, box[1] - margin, box[2] + margin, box[3] + margin)
+        runs = clip.outline_runs(stroke.points, stroke.closed, grown) if stroke.opacity > 0 else []
+        if runs is None and (not filled or fill is not None and np.array_equal(fill, stroke.points)):
+            out.append(stroke)  # nothing drawn crosses the edge
+            continue
+        parts = [] if fill is None else [replace(stroke, points=fill, opacity=0.0)]
+        if runs is None:  # the outline stays whole, only the fill was cut
+            parts.append(replace(stroke, fill_opacity=0.0))
+        else:
+            parts += [replace(stroke, points=r, closed=False, fill_opacity=0.0) for r in runs]
+        warnings["cut {n} stroke(s) at the edge of the drawing" if parts else "dropped {n} stroke(s) lying wholly outside the drawing"] += 1
+        out += parts
+    return out
+
+
+def read_strokes(
+    root: etree._Element, canvas: int, animated: bool = False, clip_edge: bool = True
+) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
+    """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes.
+
+    Still sketches are clipped to what the document shows (``clip_edge``; see livesketch.clip);
+    an animation's keyframes move its strokes in and out of view, so they never are.
+    """
     reader = _Reader(root, canvas, animated)
     # Hostile numbers overflow to inf or NaN on the way (huge radii, skewX(1e308)); every result
     # is checked for finiteness and range afterwards, so numpy's warnings would only be noise.
     with np.errstate(all="ignore"):
         reader.walk(root, np.identity(3), Style())
         reader.resolve()
+        if clip_edge and not animated:
+            reader.strokes = clip_strokes(reader.strokes, visible_box(reader.viewbox, canvas), reader.warnings)
     if not reader.strokes:
         raise SketchError("the SVG has no visible paths or shapes to animate; draw at least one stroke")
     return reader.strokes, reader.viewbox, reader.warning_list(), reader.timings
@@ -470,14 +519,16 @@ def load_svg(
     canvas: int = DEFAULT_CANVAS,
     max_bytes: int = 5_000_000,
     max_elements: int = 20_000,
+    clip_edge: bool = True,
 ) -> Sketch:
     """Load an SVG (path, SVG text starting with ``<``, or bytes) as a :class:`Sketch`.
 
     Every subpath of every visible path or shape becomes one stroke of cubic segments in canvas
     pixels (a ``canvas`` x ``canvas`` square showing the viewBox). Raises :class:`SketchError`
     with a one-line reason for unreadable, hostile, oversized or empty input; skipped content is
-    listed in ``Sketch.warnings``.
+    listed in ``Sketch.warnings``. Strokes are cut where they leave the area the document shows
+    (as a browser clips them); ``clip_edge=False`` keeps the geometry beyond it.
     """
     root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
-    strokes, viewbox, warnings, _ = read_strokes(root, canvas)
+    strokes, viewbox, warnings, _ = read_strokes(root, canvas, clip_edge=clip_edge)
     return sketch_from_strokes(strokes, viewbox, warnings, canvas)

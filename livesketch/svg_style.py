@@ -1,6 +1,6 @@
 """SVG styling the loader keeps: paint, opacity, stroke width, display and visibility.
 
-Presentation attributes and the ``style`` attribute are read for a fixed set of properties and
+Presentation attributes, ``<style>`` sheet rules (matched in svg_css) and the ``style`` attribute are read for a fixed set of properties and
 cascaded from groups to their children the way SVG does (``opacity`` multiplies down instead of
 inheriting). Everything is reduced to numbers here, so no input string ever reaches an output.
 """
@@ -133,16 +133,41 @@ class Style:
     visible: bool = True
 
 
-def declarations(attrib: dict[str, str]) -> dict[str, str]:
-    """The element's own declarations of :data:`PROPERTIES`: attributes, then ``style`` over them."""
+@dataclass(frozen=True)
+class Declared:
+    """What the document's ``<style>`` rules declare for one element (svg_css matches them):
+    normal and ``!important`` values by property, each already the winner of its specificity."""
+
+    normal: dict[str, str]
+    important: dict[str, str]
+
+
+def _inline(style: str) -> tuple[dict[str, str], dict[str, str]]:
+    """The ``style`` attribute's declarations of :data:`PROPERTIES`: (normal, ``!important``)."""
+    normal: dict[str, str] = {}
+    important: dict[str, str] = {}
+    for item in style.split(";"):
+        name, sep, value = item.partition(":")
+        name = name.strip().lower()
+        if sep and name in PROPERTIES:
+            value, bang, flag = value.partition("!")
+            is_important = bool(bang) and flag.strip().lower() == "important"
+            (important if is_important else normal)[name] = value.strip()
+    return normal, important
+
+
+def declarations(attrib: dict[str, str], sheet: Declared | None = None) -> dict[str, str]:
+    """The element's declarations of :data:`PROPERTIES`, in CSS cascade order (see svg_css):
+    presentation attributes, the ``<style>`` sheet's rules, the ``style`` attribute, then the
+    sheet's and the attribute's ``!important`` ones."""
     decl = {name: attrib[name] for name in PROPERTIES if name in attrib}
-    style = attrib.get("style")
-    if style:
-        for item in style.split(";"):
-            name, sep, value = item.partition(":")
-            name = name.strip().lower()
-            if sep and name in PROPERTIES:
-                decl[name] = value.replace("!important", "").strip()
+    normal, important = _inline(attrib["style"]) if attrib.get("style") else ({}, {})
+    if sheet is not None:
+        decl.update(sheet.normal)
+    decl.update(normal)
+    if sheet is not None:
+        decl.update(sheet.important)
+    decl.update(important)
     return decl
 
 
@@ -171,12 +196,15 @@ def _paint(text: str, color: Paint, warnings: Counter) -> Paint | None:
     return parse_color(text)
 
 
-def cascade(parent: Style, attrib: dict[str, str], percent_base: float, warnings: Counter) -> Style | None:
+def cascade(
+    parent: Style, attrib: dict[str, str], percent_base: float, warnings: Counter, sheet: Declared | None = None
+) -> Style | None:
     """The computed style of an element under ``parent``; None when it has ``display: none``.
 
+    ``sheet`` is what the document's ``<style>`` rules declare for the element (svg_css).
     Invalid values are ignored (the inherited value stays), as browsers do.
     """
-    decl = declarations(attrib) if len(attrib) else {}
+    decl = declarations(attrib, sheet) if len(attrib) or sheet is not None else {}
     if not decl:
         return parent  # nothing declared: everything inherits (opacity included, as a product)
     if decl.get("display", "").strip().lower() == "none":

@@ -89,7 +89,7 @@ PATHS = {
 @pytest.mark.filterwarnings("ignore:Replacing degenerate")
 @pytest.mark.parametrize("d", list(PATHS.values()), ids=list(PATHS))
 def test_path_commands_match_svgpathtools(d: str) -> None:
-    sketch = load_svg(doc(f'<path d="{d}" stroke="black" fill="none"/>'))
+    sketch = load_svg(doc(f'<path d="{d}" stroke="black" fill="none"/>'), clip_edge=False)
     assert hausdorff(sketch_polyline(sketch), reference_polyline(d)) <= TOL
 
 
@@ -179,7 +179,7 @@ SHAPE_BODY = '<path d="M 30 40 C 60 10 120 90 150 50 L 170 120"/><circle cx="90"
 @pytest.mark.parametrize("transform", list(TRANSFORMS))
 def test_transforms(transform: str) -> None:
     plain = load_svg(doc(f'<g stroke="black" fill="none">{SHAPE_BODY}</g>'))
-    moved = load_svg(doc(f'<g stroke="black" fill="none" transform="{transform}">{SHAPE_BODY}</g>'))
+    moved = load_svg(doc(f'<g stroke="black" fill="none" transform="{transform}">{SHAPE_BODY}</g>'), clip_edge=False)
     m = TRANSFORMS[transform]
     expected = plain.points @ m[:2, :2].T + m[:2, 2]
     assert moved.num_points == plain.num_points  # a circle's pieces do not depend on a mild transform here
@@ -333,11 +333,11 @@ def test_round_trip_keeps_every_control_point() -> None:
       <circle cx="128" cy="200" r="30" fill="none"/>
       <path d="M 10 240 A 30 20 0 0 1 80 230" fill="none"/>
     </g>"""
-    sketch = load_svg(doc(body, 'viewBox="0 0 512 512" width="512" height="512"'))
+    sketch = load_svg(doc(body, 'viewBox="0 0 512 512" width="512" height="512"'), clip_edge=False)
     rng = np.random.default_rng(3)
     frames = sketch.points[None] + rng.normal(0, 3, (5, *sketch.points.shape))
     animation = Animation(sketch, frames, fps=10)
-    again = load_svg(animation.frame_svg(0))
+    again = load_svg(animation.frame_svg(0), clip_edge=False)
     assert np.abs(again.points - frames[0]).max() <= 1e-2
     np.testing.assert_array_equal(again.offsets, sketch.offsets)
     np.testing.assert_array_equal(again.closed, sketch.closed)
@@ -384,7 +384,7 @@ def test_arcs_under_transform_and_viewbox_stay_within_tolerance() -> None:
     d = "M 10 30 A 25 12 20 1 1 60 35 a 30 30 0 0 0 -40 10"
     transform = affine(3.0, 0.4, 1.2, 0.5, 5, 8)  # strong anisotropic scale plus skew
     body = f'<g transform="matrix(3 0.4 1.2 0.5 5 8)"><path d="{d}" stroke="black" fill="none"/></g>'
-    sketch = load_svg(doc(body, 'viewBox="0 0 128 64" width="256" height="128"'))
+    sketch = load_svg(doc(body, 'viewBox="0 0 128 64" width="256" height="128"'), clip_edge=False)
     to_canvas = affine(2, 0, 0, 2, 0, 64) @ transform  # 128 user units across 256 canvas px, centred
     ref = [p @ to_canvas[:2, :2].T + to_canvas[:2, 2] for p in reference_polyline(d, samples=256)]
     assert hausdorff(sketch_polyline(sketch, samples=256), ref) <= TOL
