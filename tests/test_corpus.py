@@ -36,7 +36,10 @@ def _paper_format(path, source: str, sketch) -> None:
 @pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
 def test_sketch_loads_and_exports(path) -> None:
     source = path.read_text()
-    sketch = load_svg(path)
+    # A few of the paper's strokes reach past the canvas: loading cuts them (test_clip.py) and says so.
+    clipped = load_svg(path)
+    assert all(" the drawing" in w for w in clipped.warnings) and clipped.num_strokes >= 5
+    sketch = load_svg(path, clip_edge=False)
     assert sketch.warnings == [] and sketch.num_strokes >= 5
     if path.parent == SHARED_SKETCHES:
         _paper_format(path, source, sketch)
