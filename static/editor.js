@@ -168,6 +168,7 @@ const state = {
   mode: "draw",
   selected: -1,
   width: 3,
+  document: null, // the loaded file's frame ({size, viewBox, align, map}); null: a CANVAS px square
   undo: [],
   redo: [],
 };
@@ -254,10 +255,19 @@ function toSVG() {
     const attrs = Object.entries(styleOf(s)).map(([k, v]) => `${k}="${v}"`).join(" ");
     return `<path ${attrs}/>`;
   });
+  const doc = state.document;
+  if (!doc) {
+    return `<svg xmlns="${NS}" width="${CANVAS}" height="${CANVAS}" viewBox="0 0 ${CANVAS} ${CANVAS}">` + paths.join("") + "</svg>";
+  }
+  // The loaded document's own size and viewBox; the strokes stay in canvas pixels under the map
+  // back to its user units (widths scale with it), so Python reads the same sketch it sent.
+  const big = (v) => String(+v.toPrecision(12));
+  const [scale, ox, oy] = doc.map.map(big);
   return (
-    `<svg xmlns="${NS}" width="${CANVAS}" height="${CANVAS}" viewBox="0 0 ${CANVAS} ${CANVAS}">` +
+    `<svg xmlns="${NS}" width="${big(doc.size[0])}" height="${big(doc.size[1])}" viewBox="${doc.viewBox.map(big).join(" ")}" ` +
+    `preserveAspectRatio="${doc.align}"><g transform="matrix(${scale} 0 0 ${scale} ${ox} ${oy})">` +
     paths.join("") +
-    "</svg>"
+    "</g></svg>"
   );
 }
 function emit() {
@@ -490,6 +500,13 @@ function parseStroke(s) {
     fillOpacity: finite(s.fill_opacity, 0, 1, 0),
   };
 }
+const ALIGN = /^(none|x(Min|Mid|Max)Y(Min|Mid|Max) (meet|slice))$/;
+function parseDocument(d) {
+  const nums = (a, n) => Array.isArray(a) && a.length === n && a.every((v) => typeof v === "number" && Number.isFinite(v));
+  if (!d || !nums(d.size, 2) || !nums(d.viewBox, 4) || !nums(d.map, 3) || typeof d.align !== "string" || !ALIGN.test(d.align)) return null;
+  if (!(d.size[0] > 0 && d.size[1] > 0 && d.viewBox[2] > 0 && d.viewBox[3] > 0 && d.map[0] > 0)) return null;
+  return { size: d.size, viewBox: d.viewBox, align: d.align, map: d.map };
+}
 function loadFromPython() {
   const v = props.value;
   if (typeof v !== "string" || !v.startsWith("{")) return;
@@ -502,6 +519,7 @@ function loadFromPython() {
   const strokes = (Array.isArray(data.strokes) ? data.strokes : []).map(parseStroke).filter(Boolean);
   const before = snapshot();
   state.strokes = strokes;
+  state.document = parseDocument(data.document);
   state.selected = -1;
   commit(before);
   render();

@@ -121,8 +121,10 @@ def share_link(page) -> str:
 
 
 def download(page, name: str) -> bytes:
+    """The download ``name`` (``animation.svg``), offered as ``<sketch>-animation.svg``."""
     with page.expect_download() as info:
-        page.locator(f'#downloads a[download="{name}"]').click()
+        page.locator(f'#downloads a[download$="-{name}"]').click()
+    assert info.value.suggested_filename.endswith(f"-{name}")
     return Path(info.value.path()).read_bytes()
 
 
@@ -177,8 +179,8 @@ def test_the_run_api_works_through_gradio_client(server):
     job = client.submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 4, 4, 8, 1, False, api_name="/run")
     final = job.result(timeout=90)
     assert re.search(r"/a/[A-Za-z0-9_-]{22}\.svg$", final[4])
-    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.]+)"', final[3])
-    names = ["animation.gif", "animation.json", "animation.lottie", "animation.mp4", "animation.svg", "frames.zip"]
+    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.-]+)"', final[3])
+    names = ["sketch-animation.gif", "sketch-animation.json", "sketch-animation.lottie", "sketch-animation.mp4", "sketch-animation.svg", "sketch-frames.zip"]
     assert sorted(link.rsplit("/", 1)[1] for link in links) == names
 
 

@@ -264,3 +264,12 @@ def test_page_limits_stay_within_the_librarys():
     assert AppConfig(prior="tiny", results_dir=Path("unused")).max_frames <= LIMITS.frames
     with pytest.raises(SetupError, match="within the library's"):
         AppConfig(prior="tiny", results_dir=Path("unused"), max_frames=LIMITS.frames + 1)
+
+
+def test_an_upload_gone_from_the_server_is_a_one_line_message(tmp_path):
+    services = _services(tmp_path / "results")
+    gone = tmp_path / "uploads" / "h" / "fish.svg"  # what another instance's clean-up leaves behind
+    editor, message = handlers.load_upload(services, str(gone))
+    assert "no longer on the server" in message and "\n" not in message
+    assert str(tmp_path) not in message and "Errno" not in message and "fish" not in message
+    services.runner.shutdown()

@@ -4,16 +4,18 @@ and the route's place before Gradio's catch-all ``/`` mount, through ``create_ap
 from __future__ import annotations
 
 import base64
+import re
 
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
 import livesketch
-from livesketch.webapp import results
+from livesketch.webapp import results, views
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.results import ResultStore, new_id
 from livesketch.webapp.server import create_app
+from livesketch.webapp.share import file_stem
 
 #: what a share link must answer with, written out here rather than taken from share.py
 SHARED_SVG_HEADERS = {
@@ -95,3 +97,38 @@ def test_the_store_names_results_with_new_ids(tmp_path, monkeypatch):
     monkeypatch.setattr(results, "new_id", lambda: "B" * 22)
     stored = ResultStore(tmp_path).save(livesketch.static_animation(two_strokes(), 1), export_size=16)
     assert stored.id == "B" * 22 and stored.directory.name == "B" * 22
+
+
+def test_head_answers_like_get_without_a_body(app):
+    client, stored = app
+    for path in (f"/a/{stored.id}.svg", f"/a/{stored.id}/fish-animation.svg", f"/a/{stored.id}/animation.json"):
+        got, head = client.get(path), client.head(path)
+        assert head.status_code == got.status_code == 200 and head.content == b""
+        assert fixed(head.headers) == fixed(got.headers) and head.headers["content-length"] == got.headers["content-length"]
+    missing = client.head("/a/AAAAAAAAAAAAAAAAAAAAAA.svg")
+    assert missing.status_code == 404 and fixed(missing.headers) == NOT_FOUND_HEADERS
+
+
+@pytest.mark.parametrize(
+    "upload, offered",
+    [
+        ("fish.svg", "fish-animation.svg"),
+        ("Mon Chât été.SVG", "mon-chat-ete-animation.svg"),
+        ('a"; filename=x.exe\r\nSet-Cookie: y.svg', "a-filename-x-exe-set-cookie-y-animation.svg"),
+        ("日本.svg", "sketch-animation.svg"),
+    ],
+)
+def test_downloads_are_named_after_the_sketch_with_a_safe_stem(app, upload, offered):
+    client, stored = app
+    html = views.download_links(stored.id, file_stem(upload))
+    link = re.search(r'href="([^"]+animation\.svg)" download="([^"]+)"', html)
+    assert link.group(2) == offered and link.group(1) == f"/a/{stored.id}/{offered}"
+    r = client.get(link.group(1))
+    assert r.status_code == 200 and r.content == stored.svg.read_bytes()
+    assert r.headers["content-disposition"] == f'attachment; filename="{offered}"'
+
+
+@pytest.mark.parametrize("name", ["Fish-animation.svg", "fish--animation.svg", "-animation.svg", "fish-planted.html", "a" * 41 + "-animation.svg"])
+def test_download_names_outside_the_stem_shape_404(app, name):
+    client, stored = app
+    assert client.get(f"/a/{stored.id}/{name}").status_code == 404

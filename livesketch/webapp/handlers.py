@@ -23,7 +23,7 @@ from livesketch.webapp.jobs import Job
 from livesketch.webapp.results import Result
 from livesketch.webapp.runs import FIT, make_task
 from livesketch.webapp.services import Services
-from livesketch.webapp.share import share_path
+from livesketch.webapp.share import DEFAULT_STEM, file_stem, share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
 
 #: the Run event's outputs, in order
@@ -52,11 +52,18 @@ def load_upload(services: Services, path: object) -> tuple:
     try:
         with services.parse_gate:
             sketch = read_upload(path, services.config.max_upload_bytes)
+    except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
+        return gr.skip(), views.message("Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error")
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
         return gr.skip(), views.message(f"Upload refused: {exc}", "error")
     return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
+
+
+def sketch_stem(path: object) -> str:
+    """The file-name stem downloads get from an uploaded or example SVG (``fish`` for fish.svg)."""
+    return file_stem(Path(path).name) if isinstance(path, str) and path else gr.skip()
 
 
 def prior_banner(services: Services) -> str:
@@ -140,8 +147,9 @@ def _submit(services: Services, form: RunForm, request: gr.Request | None) -> Jo
     return services.runner.submit(task, owner=request.session_hash if request else None, visitor=visitor(request))
 
 
-def run_page(services: Services, form: RunForm, request: gr.Request | None = None) -> Iterator[tuple]:
-    """The Run button's generator: validate, queue the job, stream its progress, show the result."""
+def run_page(services: Services, form: RunForm, request: gr.Request | None = None, stem: str = DEFAULT_STEM) -> Iterator[tuple]:
+    """The Run button's generator: validate, queue the job, stream its progress, show the result
+    (its downloads named after the sketch, ``stem``)."""
     try:
         job = _submit(services, form, request)
     except LiveSketchError as exc:
@@ -164,7 +172,7 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
                     preview=views.animation_img(p.animation.to_svg(), f"preview at step {p.step}"),
                 )
             elif event.kind == "done":
-                yield _finish(services, request, event.result, total)
+                yield _finish(services, request, event.result, total, stem)
             elif event.kind == "cancelled":
                 note = "the server is restarting, run again in a minute" if services.runner.stopping else "the preview shows the last state"
                 yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; {note}."))
@@ -176,17 +184,18 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
             job.cancel.set()
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, total: int) -> tuple:
+def _finish(services: Services, request: gr.Request | None, stored: Result, total: int, stem: str = DEFAULT_STEM) -> tuple:
     url = share_url(services.config, request, stored.id)
+    animation = load_animation(stored.svg)  # the stored SVG: a Ray worker hands back only the stored result
+    vb = animation.sketch.viewbox
     return _updates(
         progress=views.progress_bar(total, total, None, "done"),
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
-        downloads=views.download_links(stored.id),
+        downloads=views.download_links(stored.id, stem),
         share=url,
-        embed=views.embed_snippet(url, 256),
+        embed=views.embed_snippet(url, vb.doc_width, vb.doc_height),
         banner=prior_banner(services),
-        # the stored SVG, not event.animation: a Ray worker hands back only the stored result
-        motion_view=views.motion_panel(describe_motion(load_animation(stored.svg)), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
+        motion_view=views.motion_panel(describe_motion(animation), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
     )
 
 

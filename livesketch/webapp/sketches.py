@@ -16,6 +16,7 @@ import numpy as np
 import livesketch
 from livesketch.errors import SketchError
 from livesketch.sketch import Sketch
+from livesketch.svg_import import parse_preserve_aspect_ratio
 
 _load_counter = itertools.count(1)
 
@@ -45,7 +46,8 @@ def _rgb255(values: np.ndarray) -> list[int]:
 
 
 def editor_payload(sketch: Sketch) -> str:
-    """JSON for the editor: per stroke its control points and style, as plain numbers.
+    """JSON for the editor: per stroke its control points and style, as plain numbers, and the
+    document's frame (:func:`_document`).
 
     A fresh ``load`` number each time makes the editor reload even the same sketch twice.
     """
@@ -63,7 +65,19 @@ def editor_payload(sketch: Sketch) -> str:
                 "fill_opacity": round(float(np.clip(sketch.fill_opacities[s], 0, 1)), 3),
             }
         )
-    return json.dumps({"load": next(_load_counter), "canvas": int(sketch.canvas), "strokes": strokes})
+    return json.dumps({"load": next(_load_counter), "canvas": int(sketch.canvas), "document": _document(sketch), "strokes": strokes})
+
+
+def _document(sketch: Sketch) -> dict:
+    """The source document's frame, so the editor writes the sketch back in the user's own size,
+    viewBox and units: ``map`` is (scale, offset x, offset y) from canvas pixels to user units."""
+    vb = sketch.viewbox
+    return {
+        "size": [float(vb.doc_width), float(vb.doc_height)],
+        "viewBox": [float(vb.x), float(vb.y), float(vb.width), float(vb.height)],
+        "align": parse_preserve_aspect_ratio(vb.preserve_aspect_ratio),  # one of a fixed set of keywords
+        "map": [float(vb.scale), float(vb.offset_x), float(vb.offset_y)],
+    }
 
 
 def _plural(n: int, word: str) -> str:

@@ -15,6 +15,7 @@ from livesketch.webapp import handlers, views
 from livesketch.webapp.config import TOY
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices
 from livesketch.webapp.services import Services
+from livesketch.webapp.share import DEFAULT_STEM
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -99,7 +100,7 @@ def build_page(services: Services) -> gr.Blocks:
         with gr.Row():
             result = gr.HTML(elem_id="result")
             with gr.Column():
-                gr.Markdown("Downloads: animation.svg, Lottie (.json, .lottie), MP4, GIF, frames")
+                gr.Markdown("Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames")
                 downloads = gr.HTML(elem_id="downloads")
                 share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
                 embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
@@ -109,14 +110,16 @@ def build_page(services: Services) -> gr.Blocks:
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
         editor.change(lambda svg: handlers.describe_editor(services, svg), editor, sketch_info, trigger_mode="always_last", **parsing)
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
+        sketch_name = gr.State(DEFAULT_STEM)  # what downloads are named after (an API call has none: "sketch")
+        upload.change(handlers.sketch_stem, upload, sketch_name, show_progress="hidden", api_visibility="private")
 
-        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
+        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, name, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
-            yield from handlers.run_page(services, form, request)
+            yield from handlers.run_page(services, form, request, name)
 
         run.click(
             on_run,
-            [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
+            [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop, sketch_name],
             [progress, preview, result, downloads, share, embed, banner, motion_view],
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages

@@ -10,7 +10,7 @@ import base64
 import html
 
 from livesketch.webapp.results import DOWNLOADS
-from livesketch.webapp.share import download_path
+from livesketch.webapp.share import DEFAULT_STEM, download_name, download_path
 
 
 def animation_img(svg: str, label: str) -> str:
@@ -71,14 +71,18 @@ def toy_vocabulary() -> str:
     )
 
 
-def embed_snippet(url: str, size: int) -> str:
-    """The markup a user pastes into a web page to show a shared animation."""
-    return f'<img src="{html.escape(url, quote=True)}" width="{int(size)}" height="{int(size)}" alt="animated sketch">'
+def embed_snippet(url: str, width: float, height: float | None = None) -> str:
+    """The markup a user pastes into a web page to show a shared animation, in the sketch's own size."""
+    w, h = round(float(width)), round(float(width if height is None else height))
+    return f'<img src="{html.escape(url, quote=True)}" width="{w}" height="{h}" alt="animated sketch">'
 
 
-def download_links(result_id: str) -> str:
-    """Links to a result's downloads, through the share route's locked-down download path."""
+def download_links(result_id: str, stem: str = DEFAULT_STEM) -> str:
+    """Links to a result's downloads, through the share route's locked-down download path, each
+    named after the sketch (``fish-animation.svg``; share.file_stem makes ``stem`` safe)."""
     links = "".join(
-        f'<li><a href="{html.escape(download_path(result_id, name), quote=True)}" download="{name}">{name}</a></li>' for name in DOWNLOADS
+        f'<li><a href="{html.escape(download_path(result_id, name, stem), quote=True)}" download="{html.escape(download_name(stem, name))}">'
+        f"{html.escape(download_name(stem, name))}</a></li>"
+        for name in DOWNLOADS
     )
     return f'<ul class="ls-downloads">{links}</ul>'
