@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -40,7 +40,8 @@ from livesketch.animator import (
     run_passes,
 )
 from livesketch.errors import AnimationError
-from livesketch.reference import load_reference
+from livesketch.limits import LIMITS
+from livesketch.reference import frame_count, load_reference
 
 if TYPE_CHECKING:
     from livesketch.sketch import Sketch
@@ -54,15 +55,26 @@ class FitConfig(RunSettings):
         lr_local: base rate of the shared + local parameters (higher than SDS's: the loss is clean).
         lr_global: base rate of the global parameters.
         levels: depth of the pooling pyramid; reach is about ``2 ** levels`` pixels of the render.
+        frames: None (the default) makes as many frames as the reference has (:meth:`for_reference`).
     """
 
+    frames: int | None = None
     steps: int = 300
     lr_local: float = 2e-3
     lr_global: float = 1e-2
     levels: int = 5
 
+    def for_reference(self, reference: "str | Path | np.ndarray") -> "FitConfig":
+        """These settings with ``frames`` set: the reference's own frame count when None (at most
+        LIMITS.frames: a longer reference is sampled at that many evenly spaced times)."""
+        if self.frames is not None:
+            return self
+        return replace(self, frames=min(frame_count(reference), LIMITS.frames))
+
     def validate(self) -> None:
         """Raise AnimationError (one line) on settings that cannot run."""
+        if self.frames is None:
+            raise AnimationError("frames is not set; call FitConfig.for_reference(reference) or pass frames")
         super().validate()
         if not 0 <= self.levels <= 8:
             raise AnimationError(f"levels must be between 0 and 8, not {self.levels}")
@@ -98,10 +110,11 @@ def fit(
     Args:
         sketch: a Sketch, or an SVG path/text for :func:`livesketch.load_svg`.
         reference: a GIF/MP4 file, a folder of PNG frames, an animated SVG, or an array
-            (T, H, W[, C]); resampled to ``config.frames`` frames of ``config.size`` pixels.
+            (T, H, W[, C]); resampled to ``config.frames`` frames (by default as many as it has)
+            of ``config.size`` pixels.
         config, callback, cancel, out_dir, resume: as for :func:`livesketch.animate`.
     """
-    config = config or FitConfig()
+    config = (config or FitConfig()).for_reference(reference)
     config.validate()
     sketch = _load_sketch(sketch)
     device = config.resolved_device()

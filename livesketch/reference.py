@@ -105,21 +105,28 @@ def _pillow_frames(path: Path, frames: int, size: int) -> np.ndarray:
     return np.stack(picked)
 
 
+def _video_count(path: Path) -> int:
+    """How many frames an ffmpeg video has (a decoding pass, within the pixel caps)."""
+    import imageio.v3 as iio
+
+    _, height, width = iio.improps(path).shape[:3]
+    _check_pixels(width, height, 1)
+    count = 0
+    for _ in iio.imiter(path):
+        count += 1
+        _check_pixels(width, height, count)
+    if not count:
+        raise AnimationError(f"the reference has no frames; {_HOW}")
+    return count
+
+
 def _video_frames(path: Path, frames: int, size: int) -> np.ndarray:
     """The sampled frames of an ffmpeg video: one pass counts the frames (within the pixel caps),
     a second keeps only the sampled ones, each scaled down as soon as it is decoded."""
     import imageio.v3 as iio
 
     try:
-        _, height, width = iio.improps(path).shape[:3]
-        _check_pixels(width, height, 1)
-        count = 0
-        for _ in iio.imiter(path):
-            count += 1
-            _check_pixels(width, height, count)
-        if not count:
-            raise AnimationError(f"the reference has no frames; {_HOW}")
-        wanted = sample_times(count, frames).tolist()
+        wanted = sample_times(_video_count(path), frames).tolist()
         keep, kept = set(wanted), {}
         for i, frame in enumerate(iio.imiter(path)):
             if i in keep:
@@ -140,13 +147,18 @@ def _decoded(path: Path) -> Image.Image:
         return image.copy()
 
 
-def _folder_images(path: Path, frames: int) -> list[Image.Image]:
-    """The ``frames`` files of the folder at the sampled times, decoded (the others are never opened)."""
+def _folder_files(path: Path) -> list[Path]:
     files = sorted((p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
     if not files:
         raise AnimationError(f"the reference folder {path} holds no PNG/JPEG frames; {_HOW}")
     if len(files) > MAX_FRAMES:
         raise AnimationError(f"the reference folder has more than {MAX_FRAMES} frames; keep fewer")
+    return files
+
+
+def _folder_images(path: Path, frames: int) -> list[Image.Image]:
+    """The ``frames`` files of the folder at the sampled times, decoded (the others are never opened)."""
+    files = _folder_files(path)
     try:
         return [_decoded(files[i]) for i in sample_times(len(files), frames)]
     except AnimationError:
@@ -177,6 +189,44 @@ def sample_times(num_source: int, frames: int) -> np.ndarray:
     return np.rint(np.linspace(0.0, num_source - 1, frames)).astype(np.int64)
 
 
+def _existing(source: str | Path) -> Path:
+    path = Path(source)
+    if not path.exists():
+        raise AnimationError(f"the reference {path} does not exist; {_HOW}")
+    return path
+
+
+def frame_count(source: str | Path | np.ndarray) -> int:
+    """How many frames the reference has of its own: what ``fit`` makes by default.
+
+    Read from the header where the format has one (GIF, APNG, WebP), by a decoding pass for
+    ffmpeg videos, by counting files or keyframes otherwise.
+    """
+    if isinstance(source, np.ndarray):
+        return len(_array_images(source))
+    path = _existing(source)
+    suffix = path.suffix.lower()
+    try:
+        if path.is_dir():
+            return len(_folder_files(path))
+        if suffix == ".svg":
+            import livesketch
+
+            return livesketch.load_animation(path).num_frames
+        if suffix in PILLOW_SUFFIXES:
+            with Image.open(path) as image:
+                count = getattr(image, "n_frames", 1)
+                _check_pixels(*image.size, count)
+                return count
+        if suffix in VIDEO_SUFFIXES:
+            return _video_count(path)
+    except AnimationError:
+        raise
+    except Exception as exc:
+        raise AnimationError(f"cannot read the reference video {path.name} ({type(exc).__name__}); {_HOW}") from None
+    raise AnimationError(f"the reference {path.name} has an unknown type; {_HOW}")
+
+
 def load_reference(source: str | Path | np.ndarray, frames: int, size: int) -> torch.Tensor:
     """The reference as (F, 3, size, size) float32 in [0, 1] on white.
 
@@ -186,9 +236,7 @@ def load_reference(source: str | Path | np.ndarray, frames: int, size: int) -> t
     if isinstance(source, np.ndarray):
         images = _array_images(source)
     else:
-        path = Path(source)
-        if not path.exists():
-            raise AnimationError(f"the reference {path} does not exist; {_HOW}")
+        path = _existing(source)
         if path.is_dir():
             images = _folder_images(path, frames)  # already one per output frame: sampling below keeps them
         elif path.suffix.lower() == ".svg":

@@ -161,3 +161,19 @@ def test_fit_command_follows_a_gif(sketch_path, tmp_path):
     assert run["kind"] == "fit" and run["reference"]["frames"] == 4 and len(run["loss"]["image"]) == 40
     moved = np.array(run["global_transforms"]["translation"])[:, 0]
     assert moved[-1] - moved[0] > 4.0  # it follows the reference's rightward motion
+
+
+def test_fit_makes_as_many_frames_as_a_12_frame_gif(sketch_path, tmp_path, capsys):
+    sketch = livesketch.load_svg(sketch_path)
+    frames = []
+    for dx in range(12):
+        anim = livesketch.Animation(sketch, (sketch.points + [dx, 0.0])[None])
+        png = cairosvg.svg2png(bytestring=anim.frame_svg(0).encode(), output_width=32, output_height=32, background_color="white")
+        frames.append(iio.imread(png, extension=".png")[..., :3])
+    iio.imwrite(tmp_path / "ref.gif", np.stack(frames), duration=125, loop=0)
+    args = ["fit", str(sketch_path), "--reference", str(tmp_path / "ref.gif"), "--steps", "2", "--size", "32", "--device", "cpu"]
+    assert main(args + ["-o", str(tmp_path / "own")]) == 0
+    assert "12 frames, the reference's own count" in capsys.readouterr().err
+    assert livesketch.load_animation(tmp_path / "own" / "animation.svg").num_frames == 12
+    assert main(args + ["-o", str(tmp_path / "told"), "--frames", "5"]) == 0
+    assert livesketch.load_animation(tmp_path / "told" / "animation.svg").num_frames == 5

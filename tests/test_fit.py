@@ -15,7 +15,8 @@ from PIL import Image
 import livesketch
 from livesketch.errors import AnimationError
 from livesketch.fitting import FitConfig, fit, pyramid_loss
-from livesketch.reference import load_reference, sample_times
+from livesketch.limits import LIMITS
+from livesketch.reference import frame_count, load_reference, sample_times
 
 from conftest import FIGURE
 
@@ -130,9 +131,20 @@ def test_reference_readers_sample_frames_in_time(tmp_path, kind):
             Image.fromarray(frame).save(path / f"frame_{k}.png")  # natural order: 2 before 10
     else:
         path = src
+    assert frame_count(path) == 10  # what fit makes by default
     ref = load_reference(path, 4, 24)
     assert ref.shape == (4, 3, 24, 24) and ref.dtype == torch.float32
     assert [_index_of(f) for f in ref] == sample_times(10, 4).tolist() == [0, 3, 6, 9]
+
+
+def test_fit_makes_as_many_frames_as_the_reference_unless_told(tmp_path):
+    path = tmp_path / "twelve.gif"
+    iio.imwrite(path, _numbered_frames(12), duration=100, loop=0)
+    assert FitConfig().for_reference(path).frames == 12
+    assert FitConfig(frames=5).for_reference(path).frames == 5
+    assert FitConfig().for_reference(np.zeros((LIMITS.frames + 30, 4, 4), np.uint8)).frames == LIMITS.frames
+    with pytest.raises(AnimationError, match="for_reference"):
+        FitConfig().validate()
 
 
 def test_reference_letterboxes_on_white_and_composites_alpha():
@@ -148,6 +160,7 @@ def test_animated_svg_reference(tmp_path, sketch):
     truth = true_motion(sketch, frames=4)
     anim = livesketch.Animation(sketch, truth, fps=8.0)
     path = anim.write_svg(tmp_path / "ref.svg")
+    assert frame_count(path) == 4
     ref = load_reference(path, 4, 64)
     direct = np.stack([_render(sketch, p, 64) for p in truth]).astype(np.float32) / 255.0
     assert np.abs(ref.permute(0, 2, 3, 1).numpy() - direct).mean() < 0.01
@@ -160,9 +173,10 @@ def test_reference_errors_are_one_line(tmp_path, bad):
         path.write_text("hello")
     if bad == "empty_dir":
         path.mkdir()
-    with pytest.raises(AnimationError) as err:
-        load_reference(path, 4, 32)
-    assert "\n" not in str(err.value) and "GIF" in str(err.value)
+    for read in (lambda: load_reference(path, 4, 32), lambda: frame_count(path)):
+        with pytest.raises(AnimationError) as err:
+            read()
+        assert "\n" not in str(err.value) and "GIF" in str(err.value)
 
 
 def test_pyramid_loss_reaches_further_than_pixels():

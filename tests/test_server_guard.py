@@ -273,3 +273,21 @@ def test_an_upload_gone_from_the_server_is_a_one_line_message(tmp_path):
     assert "no longer on the server" in message and "\n" not in message
     assert str(tmp_path) not in message and "Errno" not in message and "fish" not in message
     services.runner.shutdown()
+
+
+def test_a_reference_video_sets_the_frames_to_its_own_count(tmp_path):
+    import imageio.v3 as iio
+
+    services = _services(tmp_path / "results", max_frames=48)
+    gif = tmp_path / "twelve.gif"
+    iio.imwrite(gif, np.full((12, 8, 8, 3), 255, np.uint8) - np.arange(12, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    frames, message = handlers.reference_frames(services, str(gif))
+    assert frames == 12 and "has 12 frames" in message
+    long = tmp_path / "long.gif"
+    iio.imwrite(long, np.full((60, 8, 8, 3), 255, np.uint8) - np.arange(60, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    frames, message = handlers.reference_frames(services, str(long))
+    assert frames == 48 and "the most this server makes" in message
+    (tmp_path / "broken.gif").write_bytes(b"GIF89a nonsense")
+    _, message = handlers.reference_frames(services, str(tmp_path / "broken.gif"))
+    assert "cannot be read" in message and "broken" not in message and str(tmp_path) not in message
+    services.runner.shutdown()

@@ -18,11 +18,11 @@ from livesketch.limits import LIMITS
 from livesketch.recipes import RECIPES
 
 
-def _add_common(p: argparse.ArgumentParser, steps_default: int | str) -> None:
+def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_default: str) -> None:
     p.add_argument("sketch", type=Path, help="the SVG sketch to animate")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT_DIR", help="folder for every output")
     p.add_argument("--steps", type=int, default=None, help=f"optimisation steps, at most {LIMITS.steps} (default {steps_default})")
-    p.add_argument("--frames", type=int, default=None, help=f"frames of the animation, at most {LIMITS.frames} (default 24; the toy prior's 8)")
+    p.add_argument("--frames", type=int, default=None, help=f"frames of the animation, at most {LIMITS.frames} ({frames_default})")
     p.add_argument("--fps", type=float, default=8.0, help="playback frames per second (default 8)")
     p.add_argument("--size", type=int, default=None, help=f"render size in pixels the loss sees, 8 to {LIMITS.size} (default 256; the toy prior's 64)")
     p.add_argument("--seed", type=int, default=1000, help=f"random seed, a whole number from 0 to {LIMITS.seed} (default 1000)")
@@ -44,7 +44,7 @@ def _add_common(p: argparse.ArgumentParser, steps_default: int | str) -> None:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``animate`` and ``fit``."""
     a = subparsers.add_parser("animate", help="animate a sketch from a text prompt (text-to-video SDS)")
-    _add_common(a, "the recipe's; the toy prior's 100")
+    _add_common(a, "the recipe's; the toy prior's 100", "default 24; the toy prior's 8")
     a.add_argument("--prompt", required=True, help="what should happen, e.g. 'The cat is playing.'")
     a.add_argument(
         "--prior",
@@ -65,7 +65,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     a.add_argument("--no-augment", action="store_true", help="score unwarped renderings (for studies)")
     a.set_defaults(func=_animate)
     f = subparsers.add_parser("fit", help="make a sketch follow a reference video (GIF, MP4, PNG folder, animated SVG)")
-    _add_common(f, "300")
+    _add_common(f, "300", "default: as many as the reference has")
     f.add_argument("--reference", required=True, help="the video to follow: GIF, MP4, folder of PNGs or animated SVG")
     f.set_defaults(func=_fit)
 
@@ -175,6 +175,9 @@ def _fit(args: argparse.Namespace) -> int:
     if args.steps is not None:
         settings["steps"] = args.steps
     config = FitConfig(**settings)
+    if config.frames is None:
+        config = config.for_reference(args.reference)
+        print(f"fit: {config.frames} frames, the reference's own count (at most {LIMITS.frames}; --frames sets another)", file=sys.stderr)
     _check(config, args.out)
     bar = _Bar(config.steps, "fit")
     animation = bar.run(

@@ -61,6 +61,23 @@ def load_upload(services: Services, path: object) -> tuple:
     return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
 
 
+def reference_frames(services: Services, path: object) -> tuple:
+    """(Frames slider, message) for an uploaded reference video: fit makes as many frames as it has."""
+    from livesketch.reference import frame_count
+
+    if not path or not isinstance(path, str):
+        return gr.skip(), ""
+    try:
+        with services.parse_gate:
+            count = frame_count(path)
+    except (LiveSketchError, OSError):
+        return gr.skip(), views.message("The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error")
+    frames = min(max(count, 2), services.config.max_frames)
+    note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
+    note += "." if frames == count else ", the most this server makes." if count > frames else ", the fewest an animation has."
+    return frames, views.message(note)
+
+
 def sketch_stem(path: object) -> str:
     """The file-name stem downloads get from an uploaded or example SVG (``fish`` for fish.svg)."""
     return file_stem(Path(path).name) if isinstance(path, str) and path else gr.skip()

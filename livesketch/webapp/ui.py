@@ -73,6 +73,7 @@ def build_page(services: Services) -> gr.Blocks:
                     type="filepath",
                     elem_id="reference",
                 )
+                reference_info = gr.HTML(elem_id="reference-info")
                 with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
                     motion = slider("motion", 0.5, 0.05, "Higher moves more; lower keeps closer to your drawing (the local learning rate).")
                     translation = slider("translation", 1.0, 0.05, "How far the whole sketch may travel.")
@@ -110,6 +111,8 @@ def build_page(services: Services) -> gr.Blocks:
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
         editor.change(lambda svg: handlers.describe_editor(services, svg), editor, sketch_info, trigger_mode="always_last", **parsing)
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
+        # fit makes as many frames as the reference has: the slider shows it before Run
+        reference.change(lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing)
         sketch_name = gr.State(DEFAULT_STEM)  # what downloads are named after (an API call has none: "sketch")
         upload.change(handlers.sketch_stem, upload, sketch_name, show_progress="hidden", api_visibility="private")
 
