@@ -751,6 +751,9 @@ def animate(
     ]
     info = base_info("animate", sketch, config, field_)
     info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
+    read = getattr(embedding, "read", None)
+    if read is not None and read.cut:  # a prompt past the encoder's 77 tokens runs on what it reads
+        info.update(prompt_used=read.used, prompt_notice=read.notice())
     # the prior generator's device is part of its saved state: a resume must draw on the same one
     extra = {"prompt": prompt, "prior": prior.name, "prior_device": str(prior_device)}
     fingerprint = _fingerprint("animate", sketch, config, extra)

@@ -177,3 +177,14 @@ def test_fit_makes_as_many_frames_as_a_12_frame_gif(sketch_path, tmp_path, capsy
     assert livesketch.load_animation(tmp_path / "own" / "animation.svg").num_frames == 12
     assert main(args + ["-o", str(tmp_path / "told"), "--frames", "5"]) == 0
     assert livesketch.load_animation(tmp_path / "told" / "animation.svg").num_frames == 5
+
+
+def test_a_prompt_past_77_tokens_runs_with_a_note_of_what_is_read(tiny, sketch_path, tmp_path, capsys):
+    prompt = "The cat is playing " + "with a ball of wool on the rug by the fire " * 6 + "and sleeps."
+    out = tmp_path / "long"
+    args = ["animate", str(sketch_path), "--prompt", prompt, "-o", str(out), "--prior", str(tiny)]
+    assert main(args + ["--steps", "2", "--frames", "2", "--size", "32", "--device", "cpu"]) == 0
+    note = [line for line in capsys.readouterr().err.splitlines() if "note:" in line]
+    assert len(note) == 1 and "the text encoder reads 77" in note[0] and "sleeps" not in note[0]
+    run = json.loads((out / "run.json").read_text())
+    assert run["prompt"] == prompt and run["prompt_used"].startswith("the cat is playing")

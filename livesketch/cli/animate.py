@@ -107,6 +107,9 @@ class _Bar:
             from tqdm import tqdm
 
             self.bar = tqdm(total=self.total, desc=self.label, unit="step", file=sys.stderr, dynamic_ncols=True)
+            notice = progress.animation.info.get("prompt_notice")  # built once, at the first step
+            if notice:
+                tqdm.write(f"livesketch: note: {notice}", file=sys.stderr)
         self.bar.n = progress.step
         self.bar.set_postfix(loss=f"{progress.loss:.4g}", refresh=False)
         self.bar.refresh()

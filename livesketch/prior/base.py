@@ -12,6 +12,8 @@ from typing import Protocol, runtime_checkable
 
 import torch
 
+from livesketch.prior.prompts import PromptRead
+
 
 @dataclass(frozen=True)
 class SDSConfig:
@@ -30,10 +32,12 @@ class SDSConfig:
 
 @dataclass
 class PromptEmbedding:
-    """A prompt encoded once: conditional and unconditional (empty or negative) embeddings."""
+    """A prompt encoded once: conditional and unconditional (empty or negative) embeddings, and
+    how much of the prompt the encoder read (None when the prior cannot tell)."""
 
     cond: torch.Tensor
     uncond: torch.Tensor
+    read: PromptRead | None = None
 
 
 @runtime_checkable

@@ -22,6 +22,7 @@ from livesketch.errors import PriorError
 from livesketch.prior.base import PromptEmbedding, SDSConfig
 from livesketch.prior.frames import fit_frames
 from livesketch.prior.latents import encode_latents
+from livesketch.prior.prompts import read_prompt
 from livesketch.prior.memory import free_bytes, saved_bytes_per_frame, should_checkpoint
 from livesketch.prior.sds import SDSStep, check_config, score_distillation
 
@@ -107,7 +108,7 @@ class DiffusersPrior:
             gc.collect()
             if self.device.type == "cuda":
                 torch.cuda.empty_cache()
-            self._prompts[key] = PromptEmbedding(cond=hidden[1:2], uncond=hidden[0:1])
+            self._prompts[key] = PromptEmbedding(cond=hidden[1:2], uncond=hidden[0:1], read=read_prompt(tokenizer, prompt))
         return self._prompts[key]
 
     @property

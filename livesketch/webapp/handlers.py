@@ -21,7 +21,7 @@ from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior
 from livesketch.webapp.jobs import Job
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT, make_task
+from livesketch.webapp.runs import FIT, NOTE, make_task
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import DEFAULT_STEM, file_stem, share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
@@ -174,22 +174,23 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
         return
     yield _updates(progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="")
 
-    last_step, total, ended = 0, int(form.steps), False
+    last_step, total, ended, prompt_note = 0, int(form.steps), False, ""
     try:
         for event in job.stream():
             if event.kind == "queued":
                 yield _updates(progress=views.message(f"Waiting for the GPU: {event.position} run(s) ahead."))
             elif event.kind == "status":
+                prompt_note = event.message[len(NOTE) :] if event.message.startswith(NOTE) else prompt_note
                 yield _updates(progress=views.message(event.message), banner=prior_banner(services))
             elif event.kind == "progress":
                 p = event.progress
                 last_step, total = p.step, p.total
                 yield _updates(
-                    progress=views.progress_bar(p.step, p.total, p.eta_s),
+                    progress=views.progress_bar(p.step, p.total, p.eta_s, prompt_note),
                     preview=views.animation_img(p.animation.to_svg(), f"preview at step {p.step}"),
                 )
             elif event.kind == "done":
-                yield _finish(services, request, event.result, total, stem)
+                yield _finish(services, request, event.result, total, stem, prompt_note)
             elif event.kind == "cancelled":
                 note = "the server is restarting, run again in a minute" if services.runner.stopping else "the preview shows the last state"
                 yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; {note}."))
@@ -201,12 +202,12 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
             job.cancel.set()
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, total: int, stem: str = DEFAULT_STEM) -> tuple:
+def _finish(services: Services, request: gr.Request | None, stored: Result, total: int, stem: str, note: str) -> tuple:
     url = share_url(services.config, request, stored.id)
     animation = load_animation(stored.svg)  # the stored SVG: a Ray worker hands back only the stored result
     vb = animation.sketch.viewbox
     return _updates(
-        progress=views.progress_bar(total, total, None, "done"),
+        progress=views.progress_bar(total, total, None, f"done. {note}" if note else "done"),
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
         downloads=views.download_links(stored.id, stem),
         share=url,

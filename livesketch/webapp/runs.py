@@ -28,6 +28,8 @@ log = logging.getLogger(__name__)
 
 #: the prior choice that fits a reference video instead of using a text-to-video prior
 FIT = "fit"
+#: starts a status line the page keeps beside the progress for the whole run (not a passing step)
+NOTE = "Note: "
 #: steps between a page run's checkpoints (it also checkpoints on cancel)
 CHECKPOINT_EVERY = 100
 
@@ -127,6 +129,9 @@ def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, c
     if not priors.holds(request.prior, config.frames):
         ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
     prior = priors.get(request.prior, config.frames, report=ctx.status)
+    read = prior.encode_prompt(request.prompt).read  # cached: animate reuses this embedding
+    if read is not None and read.cut:
+        ctx.status(NOTE + read.notice())
     ctx.status("Optimising.")
     return animate(
         request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run

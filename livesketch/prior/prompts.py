@@ -1,0 +1,43 @@
+"""How much of a prompt the text encoder reads: CLIP's encoders take 77 tokens, start and end included.
+
+A longer prompt is cut by the tokenizer without a word; this module says where, so the CLI and the
+page can tell the user which words the animation actually follows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PromptRead:
+    """A prompt as the text encoder reads it.
+
+    Attributes:
+        tokens: tokens the whole prompt takes, the start and end tokens included.
+        max_tokens: what the encoder reads (the tokenizer's ``model_max_length``).
+        used: the words read, decoded back from the tokens kept (the tokenizer's spelling).
+    """
+
+    tokens: int
+    max_tokens: int
+    used: str
+
+    @property
+    def cut(self) -> bool:
+        """Whether part of the prompt is not read."""
+        return self.tokens > self.max_tokens
+
+    def notice(self) -> str:
+        """One line for the user about a cut prompt."""
+        return (
+            f'The prompt is {self.tokens} tokens and the text encoder reads {self.max_tokens}, so the animation follows only: "{self.used}"'
+        )
+
+
+def read_prompt(tokenizer, prompt: str) -> PromptRead:
+    """What ``tokenizer`` (a transformers CLIP tokenizer) keeps of ``prompt``."""
+    ids = tokenizer(prompt, truncation=False, verbose=False).input_ids
+    limit = int(tokenizer.model_max_length)
+    kept = ids if len(ids) <= limit else ids[: limit - 1]  # a cut keeps room for the end token
+    return PromptRead(tokens=len(ids), max_tokens=limit, used=tokenizer.decode(kept, skip_special_tokens=True).strip())
