@@ -10,6 +10,9 @@ const CANVAS = 256;
 const FIT_TOLERANCE = 1.5; // max distance (canvas px) between the drawn samples and the fitted curve
 const MIN_SAMPLE_GAP = 0.75; // canvas px; closer pointer samples add noise, not shape
 const HIT_WIDTH = 12; // canvas px; an easy target for selecting thin strokes
+const HANDLES_ALL_MAX = 20; // strokes; edit mode shows every stroke's points up to this many
+const ZOOM_STEP = 1.5;
+const MAX_ZOOM = 16;
 
 // ---------------------------------------------------------------- small vector helpers
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1]];
@@ -168,6 +171,8 @@ const state = {
   mode: "draw",
   selected: -1,
   width: 3,
+  view: { x: 0, y: 0, size: CANVAS }, // the part of the canvas shown (zoom and pan), canvas px
+  name: null, // the loaded file's name as a file-name stem (Python made it safe; checked again here)
   document: null, // the loaded file's frame ({size, viewBox, align, map}); null: a CANVAS px square
   undo: [],
   redo: [],
@@ -192,7 +197,7 @@ function el(tag, attrs, parent) {
 
 const root = element.querySelector(".ls-editor") || element;
 root.replaceChildren();
-const bar = el("div", { class: "ls-toolbar", role: "toolbar" }, root);
+const bar = el("div", { class: "ls-toolbar", role: "toolbar", "aria-label": "Sketch tools" }, root);
 function button(action, label, title) {
   const b = el("button", { type: "button", "data-action": action, title }, bar);
   b.textContent = label;
@@ -207,13 +212,19 @@ const delButton = button("delete", "Delete stroke", "Delete the selected stroke 
 button("undo", "Undo", "Undo (Ctrl+Z)");
 button("redo", "Redo", "Redo (Ctrl+Shift+Z)");
 button("clear", "Clear", "Remove every stroke");
+button("zoom-in", "Zoom in", "Zoom in on the selected stroke or the middle (+, or Ctrl + wheel)");
+button("zoom-out", "Zoom out", "Zoom out (-)");
+button("zoom-fit", "Fit", "Show the whole canvas (0)");
 const widthLabel = el("label", { class: "ls-width" }, bar);
 widthLabel.append("Width ");
 const widthInput = el("input", { type: "range", min: 0.5, max: 12, step: 0.5, value: state.width, "data-control": "width" }, widthLabel);
 const widthValue = el("span", {}, widthLabel);
 widthValue.textContent = state.width.toFixed(1);
 
-const svg = el("svg", { class: "ls-canvas", viewBox: `0 0 ${CANVAS} ${CANVAS}`, tabindex: 0 }, root);
+const svg = el("svg", {
+  class: "ls-canvas", viewBox: `0 0 ${CANVAS} ${CANVAS}`, tabindex: 0, role: "application",
+  "aria-label": "Sketch canvas: draw strokes with a mouse, pen or finger; keys D draw, E edit points, S select, Delete, Ctrl+Z undo, + and - zoom",
+}, root);
 el("rect", { x: 0, y: 0, width: CANVAS, height: CANVAS, fill: "white" }, svg);
 const strokeLayer = el("g", { class: "ls-strokes" }, svg);
 const hitLayer = el("g", { class: "ls-hits" }, svg);
@@ -237,6 +248,7 @@ function pathData(s) {
   }
   return s.closed ? d + " Z" : d;
 }
+const precise = (v) => String(+(+v).toPrecision(12)); // widths and the document's numbers: no visible rounding
 const rgb = (c) => `rgb(${c.map((v) => Math.round(v)).join(",")})`;
 function styleOf(s) {
   return {
@@ -245,7 +257,7 @@ function styleOf(s) {
     "fill-opacity": num(s.fill ? s.fillOpacity : 0),
     stroke: rgb(s.color),
     "stroke-opacity": num(s.opacity),
-    "stroke-width": num(s.width),
+    "stroke-width": precise(s.width),
     "stroke-linecap": "round",
     "stroke-linejoin": "round",
   };
@@ -256,15 +268,15 @@ function toSVG() {
     return `<path ${attrs}/>`;
   });
   const doc = state.document;
+  const name = state.name ? ` data-sketch="${state.name}"` : ""; // names the downloads (sketches.editor_stem)
   if (!doc) {
-    return `<svg xmlns="${NS}" width="${CANVAS}" height="${CANVAS}" viewBox="0 0 ${CANVAS} ${CANVAS}">` + paths.join("") + "</svg>";
+    return `<svg xmlns="${NS}"${name} width="${CANVAS}" height="${CANVAS}" viewBox="0 0 ${CANVAS} ${CANVAS}">` + paths.join("") + "</svg>";
   }
   // The loaded document's own size and viewBox; the strokes stay in canvas pixels under the map
   // back to its user units (widths scale with it), so Python reads the same sketch it sent.
-  const big = (v) => String(+v.toPrecision(12));
-  const [scale, ox, oy] = doc.map.map(big);
+  const [scale, ox, oy] = doc.map.map(precise);
   return (
-    `<svg xmlns="${NS}" width="${big(doc.size[0])}" height="${big(doc.size[1])}" viewBox="${doc.viewBox.map(big).join(" ")}" ` +
+    `<svg xmlns="${NS}"${name} width="${precise(doc.size[0])}" height="${precise(doc.size[1])}" viewBox="${doc.viewBox.map(precise).join(" ")}" ` +
     `preserveAspectRatio="${doc.align}"><g transform="matrix(${scale} 0 0 ${scale} ${ox} ${oy})">` +
     paths.join("") +
     "</g></svg>"
@@ -285,10 +297,11 @@ function render() {
     attrs["data-stroke"] = i;
     if (i === state.selected) attrs.class = "ls-selected";
     el("path", attrs, strokeLayer);
-    if (state.mode === "select") {
-      el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": HIT_WIDTH, class: "ls-hit" }, hitLayer);
+    if (state.mode === "select" || state.mode === "edit") {
+      const w = HIT_WIDTH * zoomScale();
+      el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": w, class: "ls-hit" }, hitLayer);
     }
-    if (state.mode === "edit") overlay.appendChild(handlesOf(s, i));
+    if (state.mode === "edit" && showsHandles(i)) overlay.appendChild(handlesOf(s, i));
   });
   hint.style.display = state.strokes.length ? "none" : "";
   for (const [m, b] of Object.entries(modeButtons)) b.setAttribute("aria-pressed", String(state.mode === m));
@@ -296,7 +309,17 @@ function render() {
   const segs = state.strokes.reduce((n, s) => n + segmentCount(s), 0);
   const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
   status.textContent = `${plural(state.strokes.length, "stroke")}, ${plural(segs, "cubic segment")}`;
+  if (state.mode === "edit" && state.selected < 0 && state.strokes.length > HANDLES_ALL_MAX) {
+    status.textContent += "; click a stroke to edit its points";
+  }
+  svg.setAttribute("viewBox", `${state.view.x} ${state.view.y} ${state.view.size} ${state.view.size}`);
 }
+// Edit mode on a dense sketch shows one stroke's points (the selected one): 270 strokes would be
+// over a thousand handles, too many to see or hit. Small sketches show every stroke's.
+function showsHandles(i) {
+  return state.selected >= 0 ? i === state.selected : state.strokes.length <= HANDLES_ALL_MAX;
+}
+const zoomScale = () => state.view.size / CANVAS; // canvas px per screen-canvas px: keeps handles one size
 // Control points of one stroke: square anchors, round handles, and the arms between them.
 function handlesOf(s, si) {
   const g = el("g", { "data-stroke": si });
@@ -306,19 +329,23 @@ function handlesOf(s, si) {
     el("line", { x1: a[0], y1: a[1], x2: h1[0], y2: h1[1], class: "ls-arm" }, g);
     el("line", { x1: b[0], y1: b[1], x2: h2[0], y2: h2[1], class: "ls-arm" }, g);
   }
+  const r = 2.5 * zoomScale();
   p.forEach((q, pi) => {
     const anchor = pi % 3 === 0;
     el(anchor ? "rect" : "circle", anchor
-      ? { x: q[0] - 2.5, y: q[1] - 2.5, width: 5, height: 5, class: "ls-point ls-anchor", "data-stroke": si, "data-point": pi }
-      : { cx: q[0], cy: q[1], r: 2.5, class: "ls-point ls-handle", "data-stroke": si, "data-point": pi }, g);
+      ? { x: q[0] - r, y: q[1] - r, width: 2 * r, height: 2 * r, class: "ls-point ls-anchor", "data-stroke": si, "data-point": pi }
+      : { cx: q[0], cy: q[1], r, class: "ls-point ls-handle", "data-stroke": si, "data-point": pi }, g);
   });
   return g;
 }
 // While dragging, redraw only the stroke being edited: big sketches stay responsive.
 function renderStroke(si) {
   const s = state.strokes[si];
-  strokeLayer.children[si].setAttribute("d", pathData(s));
-  overlay.replaceChild(handlesOf(s, si), overlay.children[si]);
+  const d = pathData(s);
+  strokeLayer.children[si].setAttribute("d", d);
+  if (hitLayer.children[si]) hitLayer.children[si].setAttribute("d", d);
+  const handles = overlay.querySelector(`:scope > g[data-stroke="${si}"]`);
+  if (handles) overlay.replaceChild(handlesOf(s, si), handles);
 }
 
 // ---------------------------------------------------------------- pointer input
@@ -340,11 +367,17 @@ svg.addEventListener("pointerdown", (ev) => {
   } else if (state.mode === "edit" && target.classList.contains("ls-point")) {
     const p = canvasPoint(ev);
     gesture = { kind: "drag", pointer: ev.pointerId, stroke: +target.dataset.stroke, point: +target.dataset.point, before: snapshot(), last: p };
-  } else if (state.mode === "select") {
-    state.selected = target.dataset && target.dataset.stroke !== undefined ? +target.dataset.stroke : -1;
+  } else if (target.classList.contains("ls-hit")) {
+    state.selected = +target.dataset.stroke; // select mode, or edit mode: this stroke's points
     render();
     return;
+  } else if (state.view.size < CANVAS) {
+    gesture = { kind: "pan", pointer: ev.pointerId, from: [ev.clientX, ev.clientY], view: { ...state.view } };
   } else {
+    if (state.selected >= 0) {
+      state.selected = -1;
+      render();
+    }
     return;
   }
   // Capture on the svg itself: handles are re-created while dragging, which would drop a capture
@@ -363,6 +396,9 @@ svg.addEventListener("pointermove", (ev) => {
   if (gesture.kind === "draw") {
     for (const e of events.length ? events : [ev]) gesture.samples.push(canvasPoint(e));
     live.setAttribute("points", gesture.samples.map((q) => `${q[0]},${q[1]}`).join(" "));
+  } else if (gesture.kind === "pan") {
+    const k = gesture.view.size / svg.getBoundingClientRect().width;
+    setView(gesture.view.x - (ev.clientX - gesture.from[0]) * k, gesture.view.y - (ev.clientY - gesture.from[1]) * k, gesture.view.size);
   } else {
     const p = canvasPoint(ev);
     moveControlPoint(gesture.stroke, gesture.point, sub(p, gesture.last));
@@ -376,6 +412,13 @@ function finishGesture(ev) {
   const g = gesture;
   gesture = null;
   if (svg.hasPointerCapture(ev.pointerId)) svg.releasePointerCapture(ev.pointerId);
+  if (g.kind === "pan") {
+    if (Math.hypot(ev.clientX - g.from[0], ev.clientY - g.from[1]) < 3 && state.selected >= 0) {
+      state.selected = -1; // a click on the background, not a pan: deselect
+      render();
+    }
+    return;
+  }
   if (g.kind === "draw") {
     live.setAttribute("points", "");
     const before = snapshot();
@@ -411,9 +454,46 @@ function moveControlPoint(si, pi, delta) {
 // ---------------------------------------------------------------- toolbar and keys
 function setMode(m) {
   state.mode = m;
-  if (m !== "select") state.selected = -1;
+  if (m === "draw") state.selected = -1; // edit keeps the selected stroke: its points are shown
   render();
 }
+// ---------------------------------------------------------------- zoom and pan
+// The view is a square of the canvas; the SVG's viewBox shows it, so pointer input (getScreenCTM)
+// and the strokes need no change. Panning is a drag on the background while zoomed in.
+function setView(x, y, size) {
+  size = Math.min(CANVAS, Math.max(CANVAS / MAX_ZOOM, size));
+  state.view = { x: Math.min(CANVAS - size, Math.max(0, x)), y: Math.min(CANVAS - size, Math.max(0, y)), size };
+  svg.setAttribute("viewBox", `${state.view.x} ${state.view.y} ${size} ${size}`);
+}
+function zoomAt(centre, factor) {
+  const v = state.view;
+  const size = Math.min(CANVAS, Math.max(CANVAS / MAX_ZOOM, v.size / factor));
+  const k = size / v.size;
+  setView(centre[0] - (centre[0] - v.x) * k, centre[1] - (centre[1] - v.y) * k, size);
+  render(); // handles and hit targets keep their on-screen size
+}
+function zoomCentre() {
+  const s = state.strokes[state.selected];
+  if (!s) return [state.view.x + state.view.size / 2, state.view.y + state.view.size / 2];
+  const xs = s.pts.map((q) => q[0]), ys = s.pts.map((q) => q[1]);
+  return [(Math.min(...xs) + Math.max(...xs)) / 2, (Math.min(...ys) + Math.max(...ys)) / 2];
+}
+function zoomIn() {
+  const c = zoomCentre();
+  const size = state.view.size / ZOOM_STEP;
+  setView(c[0] - size / 2, c[1] - size / 2, size); // centred on the selected stroke
+  render();
+}
+const zoomOut = () => zoomAt([state.view.x + state.view.size / 2, state.view.y + state.view.size / 2], 1 / ZOOM_STEP);
+function zoomFit() {
+  setView(0, 0, CANVAS);
+  render();
+}
+svg.addEventListener("wheel", (ev) => {
+  if (!ev.ctrlKey && !ev.metaKey) return; // a plain wheel scrolls the page
+  ev.preventDefault();
+  zoomAt(canvasPoint(ev), ev.deltaY < 0 ? ZOOM_STEP : 1 / ZOOM_STEP);
+}, { passive: false });
 function doUndo() {
   if (!state.undo.length) return;
   state.redo.push(snapshot());
@@ -457,6 +537,9 @@ bar.addEventListener("click", (ev) => {
   else if (a === "redo") doRedo();
   else if (a === "delete") doDelete();
   else if (a === "clear") doClear();
+  else if (a === "zoom-in") zoomIn();
+  else if (a === "zoom-out") zoomOut();
+  else if (a === "zoom-fit") zoomFit();
 });
 widthInput.addEventListener("input", () => {
   state.width = +widthInput.value;
@@ -478,6 +561,13 @@ svg.addEventListener("keydown", (ev) => {
   else if (k === "d") setMode("draw");
   else if (k === "e") setMode("edit");
   else if (k === "s") setMode("select");
+  else if (k === "+" || k === "=") zoomIn();
+  else if (k === "-") zoomOut();
+  else if (k === "0") zoomFit();
+  else if (k === "escape" && state.selected >= 0) {
+    state.selected = -1;
+    render();
+  }
   else return;
   ev.preventDefault();
 });
@@ -520,6 +610,7 @@ function loadFromPython() {
   const before = snapshot();
   state.strokes = strokes;
   state.document = parseDocument(data.document);
+  state.name = typeof data.name === "string" && /^[a-z0-9]+(-[a-z0-9]+)*$/.test(data.name) && data.name.length <= 40 ? data.name : null;
   state.selected = -1;
   commit(before);
   render();

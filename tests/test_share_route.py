@@ -132,3 +132,20 @@ def test_downloads_are_named_after_the_sketch_with_a_safe_stem(app, upload, offe
 def test_download_names_outside_the_stem_shape_404(app, name):
     client, stored = app
     assert client.get(f"/a/{stored.id}/{name}").status_code == 404
+
+
+@pytest.mark.parametrize(
+    "root, stem",
+    [
+        ('<svg xmlns="http://www.w3.org/2000/svg" data-sketch="fish-224" width="224">', "fish-224"),
+        ('<svg xmlns="http://www.w3.org/2000/svg" data-sketch="../etc" width="1">', "sketch"),
+        ('<svg xmlns="http://www.w3.org/2000/svg" data-sketch="a&quot; x" width="1">', "sketch"),
+        ('<svg xmlns="http://www.w3.org/2000/svg" data-sketch="' + "a" * 41 + '">', "sketch"),
+        ('<svg xmlns="http://www.w3.org/2000/svg" width="1">', "sketch"),
+        (None, "sketch"),
+    ],
+)
+def test_the_editor_names_its_sketch_only_with_a_safe_stem(root, stem):
+    from livesketch.webapp.sketches import editor_stem
+
+    assert editor_stem(root) == stem

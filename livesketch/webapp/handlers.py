@@ -23,8 +23,8 @@ from livesketch.webapp.jobs import Job
 from livesketch.webapp.results import Result
 from livesketch.webapp.runs import FIT, NOTE, make_task
 from livesketch.webapp.services import Services
-from livesketch.webapp.share import DEFAULT_STEM, file_stem, share_path
-from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp.share import file_stem, share_path
+from livesketch.webapp.sketches import describe, editor_payload, editor_stem, read_upload, sketch_from_editor, warnings_line
 
 #: the Run event's outputs, in order
 OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view")
@@ -58,7 +58,8 @@ def load_upload(services: Services, path: object) -> tuple:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
         return gr.skip(), views.message(f"Upload refused: {exc}", "error")
-    return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
+    # downloads are named after the file (fish.svg: fish-animation.svg); the editor keeps the name
+    return editor_payload(sketch, file_stem(Path(path).name)), views.message("Loaded into the editor." + warnings_line(sketch))
 
 
 def reference_frames(services: Services, path: object) -> tuple:
@@ -76,11 +77,6 @@ def reference_frames(services: Services, path: object) -> tuple:
     note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
     note += "." if frames == count else ", the most this server makes." if count > frames else ", the fewest an animation has."
     return frames, views.message(note)
-
-
-def sketch_stem(path: object) -> str:
-    """The file-name stem downloads get from an uploaded or example SVG (``fish`` for fish.svg)."""
-    return file_stem(Path(path).name) if isinstance(path, str) and path else gr.skip()
 
 
 def prior_banner(services: Services) -> str:
@@ -164,9 +160,9 @@ def _submit(services: Services, form: RunForm, request: gr.Request | None) -> Jo
     return services.runner.submit(task, owner=request.session_hash if request else None, visitor=visitor(request))
 
 
-def run_page(services: Services, form: RunForm, request: gr.Request | None = None, stem: str = DEFAULT_STEM) -> Iterator[tuple]:
+def run_page(services: Services, form: RunForm, request: gr.Request | None = None) -> Iterator[tuple]:
     """The Run button's generator: validate, queue the job, stream its progress, show the result
-    (its downloads named after the sketch, ``stem``)."""
+    (its downloads named after the sketch the editor holds, sketches.editor_stem)."""
     try:
         job = _submit(services, form, request)
     except LiveSketchError as exc:
@@ -190,7 +186,7 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
                     preview=views.animation_img(p.animation.to_svg(), f"preview at step {p.step}"),
                 )
             elif event.kind == "done":
-                yield _finish(services, request, event.result, total, stem, prompt_note)
+                yield _finish(services, request, event.result, total, editor_stem(form.svg), prompt_note)
             elif event.kind == "cancelled":
                 note = "the server is restarting, run again in a minute" if services.runner.stopping else "the preview shows the last state"
                 yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; {note}."))
@@ -208,6 +204,7 @@ def _finish(services: Services, request: gr.Request | None, stored: Result, tota
     vb = animation.sketch.viewbox
     return _updates(
         progress=views.progress_bar(total, total, None, f"done. {note}" if note else "done"),
+        preview="",  # the result takes the preview's place, right under Run
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
         downloads=views.download_links(stored.id, stem),
         share=url,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,11 @@ import livesketch
 from livesketch.errors import SketchError
 from livesketch.sketch import Sketch
 from livesketch.svg_import import parse_preserve_aspect_ratio
+from livesketch.webapp.share import DEFAULT_STEM, STEM, STEM_CHARS, file_stem
 
 _load_counter = itertools.count(1)
+#: the editor writes its root tag as <svg xmlns="..." data-sketch="NAME" ...>
+_EDITOR_NAME = re.compile(r'<svg xmlns="http://www\.w3\.org/2000/svg" data-sketch="(' + STEM.pattern + ')"')
 
 
 def read_upload(path: str | Path, max_bytes: int) -> Sketch:
@@ -45,9 +49,10 @@ def _rgb255(values: np.ndarray) -> list[int]:
     return [int(round(float(v) * 255)) for v in np.clip(values, 0.0, 1.0)]
 
 
-def editor_payload(sketch: Sketch) -> str:
+def editor_payload(sketch: Sketch, name: str = DEFAULT_STEM) -> str:
     """JSON for the editor: per stroke its control points and style, as plain numbers, and the
-    document's frame (:func:`_document`).
+    document's frame (:func:`_document`) and ``name``, a share.file_stem the editor writes back
+    (:func:`editor_stem`) so downloads are named after the sketch.
 
     A fresh ``load`` number each time makes the editor reload even the same sketch twice.
     """
@@ -58,14 +63,22 @@ def editor_payload(sketch: Sketch) -> str:
             {
                 "points": np.round(sketch.stroke_points(s), 3).tolist(),
                 "closed": bool(sketch.closed[s]),
-                "width": round(float(sketch.widths[s]), 3),
+                "width": round(float(sketch.widths[s]), 9),  # exact enough to write the user's width back
                 "color": _rgb255(sketch.colors[s]),
                 "opacity": round(float(np.clip(sketch.opacities[s], 0, 1)), 3),
                 "fill": _rgb255(sketch.fills[s]) if filled else None,
                 "fill_opacity": round(float(np.clip(sketch.fill_opacities[s], 0, 1)), 3),
             }
         )
-    return json.dumps({"load": next(_load_counter), "canvas": int(sketch.canvas), "document": _document(sketch), "strokes": strokes})
+    payload = {"load": next(_load_counter), "canvas": int(sketch.canvas), "document": _document(sketch), "name": file_stem(name), "strokes": strokes}
+    return json.dumps(payload)
+
+
+def editor_stem(svg: object) -> str:
+    """The sketch's name from the editor's SVG: its root's ``data-sketch`` (see editor.js), when it
+    is a valid file-name stem, else share.DEFAULT_STEM. Any other text there is ignored."""
+    match = _EDITOR_NAME.match(svg) if isinstance(svg, str) else None
+    return match.group(1) if match and len(match.group(1)) <= STEM_CHARS else DEFAULT_STEM
 
 
 def _document(sketch: Sketch) -> dict:

@@ -15,7 +15,6 @@ from livesketch.webapp import handlers, views
 from livesketch.webapp.config import TOY
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices
 from livesketch.webapp.services import Services
-from livesketch.webapp.share import DEFAULT_STEM
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -30,6 +29,14 @@ def example_rows() -> list[list[str]]:
         return []
     prompts = json.loads(prompts_file.read_text(encoding="utf-8"))
     return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
+
+
+def copy_button(label: str, target: str) -> gr.Button:
+    """A button named for what it copies: the text box ``target``'s value, copied in the browser."""
+    button = gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
+    script = f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); if (box && box.value) navigator.clipboard.writeText(box.value); }}"
+    button.click(None, None, None, js=script)
+    return button
 
 
 def build_page(services: Services) -> gr.Blocks:
@@ -94,18 +101,22 @@ def build_page(services: Services) -> gr.Blocks:
                     cancel = gr.Button("Cancel", elem_id="cancel")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
-        rows = example_rows()
-        if rows:
-            gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
+                # right under Run, so a phone (one column) shows the result where the run started
+                result = gr.HTML(elem_id="result")
         gr.Markdown("## Result")
         with gr.Row():
-            result = gr.HTML(elem_id="result")
             with gr.Column():
                 gr.Markdown("Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames")
                 downloads = gr.HTML(elem_id="downloads")
-                share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
-                embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
-                motion_view = gr.HTML(elem_id="motion-view")
+            with gr.Column():
+                share = gr.Textbox(label="Share link", interactive=False, elem_id="share-link")
+                copy_button("Copy share link", "share-link")
+                embed = gr.Textbox(label="Embed in a web page", interactive=False, elem_id="embed")
+                copy_button("Copy embed code", "embed")
+        motion_view = gr.HTML(elem_id="motion-view")
+        rows = example_rows()
+        if rows:
+            gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
 
         # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
@@ -113,16 +124,14 @@ def build_page(services: Services) -> gr.Blocks:
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
         # fit makes as many frames as the reference has: the slider shows it before Run
         reference.change(lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing)
-        sketch_name = gr.State(DEFAULT_STEM)  # what downloads are named after (an API call has none: "sketch")
-        upload.change(handlers.sketch_stem, upload, sketch_name, show_progress="hidden", api_visibility="private")
 
-        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, name, request: gr.Request):
+        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
-            yield from handlers.run_page(services, form, request, name)
+            yield from handlers.run_page(services, form, request)
 
         run.click(
             on_run,
-            [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop, sketch_name],
+            [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
             [progress, preview, result, downloads, share, embed, banner, motion_view],
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages
@@ -134,6 +143,8 @@ def build_page(services: Services) -> gr.Blocks:
             handlers.cancel_runs(services, request)
 
         cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
+        prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(
             lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
             show_progress="hidden", api_visibility="private",
