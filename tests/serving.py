@@ -9,11 +9,24 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
+import torch
+
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.server import create_app
 
 #: the tiny run settings every served test uses: 64 px, 4 frames, 6 steps, a preview every 2
 TINY_RUNS = dict(device="cpu", steps=6, frames=4, size=64, preview_every=2)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_torch_thread():
+    """Two shared cores: oversubscribed torch threads stall the tiny prior badly (autouse in the
+    modules that import it)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 @contextmanager

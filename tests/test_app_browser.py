@@ -16,13 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import svgpathtools
-import torch
 from lxml import etree
 from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY
 from livesketch.webapp.ui import EXAMPLES
-from serving import serve
+from serving import one_torch_thread, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -41,15 +40,6 @@ HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www
   <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" onbegin="window.__pwned = 7"/></path>
 </svg>"""
 HOSTILE_WORDS = ("<script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript:", "evilmarker", "127.0.0.1:9")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    """Two shared cores: oversubscribed torch threads stall the tiny prior badly."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,11 @@ import re
 from pathlib import Path
 
 import pytest
-import torch
 from lxml import etree
 from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY
-from serving import serve
+from serving import one_torch_thread, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -34,14 +33,6 @@ SKETCH_224 = """<svg xmlns="http://www.w3.org/2000/svg" width="224" height="224"
 OWN_CONTENT = ("#sketch-editor", "#sketch-info", "#upload-info", "#reference-info", "#progress", "#preview", "#result",
                "#downloads", "#motion-view", "#prior-status", "#toy-vocabulary")
 OWN_ELEMENTS = ("#run", ".ls-copy")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")

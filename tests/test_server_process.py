@@ -117,3 +117,58 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
     assert list((results / "a").iterdir()) == []  # a stopped run is not published as a result
     ResultStore(results)  # the next start-up keeps it
     assert checkpoints[0].is_file()
+
+
+def _start(results: Path, log_path: Path, env: dict) -> tuple[subprocess.Popen, str]:
+    port = _free_port()
+    log = open(log_path, "w")
+    proc = subprocess.Popen(
+        [sys.executable, "app.py", "--prior", "tiny", "--port", str(port), "--results-dir", str(results)],
+        cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
+    )
+    log.close()
+    return proc, f"http://127.0.0.1:{port}"
+
+
+def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
+    deadline = time.monotonic() + 240
+    while True:
+        assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
+        try:
+            if httpx.get(url + "/", timeout=2).status_code == 200:
+                return
+        except httpx.HTTPError:
+            time.sleep(0.3)
+
+
+def test_two_instances_on_one_host_do_not_break_each_others_examples(tmp_path, browser):
+    """Both servers share the host's temp folder; stopping one must leave the other's example files."""
+    from playwright.sync_api import expect
+
+    shared_tmp = tmp_path / "host-tmp"  # the system temp folder both would otherwise share
+    shared_tmp.mkdir()
+    env = {**_env(), "TMPDIR": str(shared_tmp)}
+    a_results, b_results = tmp_path / "a", tmp_path / "b"
+    a, a_url = _start(a_results, tmp_path / "a.log", env)
+    b, b_url = _start(b_results, tmp_path / "b.log", env)
+    try:
+        _wait_up(a, a_url, tmp_path / "a.log")
+        _wait_up(b, b_url, tmp_path / "b.log")
+        b.send_signal(signal.SIGTERM)  # B cleans up on the way out
+        assert b.wait(timeout=60) == 0, (tmp_path / "b.log").read_text()
+        assert list(a_results.glob("uploads/**/fish.svg")), "A's examples live under A's results folder"
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page.goto(a_url)
+        rows = page.locator("#examples tbody tr")
+        expect(rows.first).to_be_visible(timeout=30_000)
+        rows.filter(has_text="A fish swimming").first.click()
+        expect(page.locator("#upload-info")).to_contain_text("Loaded into the editor", timeout=30_000)
+        expect(page.locator("#sketch-editor .ls-status")).to_contain_text("7 strokes", timeout=30_000)
+        body = page.locator("body").inner_text()
+        assert "Errno" not in body and "No such file" not in body and str(tmp_path) not in body
+        page.close()
+    finally:
+        for proc in (a, b):
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
