@@ -26,6 +26,8 @@ import numpy as np
 
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1 in canvas pixels
 _EPS = 1e-9
+#: samples per segment where crossings are looked for (see _crossings)
+SAMPLES = 32
 
 
 def _segments(points: np.ndarray, closed: bool) -> np.ndarray:
@@ -35,108 +37,146 @@ def _segments(points: np.ndarray, closed: bool) -> np.ndarray:
     return points[idx % len(points)]
 
 
-def _split(seg: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """De Casteljau: the two halves of a cubic at ``t``."""
-    a = seg[:-1] + t * (seg[1:] - seg[:-1])
-    b = a[:-1] + t * (a[1:] - a[:-1])
-    c = b[:-1] + t * (b[1:] - b[:-1])
-    return np.array([seg[0], a[0], b[0], c[0]]), np.array([c[0], b[1], a[2], seg[3]])
+def _bezier(c: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Values and derivatives of m scalar cubics (m, 4) at their own parameters t (m,)."""
+    u = 1 - t
+    value = u**3 * c[:, 0] + 3 * u * u * t * c[:, 1] + 3 * u * t * t * c[:, 2] + t**3 * c[:, 3]
+    slope = 3 * (u * u * (c[:, 1] - c[:, 0]) + 2 * u * t * (c[:, 2] - c[:, 1]) + t * t * (c[:, 3] - c[:, 2]))
+    return value, slope
 
 
-def _crossings(seg: np.ndarray, axis: int, value: float) -> list[float]:
-    """Parameters in (0, 1) where the cubic's ``axis`` coordinate equals ``value``."""
-    p = seg[:, axis] - value
-    if p.min() > 0 or p.max() < 0:
-        return []
-    # Bernstein to power basis: a t^3 + b t^2 + c t + d
-    coeffs = [-p[0] + 3 * p[1] - 3 * p[2] + p[3], 3 * p[0] - 6 * p[1] + 3 * p[2], -3 * p[0] + 3 * p[1], p[0]]
-    roots = np.roots(np.trim_zeros(np.array(coeffs), "f")) if np.any(coeffs[:3]) else []
-    return [float(r.real) for r in roots if abs(r.imag) < 1e-9 and _EPS < r.real < 1 - _EPS]
+_GRID = np.linspace(0.0, 1.0, SAMPLES + 1)
+#: Bernstein weights of the grid: (SAMPLES + 1, 4)
+_WEIGHTS = np.stack([(1 - _GRID) ** 3, 3 * (1 - _GRID) ** 2 * _GRID, 3 * (1 - _GRID) * _GRID**2, _GRID**3], axis=1)
 
 
-def _cut(segs: np.ndarray, lines: list[tuple[int, float]]) -> list[np.ndarray]:
-    """Every segment split at every crossing of the given axis-parallel lines, in order."""
-    pieces = []
-    for seg in segs:
-        ts = sorted({t for axis, value in lines for t in _crossings(seg, axis, value)})
-        done = 0.0
-        for t in ts:
-            head, seg = _split(seg, (t - done) / (1 - done))
-            pieces.append(head)
-            done = t
-        pieces.append(seg)
-    return pieces
+def _crossings(segs: np.ndarray, lines: list[tuple[int, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the segments (n, 4, 2) cross the axis-parallel lines ``(axis, value)``: (segment
+    index, parameter in (0, 1)) pairs, ordered by segment, then parameter.
+
+    Vectorised over all segments: each coordinate is sampled at SAMPLES parameters and every sign
+    change is solved by Newton's method kept inside its bracket (a cubic is nearly straight over
+    1/SAMPLES of its parameter). Two crossings closer than 1/SAMPLES (a sliver outside and back)
+    are found only as no crossing: the sliver stays, a pixel or so.
+    """
+    which, params = [np.empty(0, np.int64)], [np.empty(0)]
+    for axis, value in lines:
+        coords = segs[:, :, axis] - value
+        near = np.flatnonzero((coords.min(axis=1) < 0) & (coords.max(axis=1) > 0))  # only these can cross
+        if not len(near):
+            continue
+        c = coords[near]
+        v = c @ _WEIGHTS.T  # (k, SAMPLES + 1)
+        rows, cols = np.nonzero(np.sign(v[:, :-1]) * np.sign(v[:, 1:]) < 0)
+        lo, hi, f_lo, f_hi = _GRID[cols], _GRID[cols + 1], v[rows, cols], v[rows, cols + 1]
+        t = lo + (hi - lo) * f_lo / (f_lo - f_hi)  # the secant, then Newton
+        c = c[rows]
+        for _ in range(6):
+            f, df = _bezier(c, t)
+            step = np.divide(f, df, out=np.zeros_like(f), where=df != 0)
+            t = np.clip(t - step, lo, hi)
+        which.append(near[rows])
+        params.append(t)
+    which, ts = np.concatenate(which), np.concatenate(params)
+    keep = (ts > _EPS) & (ts < 1 - _EPS)
+    order = np.lexsort((ts[keep], which[keep]))
+    return which[keep][order], ts[keep][order]
 
 
-def _midpoint(seg: np.ndarray) -> np.ndarray:
-    return (seg[0] + 3 * seg[1] + 3 * seg[2] + seg[3]) / 8
+def _blossom(segs: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(m, 2): the polar forms of m cubics (m, 4, 2) at (u, v, w): de Casteljau, one parameter a level."""
+    l1 = segs[:, :-1] + u[:, None, None] * (segs[:, 1:] - segs[:, :-1])
+    l2 = l1[:, :-1] + v[:, None, None] * (l1[:, 1:] - l1[:, :-1])
+    return l2[:, 0] + w[:, None] * (l2[:, 1] - l2[:, 0])
 
 
-def _inside(point: np.ndarray, box: Box) -> bool:
-    return box[0] - _EPS <= point[0] <= box[2] + _EPS and box[1] - _EPS <= point[1] <= box[3] + _EPS
+def _cut(segs: np.ndarray, lines: list[tuple[int, float]]) -> np.ndarray:
+    """(P, 4, 2): every segment split at every crossing of the given lines, in order.
+
+    A piece over [a, b] of a cubic has the control points B(a,a,a), B(a,a,b), B(a,b,b), B(b,b,b)
+    of its polar form B, so all pieces are computed at once; uncut segments are copied exactly.
+    """
+    which, ts = _crossings(segs, lines)
+    counts = np.bincount(which, minlength=len(segs)) + 1  # pieces per segment
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    total = int(counts.sum())
+    lo, hi = np.zeros(total), np.ones(total)
+    rank = np.arange(len(which)) - np.searchsorted(which, which)  # the crossing's place in its segment
+    ends = start[which] + rank
+    hi[ends], lo[ends + 1] = ts, ts
+    source = np.repeat(np.arange(len(segs)), counts)
+    out = segs[source]
+    cut = np.flatnonzero(counts[source] > 1)
+    if len(cut):
+        s, a, b = segs[source[cut]], lo[cut], hi[cut]
+        out[cut] = np.stack([_blossom(s, a, a, a), _blossom(s, a, a, b), _blossom(s, a, b, b), _blossom(s, b, b, b)], axis=1)
+    return out
 
 
-def _start_after_gap(pieces: list[np.ndarray], keep: list[bool]) -> tuple[list[np.ndarray], list[bool]]:
+def _midpoints(pieces: np.ndarray) -> np.ndarray:
+    return (pieces[:, 0] + 3 * pieces[:, 1] + 3 * pieces[:, 2] + pieces[:, 3]) / 8
+
+
+def _inside(points: np.ndarray, box: Box) -> np.ndarray:
+    x, y = points[:, 0], points[:, 1]
+    return (box[0] - _EPS <= x) & (x <= box[2] + _EPS) & (box[1] - _EPS <= y) & (y <= box[3] + _EPS)
+
+
+def _start_after_gap(pieces: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotate a closed loop of pieces so it starts right after a dropped piece."""
-    k = next(i for i in range(len(keep)) if not keep[i - 1] and keep[i])
-    return pieces[k:] + pieces[:k], keep[k:] + keep[:k]
+    k = int(np.flatnonzero(~np.roll(keep, 1) & keep)[0])
+    return np.roll(pieces, -k, axis=0), np.roll(keep, -k)
+
+
+def _runs(keep: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of every run of True."""
+    edges = np.diff(np.concatenate([[0], keep.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
 
 
 def outline_runs(points: np.ndarray, closed: bool, box: Box) -> list[np.ndarray] | None:
     """The kept runs of a stroke's outline as open strokes, or None when it needs no cut."""
     pieces = _cut(_segments(points, closed), [(0, box[0]), (0, box[2]), (1, box[1]), (1, box[3])])
-    keep = [_inside(_midpoint(p), box) for p in pieces]
-    if all(keep):
+    keep = _inside(_midpoints(pieces), box)
+    if keep.all():
         return None
-    if not any(keep):
+    if not keep.any():
         return []
     if closed:
         pieces, keep = _start_after_gap(pieces, keep)
-    runs, run = [], []
-    for piece, kept in zip(pieces, keep):
-        if kept:
-            run.append(piece)
-        elif run:
-            runs.append(run)
-            run = []
-    if run:
-        runs.append(run)
-    return [np.concatenate([r[0][:1]] + [p[1:] for p in r]) for r in runs]
+    return [np.concatenate([pieces[a, :1], pieces[a:b, 1:].reshape(-1, 2)]) for a, b in _runs(keep)]
 
 
-def _clip_side(segs: list[np.ndarray], axis: int, value: float, keep_below: bool) -> list[np.ndarray] | None:
+def _clip_side(segs: np.ndarray, axis: int, value: float, keep_below: bool) -> np.ndarray | None:
     """One side of Sutherland-Hodgman on a closed loop of cubics; None when nothing is left."""
-    pieces = _cut(np.array(segs), [(axis, value)])
-    keep = [(_midpoint(p)[axis] <= value + _EPS) if keep_below else (_midpoint(p)[axis] >= value - _EPS) for p in pieces]
-    if all(keep):
+    pieces = _cut(segs, [(axis, value)])
+    mid = _midpoints(pieces)[:, axis]
+    keep = mid <= value + _EPS if keep_below else mid >= value - _EPS
+    if keep.all():
         return pieces
-    if not any(keep):
+    if not keep.any():
         return None
     pieces, keep = _start_after_gap(pieces, keep)
-    out: list[np.ndarray] = []
-    gap_start = None
-    for piece, kept in zip(pieces + [pieces[0]], keep + [True]):
-        if not kept:
-            gap_start = piece[0] if gap_start is None else gap_start
-            continue
-        if gap_start is not None:
-            a, b = gap_start, piece[0]
-            out.append(np.array([a, a + (b - a) / 3, a + 2 * (b - a) / 3, b]))
-            gap_start = None
-        out.append(piece)
-    return out[:-1]  # the last entry repeats the first piece, which closed the final gap
+    out = []
+    runs = _runs(keep)
+    for (a, b), (next_a, _) in zip(runs, runs[1:] + runs[:1]):
+        out.append(pieces[a:b])
+        p, q = pieces[b, 0], pieces[next_a, 0]  # the gap's ends, both on the line
+        out.append(np.array([[p, p + (q - p) / 3, p + 2 * (q - p) / 3, q]]))  # straight along it
+    return np.concatenate(out)
 
 
 def clip_fill(points: np.ndarray, box: Box) -> np.ndarray | None:
     """A closed stroke's fill clipped to ``box`` as closed-stroke points, or None when empty."""
-    segs: list[np.ndarray] | None = list(_segments(points, True))
+    segs: np.ndarray | None = _segments(points, True)
     for axis, value, keep_below in ((0, box[0], False), (0, box[2], True), (1, box[1], False), (1, box[3], True)):
         segs = _clip_side(segs, axis, value, keep_below)
         if segs is None:
             return None
-    return np.concatenate([s[:3] for s in segs])
+    return segs[:, :3].reshape(-1, 2)
 
 
 def crosses(points: np.ndarray, box: Box, margin: float) -> bool:
+    """Whether the stroke may reach ``margin`` beyond ``box`` (its control points' box does)."""
     lo, hi = points.min(axis=0), points.max(axis=0)  # the control polygon's box holds the curve
     return bool(lo[0] < box[0] - margin or lo[1] < box[1] - margin or hi[0] > box[2] + margin or hi[1] > box[3] + margin)
