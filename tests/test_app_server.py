@@ -32,6 +32,8 @@ from livesketch.webapp.results import ResultStore
 from livesketch.webapp.share import share_router
 from livesketch.webapp.sketches import editor_payload, read_upload
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
+from livesketch.svg_import import parse_preserve_aspect_ratio
+from livesketch.webapp.share import STEM
 from livesketch.webapp.handlers import page_state, prior_banner, prior_settings, run_page
 from livesketch.webapp.services import Services
 
@@ -123,7 +125,10 @@ def test_hostile_upload_reaches_the_editor_as_numbers_only(tmp_path):
             for v in value:
                 yield from strings(v)
 
-    assert list(strings(data)) == []  # keys aside, nothing but numbers, booleans and null
+    # keys aside, nothing but numbers, booleans and null, and two strings of the project's own making:
+    # the viewBox alignment (one of a fixed set of keywords) and the file-name stem (a-z, 0-9, -)
+    assert list(strings(data)) == [data["document"]["align"], data["name"]]
+    assert data["document"]["align"] == parse_preserve_aspect_ratio(data["document"]["align"]) and STEM.fullmatch(data["name"])
     assert {"points", "closed", "width", "color", "opacity", "fill", "fill_opacity"} == set(data["strokes"][0])
 
 
