@@ -299,7 +299,7 @@ function render() {
     el("path", attrs, strokeLayer);
     if (state.mode === "select" || state.mode === "edit") {
       const w = HIT_WIDTH * zoomScale();
-      el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": w, class: "ls-hit" }, hitLayer);
+      el("path", { d: attrs.d, "data-stroke": i, fill: "none", stroke: "transparent", "stroke-width": w, "stroke-linecap": "round", class: "ls-hit" }, hitLayer);
     }
     if (state.mode === "edit" && showsHandles(i)) overlay.appendChild(handlesOf(s, i));
   });
@@ -367,8 +367,8 @@ svg.addEventListener("pointerdown", (ev) => {
   } else if (state.mode === "edit" && target.classList.contains("ls-point")) {
     const p = canvasPoint(ev);
     gesture = { kind: "drag", pointer: ev.pointerId, stroke: +target.dataset.stroke, point: +target.dataset.point, before: snapshot(), last: p };
-  } else if (target.classList.contains("ls-hit")) {
-    state.selected = +target.dataset.stroke; // select mode, or edit mode: this stroke's points
+  } else if (state.mode !== "draw" && target.dataset && target.dataset.stroke !== undefined) {
+    state.selected = +target.dataset.stroke; // a stroke or its hit target; in edit mode: its points
     render();
     return;
   } else if (state.view.size < CANVAS) {
