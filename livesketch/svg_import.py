@@ -43,7 +43,7 @@ _IGNORED = {
     "text": "ignored {n} text element(s); convert text to paths to animate it",
     "image": "ignored {n} image(s); only vector shapes are animated",
     "script": "removed {n} script(s)",
-    "foreignObject": "removed {n} foreignObject element(s)",
+    "foreignObject": "removed {n} embedded HTML block(s) (foreign objects)",
     "use": "ignored {n} <use> reference(s); expand them into paths to animate them",
     "defs": "ignored {n} definition block(s) (<defs>, <symbol>, gradients, markers, ...)",
     "title": "ignored {n} title, description or metadata element(s)",

@@ -291,3 +291,17 @@ def test_a_reference_video_sets_the_frames_to_its_own_count(tmp_path):
     _, message = handlers.reference_frames(services, str(tmp_path / "broken.gif"))
     assert "cannot be read" in message and "broken" not in message and str(tmp_path) not in message
     services.runner.shutdown()
+
+
+def test_an_upload_message_names_what_was_dropped_in_the_users_words(tmp_path):
+    services = _services(tmp_path / "results")
+    svg = tmp_path / "drawing.svg"
+    svg.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="100" height="100"><style>@font-face{font-family:Zq9Secret}'
+        '.a{stroke:red}</style><text>Zq9Secret</text><path class="a" d="M 10 10 L 90 90"/></svg>'
+    )
+    _, message = handlers.load_upload(services, str(svg))
+    assert "Loaded into the editor" in message
+    assert "the &lt;style&gt; sheet&#x27;s @font-face rule was ignored" in message and "1 text element(s)" in message
+    assert "Zq9Secret" not in message and "max_" not in message
+    services.runner.shutdown()

@@ -111,6 +111,6 @@ def describe(sketch: Sketch) -> str:
 
 
 def warnings_line(sketch: Sketch) -> str:
-    """How many things the loader skipped, without repeating any of the file's content."""
-    n = len(sketch.warnings)
-    return f" The loader skipped or changed {n} part(s) of the file (only strokes are kept)." if n else ""
+    """What the loader skipped or changed, in its fixed sentences (svg_import, svg_css: they count
+    and name kinds of content, never repeat the file's)."""
+    return (" What changed: " + "; ".join(sketch.warnings) + ".") if sketch.warnings else ""
