@@ -177,7 +177,13 @@ const state = {
   undo: [],
   redo: [],
 };
-const snapshot = () => JSON.parse(JSON.stringify(state.strokes));
+// Undo entries keep the strokes and the document they belong to (a load brings its own frame and name).
+const snapshot = () => JSON.parse(JSON.stringify({ strokes: state.strokes, document: state.document, name: state.name }));
+function restore(snap) {
+  state.strokes = snap.strokes;
+  state.document = snap.document;
+  state.name = snap.name;
+}
 // Cubic segments of a stroke: shared end points, and a closed stroke's last one wraps to its start.
 const segmentCount = (s) => (s.closed ? s.pts.length / 3 : (s.pts.length - 1) / 3);
 function commit(before) {
@@ -424,7 +430,7 @@ function finishGesture(ev) {
     const before = snapshot();
     state.strokes.push({ pts: fitStroke(g.samples, FIT_TOLERANCE), closed: false, width: state.width, color: [0, 0, 0], opacity: 1, fill: null, fillOpacity: 0 });
     commit(before);
-  } else if (JSON.stringify(g.before) !== JSON.stringify(state.strokes)) {
+  } else if (JSON.stringify(g.before.strokes) !== JSON.stringify(state.strokes)) {
     commit(g.before);
   } else {
     return;
@@ -497,7 +503,7 @@ svg.addEventListener("wheel", (ev) => {
 function doUndo() {
   if (!state.undo.length) return;
   state.redo.push(snapshot());
-  state.strokes = state.undo.pop();
+  restore(state.undo.pop());
   state.selected = -1;
   render();
   emit();
@@ -505,7 +511,7 @@ function doUndo() {
 function doRedo() {
   if (!state.redo.length) return;
   state.undo.push(snapshot());
-  state.strokes = state.redo.pop();
+  restore(state.redo.pop());
   state.selected = -1;
   render();
   emit();
