@@ -305,3 +305,14 @@ def test_an_upload_message_names_what_was_dropped_in_the_users_words(tmp_path):
     assert "the &lt;style&gt; sheet&#x27;s @font-face rule was ignored" in message and "1 text element(s)" in message
     assert "Zq9Secret" not in message and "max_" not in message
     services.runner.shutdown()
+
+
+def test_choosing_fit_keeps_the_frames_a_reference_set(tmp_path):
+    import gradio as gr
+
+    from livesketch.webapp.runs import FIT
+
+    services = _services(tmp_path / "results")
+    _, _, frames, _ = handlers.prior_settings(services, FIT)
+    assert frames == gr.skip()  # the slider keeps the reference's count
+    services.runner.shutdown()

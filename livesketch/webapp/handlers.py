@@ -104,7 +104,8 @@ def page_state(services: Services) -> tuple:
 
 def prior_settings(services: Services, choice: str) -> tuple:
     """(vocabulary visibility, steps, frames, motion) for a prior choice: the toy prior's recommended
-    settings and its vocabulary when it is chosen, the page's defaults for the others."""
+    settings and its vocabulary when it is chosen, the page's defaults for the others; fit leaves
+    Frames alone (an uploaded reference sets it to its own count, :func:`reference_frames`)."""
     from livesketch.prior.recommended import recommended
 
     config = services.config
@@ -113,7 +114,7 @@ def prior_settings(services: Services, choice: str) -> tuple:
     return (
         gr.update(visible=name == TOY),
         base.get("steps", config.steps),
-        base.get("frames", config.frames),
+        base.get("frames", config.frames) if name != FIT else gr.skip(),
         base.get("motion", 0.5),
     )
 
