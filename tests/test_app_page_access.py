@@ -1,5 +1,6 @@
-"""The page in Debian's chromium: a sketch's own size survives, a phone run, a dense sketch's edit
-mode and zoom, and an axe-core check of the project's own markup.
+"""The page in Debian's chromium: a sketch's own size and name survive, a phone run, a dense
+sketch's edit mode and zoom, fit's frames from the reference, and an axe-core check of the
+project's own markup.
 
 One server for the module (the tiny prior, tiny settings), as in test_app_browser.py.
 """
@@ -215,4 +216,22 @@ def test_axe_finds_no_serious_violation_in_the_projects_markup(browser, server, 
     ours = [f for f in serious if f["owner"] == "project"]
     assert ours == [], json.dumps(ours, indent=1)
     assert page.evaluate("typeof axe.version") == "string"  # the check ran
+    ctx.close()
+
+
+def test_a_reference_video_sets_frames_to_its_own_count(browser, server, tmp_path):
+    import imageio.v3 as iio
+    import numpy as np
+
+    gif = tmp_path / "twelve.gif"
+    frames = np.full((12, 16, 16, 3), 255, np.uint8)
+    for k in range(12):
+        frames[k, 4:8, k : k + 2] = 0
+    iio.imwrite(gif, frames, duration=100, loop=0)
+    ctx, page = open_page(browser, server[0])
+    page.locator("#prior input[value=fit]").check()
+    page.locator("#reference input[type=file]").set_input_files(str(gif))
+    expect(page.locator("#reference-info")).to_contain_text("has 12 frames", timeout=WAIT)
+    page.locator("#run-settings .label-wrap").click()
+    expect(page.locator("#frames input[type=number]")).to_have_value("12", timeout=WAIT)
     ctx.close()
