@@ -29,6 +29,8 @@ SKETCH_224 = """<svg xmlns="http://www.w3.org/2000/svg" width="224" height="224"
 <path d="M 30 40 C 70 20 120 70 190 50" fill="none" stroke="#000" stroke-width="3.5"/>
 <path d="M 40 150 C 80 120 140 190 180 160" fill="none" stroke="#123456" stroke-width="6"/>
 </svg>"""
+#: more than the text encoder's 77 tokens (the tiny prior's small vocabulary spends a token on a few letters)
+LONG_PROMPT = "The lines are moving gently in the wind " + "and they sway back and forth " * 12 + "until it sleeps."
 #: gr.HTML containers whose content the project writes (views.py, editor.js), and Gradio components
 #: the project styles or labels itself (the Run button's colours, the copy buttons)
 OWN_CONTENT = ("#sketch-editor", "#sketch-info", "#upload-info", "#reference-info", "#progress", "#preview", "#result",
@@ -73,9 +75,11 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
     path.write_text(SKETCH_224, encoding="utf-8")
     upload(page, path, 2)
     expect(page.locator("#sketch-info .ls-message")).to_contain_text("width 4.0 to 6.9", timeout=WAIT)  # 3.5 and 6 units, 256 px per 224
-    page.locator("#prompt textarea").fill("The lines are waving.")
+    page.locator("#prompt textarea").fill(LONG_PROMPT)
     page.locator("#prompt textarea").press("Enter")  # Enter in the prompt runs
     wait_result(page)
+    note = page.locator("#progress").inner_text()  # the part the text encoder read, kept beside the progress
+    assert "the text encoder reads 77" in note and "moving" in note and "sleeps" not in note
 
     for svg in (result_svg(page),):
         assert (svg.get("width"), svg.get("height"), svg.get("viewBox")) == ("224", "224", "0 0 224 224")
