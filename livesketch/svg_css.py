@@ -28,7 +28,7 @@ from livesketch.svg_style import PROPERTIES, Declared
 SVG_NS = "http://www.w3.org/2000/svg"
 #: selectors kept over all sheets: matching costs (elements x matching selectors)
 MAX_SELECTORS = 500
-#: @-rules named in warnings; any other name is "an @-rule" (the file's own names are never repeated)
+#: @-rules named in warnings; any other is one of "other @-rules" (the file's own names are never repeated)
 KNOWN_AT_RULES = ("font-face", "media", "keyframes", "supports", "namespace", "page", "charset", "layer", "container")
 _SIMPLE = (LocalNameSelector, ClassSelector, IDSelector)
 

@@ -1,8 +1,8 @@
 """SVG styling the loader keeps: paint, opacity, stroke width, display and visibility.
 
-Presentation attributes, ``<style>`` sheet rules (matched in svg_css) and the ``style`` attribute are read for a fixed set of properties and
-cascaded from groups to their children the way SVG does (``opacity`` multiplies down instead of
-inheriting). Everything is reduced to numbers here, so no input string ever reaches an output.
+Presentation attributes, ``<style>`` sheet rules (matched in svg_css) and the ``style`` attribute
+are read for a fixed set of properties and cascaded from groups to their children the way SVG does
+(``opacity`` multiplies down instead of inheriting). Everything is reduced to numbers here, so no input string ever reaches an output.
 """
 
 from __future__ import annotations
