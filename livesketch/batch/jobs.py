@@ -20,7 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -121,7 +121,8 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
     if not isinstance(prompt, str) or (reference is None and not prompt.strip()):
         raise JobsFileError("\"prompt\" must be a non-empty string describing the motion")
     cls = FitConfig if reference is not None else AnimateConfig
-    known, defaults = [f.name for f in fields(cls)], cls()
+    # fit's frames default to None (the reference's own count): typed like animate's whole number
+    known, defaults = [f.name for f in fields(cls)], replace(cls(), frames=AnimateConfig().frames)
     settings = {}
     for key, value in spec.items():
         if key in JOB_KEYS:
@@ -130,6 +131,8 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
             raise JobsFileError(f"unknown field {key!r}; use sketch, prompt, prior, reference or a field of {cls.__name__} ({', '.join(known)})")
         settings[key] = _setting(key, value, getattr(defaults, key))
     config = cls(**settings)
+    if reference is not None:
+        config = config.for_reference(reference)
     config.validate()
     prior = None
     if reference is None:
