@@ -16,13 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import svgpathtools
-import torch
 from lxml import etree
 from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY
 from livesketch.webapp.ui import EXAMPLES
-from serving import serve
+from serving import one_torch_thread, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -41,15 +40,6 @@ HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www
   <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" onbegin="window.__pwned = 7"/></path>
 </svg>"""
 HOSTILE_WORDS = ("<script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript:", "evilmarker", "127.0.0.1:9")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    """Two shared cores: oversubscribed torch threads stall the tiny prior badly."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")
@@ -121,8 +111,10 @@ def share_link(page) -> str:
 
 
 def download(page, name: str) -> bytes:
+    """The download ``name`` (``animation.svg``), offered as ``<sketch>-animation.svg``."""
     with page.expect_download() as info:
-        page.locator(f'#downloads a[download="{name}"]').click()
+        page.locator(f'#downloads a[download$="-{name}"]').click()
+    assert info.value.suggested_filename.endswith(f"-{name}")
     return Path(info.value.path()).read_bytes()
 
 
@@ -177,8 +169,8 @@ def test_the_run_api_works_through_gradio_client(server):
     job = client.submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 4, 4, 8, 1, False, api_name="/run")
     final = job.result(timeout=90)
     assert re.search(r"/a/[A-Za-z0-9_-]{22}\.svg$", final[4])
-    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.]+)"', final[3])
-    names = ["animation.gif", "animation.json", "animation.lottie", "animation.mp4", "animation.svg", "frames.zip"]
+    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.-]+)"', final[3])
+    names = ["sketch-animation.gif", "sketch-animation.json", "sketch-animation.lottie", "sketch-animation.mp4", "sketch-animation.svg", "sketch-frames.zip"]
     assert sorted(link.rsplit("/", 1)[1] for link in links) == names
 
 

@@ -21,10 +21,10 @@ from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior
 from livesketch.webapp.jobs import Job
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT, make_task
+from livesketch.webapp.runs import FIT, NOTE, make_task
 from livesketch.webapp.services import Services
-from livesketch.webapp.share import share_path
-from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp.share import file_stem, share_path
+from livesketch.webapp.sketches import describe, editor_payload, editor_stem, read_upload, sketch_from_editor, warnings_line
 
 #: the Run event's outputs, in order
 OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view")
@@ -52,11 +52,31 @@ def load_upload(services: Services, path: object) -> tuple:
     try:
         with services.parse_gate:
             sketch = read_upload(path, services.config.max_upload_bytes)
+    except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
+        return gr.skip(), views.message("Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error")
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
         return gr.skip(), views.message(f"Upload refused: {exc}", "error")
-    return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
+    # downloads are named after the file (fish.svg: fish-animation.svg); the editor keeps the name
+    return editor_payload(sketch, file_stem(Path(path).name)), views.message("Loaded into the editor." + warnings_line(sketch))
+
+
+def reference_frames(services: Services, path: object) -> tuple:
+    """(Frames slider, message) for an uploaded reference video: fit makes as many frames as it has."""
+    from livesketch.reference import frame_count
+
+    if not path or not isinstance(path, str):
+        return gr.skip(), ""
+    try:
+        with services.parse_gate:
+            count = frame_count(path)
+    except (LiveSketchError, OSError):
+        return gr.skip(), views.message("The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error")
+    frames = min(max(count, 2), services.config.max_frames)
+    note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
+    note += "." if frames == count else ", the most this server makes." if count > frames else ", the fewest an animation has."
+    return frames, views.message(note)
 
 
 def prior_banner(services: Services) -> str:
@@ -84,7 +104,8 @@ def page_state(services: Services) -> tuple:
 
 def prior_settings(services: Services, choice: str) -> tuple:
     """(vocabulary visibility, steps, frames, motion) for a prior choice: the toy prior's recommended
-    settings and its vocabulary when it is chosen, the page's defaults for the others."""
+    settings and its vocabulary when it is chosen, the page's defaults for the others; fit leaves
+    Frames alone (an uploaded reference sets it to its own count, :func:`reference_frames`)."""
     from livesketch.prior.recommended import recommended
 
     config = services.config
@@ -93,7 +114,7 @@ def prior_settings(services: Services, choice: str) -> tuple:
     return (
         gr.update(visible=name == TOY),
         base.get("steps", config.steps),
-        base.get("frames", config.frames),
+        base.get("frames", config.frames) if name != FIT else gr.skip(),
         base.get("motion", 0.5),
     )
 
@@ -141,7 +162,8 @@ def _submit(services: Services, form: RunForm, request: gr.Request | None) -> Jo
 
 
 def run_page(services: Services, form: RunForm, request: gr.Request | None = None) -> Iterator[tuple]:
-    """The Run button's generator: validate, queue the job, stream its progress, show the result."""
+    """The Run button's generator: validate, queue the job, stream its progress, show the result
+    (its downloads named after the sketch the editor holds, sketches.editor_stem)."""
     try:
         job = _submit(services, form, request)
     except LiveSketchError as exc:
@@ -149,22 +171,23 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
         return
     yield _updates(progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="")
 
-    last_step, total, ended = 0, int(form.steps), False
+    last_step, total, ended, prompt_note = 0, int(form.steps), False, ""
     try:
         for event in job.stream():
             if event.kind == "queued":
                 yield _updates(progress=views.message(f"Waiting for the GPU: {event.position} run(s) ahead."))
             elif event.kind == "status":
+                prompt_note = event.message[len(NOTE) :] if event.message.startswith(NOTE) else prompt_note
                 yield _updates(progress=views.message(event.message), banner=prior_banner(services))
             elif event.kind == "progress":
                 p = event.progress
                 last_step, total = p.step, p.total
                 yield _updates(
-                    progress=views.progress_bar(p.step, p.total, p.eta_s),
+                    progress=views.progress_bar(p.step, p.total, p.eta_s, prompt_note),
                     preview=views.animation_img(p.animation.to_svg(), f"preview at step {p.step}"),
                 )
             elif event.kind == "done":
-                yield _finish(services, request, event.result, total)
+                yield _finish(services, request, event.result, total, editor_stem(form.svg), prompt_note)
             elif event.kind == "cancelled":
                 note = "the server is restarting, run again in a minute" if services.runner.stopping else "the preview shows the last state"
                 yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; {note}."))
@@ -176,17 +199,19 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
             job.cancel.set()
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, total: int) -> tuple:
+def _finish(services: Services, request: gr.Request | None, stored: Result, total: int, stem: str, note: str) -> tuple:
     url = share_url(services.config, request, stored.id)
+    animation = load_animation(stored.svg)  # the stored SVG: a Ray worker hands back only the stored result
+    vb = animation.sketch.viewbox
     return _updates(
-        progress=views.progress_bar(total, total, None, "done"),
+        progress=views.progress_bar(total, total, None, f"done. {note}" if note else "done"),
+        preview="",  # the result takes the preview's place, right under Run
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
-        downloads=views.download_links(stored.id),
+        downloads=views.download_links(stored.id, stem),
         share=url,
-        embed=views.embed_snippet(url, 256),
+        embed=views.embed_snippet(url, vb.doc_width, vb.doc_height),
         banner=prior_banner(services),
-        # the stored SVG, not event.animation: a Ray worker hands back only the stored result
-        motion_view=views.motion_panel(describe_motion(load_animation(stored.svg)), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
+        motion_view=views.motion_panel(describe_motion(animation), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
     )
 
 

@@ -31,6 +31,14 @@ def example_rows() -> list[list[str]]:
     return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
 
 
+def copy_button(label: str, target: str) -> gr.Button:
+    """A button named for what it copies: the text box ``target``'s value, copied in the browser."""
+    button = gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
+    script = f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); if (box && box.value) navigator.clipboard.writeText(box.value); }}"
+    button.click(None, None, None, js=script)
+    return button
+
+
 def build_page(services: Services) -> gr.Blocks:
     """The gr.Blocks of the app (queue not yet configured)."""
     config = services.config
@@ -72,6 +80,7 @@ def build_page(services: Services) -> gr.Blocks:
                     type="filepath",
                     elem_id="reference",
                 )
+                reference_info = gr.HTML(elem_id="reference-info")
                 with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
                     motion = slider("motion", 0.5, 0.05, "Higher moves more; lower keeps closer to your drawing (the local learning rate).")
                     translation = slider("translation", 1.0, 0.05, "How far the whole sketch may travel.")
@@ -92,23 +101,29 @@ def build_page(services: Services) -> gr.Blocks:
                     cancel = gr.Button("Cancel", elem_id="cancel")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
+                # right under Run, so a phone (one column) shows the result where the run started
+                result = gr.HTML(elem_id="result")
+        gr.Markdown("## Result")
+        with gr.Row():
+            with gr.Column():
+                gr.Markdown("Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames")
+                downloads = gr.HTML(elem_id="downloads")
+            with gr.Column():
+                share = gr.Textbox(label="Share link", interactive=False, elem_id="share-link")
+                copy_button("Copy share link", "share-link")
+                embed = gr.Textbox(label="Embed in a web page", interactive=False, elem_id="embed")
+                copy_button("Copy embed code", "embed")
+        motion_view = gr.HTML(elem_id="motion-view")
         rows = example_rows()
         if rows:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
-        gr.Markdown("## Result")
-        with gr.Row():
-            result = gr.HTML(elem_id="result")
-            with gr.Column():
-                gr.Markdown("Downloads: animation.svg, Lottie (.json, .lottie), MP4, GIF, frames")
-                downloads = gr.HTML(elem_id="downloads")
-                share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
-                embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
-                motion_view = gr.HTML(elem_id="motion-view")
 
         # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
         editor.change(lambda svg: handlers.describe_editor(services, svg), editor, sketch_info, trigger_mode="always_last", **parsing)
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
+        # fit makes as many frames as the reference has: the slider shows it before Run
+        reference.change(lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing)
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
@@ -128,6 +143,8 @@ def build_page(services: Services) -> gr.Blocks:
             handlers.cancel_runs(services, request)
 
         cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
+        prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(
             lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
             show_progress="hidden", api_visibility="private",
