@@ -77,7 +77,7 @@ class TrainConfig:
         world: the procedural world.
     """
 
-    steps: int = 2000
+    steps: int = 4500
     seed: int = 0
     clips: int = 12000
     batch: int = 8
