@@ -550,13 +550,16 @@ def run_passes(
     cancel: threading.Event | None = None,
     out_dir: str | Path | None = None,
     resume: bool = False,
+    pause_at: int | None = None,
     generators: dict[str, torch.Generator],
 ) -> Any:
     """The optimisation loop shared by animate and fit; returns the Animation.
 
     ``generators["augment"]`` (CPU) draws warps and loop shifts; every generator's state is saved
     in checkpoints so a resumed run replays exactly. ``info`` is extended and becomes
-    ``animation.info`` (and run.json when ``out_dir`` is given).
+    ``animation.info`` (and run.json when ``out_dir`` is given). ``pause_at``: stop once that many
+    steps are done, with the checkpoint written and no outputs (``info["paused"]``); resuming it
+    continues exactly as if it had never stopped (a run split over several GPU calls).
     """
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
@@ -568,7 +571,8 @@ def run_passes(
     info.update(resumed_from=start or None)
     t_session = time.perf_counter()
     cancelled = False
-    for step in range(start, settings.steps):
+    end = settings.steps if pause_at is None else min(settings.steps, max(pause_at, start))
+    for step in range(start, end):
         if cancel is not None and cancel.is_set():
             cancelled = True
             break
@@ -582,7 +586,10 @@ def run_passes(
     run.checkpoint()
     result = run.animation(cancelled)
     result.info["wall_s"] = round(time.perf_counter() - t_session, 3)
-    if out is not None:
+    paused = not cancelled and run.steps_done < settings.steps
+    if paused:
+        result.info["paused"] = True
+    if out is not None and not paused:
         with _writing(out):
             result.save(out)
             (out / RUN_JSON).write_text(json.dumps(result.info, indent=1, default=str) + "\n", encoding="utf-8")
@@ -691,6 +698,7 @@ def animate(
     cancel: threading.Event | None = None,
     out_dir: str | Path | None = None,
     resume: bool = False,
+    pause_at: int | None = None,
 ) -> Any:
     """Animate a sketch from a text prompt by score distillation; returns a livesketch.Animation.
 
@@ -707,6 +715,8 @@ def animate(
             animation.json (Lottie), frames/, animation.gif, animation.mp4, run.json, motion.svg
             and onion.svg.
         resume: continue from ``out_dir/checkpoint.pt`` when it exists.
+        pause_at: stop once this many steps are done (checkpoint written, no outputs,
+            ``info["paused"]``); a resume then continues exactly where it stopped.
     """
     config = config or AnimateConfig.for_prior(prior)
     config.validate()
@@ -766,6 +776,7 @@ def animate(
             cancel=cancel,
             out_dir=out_dir,
             resume=resume,
+            pause_at=pause_at,
             generators=generators,
         )
 

@@ -92,6 +92,7 @@ def fit(
     cancel: threading.Event | None = None,
     out_dir: str | Path | None = None,
     resume: bool = False,
+    pause_at: int | None = None,
 ) -> Any:
     """Fit the sketch's displacement field to a reference video; returns a livesketch.Animation.
 
@@ -99,7 +100,7 @@ def fit(
         sketch: a Sketch, or an SVG path/text for :func:`livesketch.load_svg`.
         reference: a GIF/MP4 file, a folder of PNG frames, an animated SVG, or an array
             (T, H, W[, C]); resampled to ``config.frames`` frames of ``config.size`` pixels.
-        config, callback, cancel, out_dir, resume: as for :func:`livesketch.animate`.
+        config, callback, cancel, out_dir, resume, pause_at: as for :func:`livesketch.animate`.
     """
     config = config or FitConfig()
     config.validate()
@@ -128,6 +129,7 @@ def fit(
         cancel=cancel,
         out_dir=out_dir,
         resume=resume,
+        pause_at=pause_at,
         generators={"augment": torch.Generator().manual_seed(config.seed + 1)},
     )
 

@@ -32,7 +32,7 @@ from livesketch.webapp.results import ResultStore
 from livesketch.webapp.share import share_router
 from livesketch.webapp.sketches import editor_payload, read_upload
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
-from livesketch.webapp.handlers import page_state, prior_banner, prior_settings, run_page
+from livesketch.webapp.handlers import cancel_run, page_state, prior_banner, prior_settings, run_page, watch_run
 from livesketch.webapp.services import Services
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
@@ -258,19 +258,69 @@ def test_fit_to_a_reference_video_needs_no_prior(tmp_path):
     services.runner.shutdown()
 
 
-def test_leaving_the_page_mid_run_cancels_the_job(tmp_path):
+def test_leaving_the_page_keeps_the_run_another_page_reattaches_and_cancel_keeps_a_partial_result(tmp_path):
     services = _services(tmp_path, prior=TINY)
     svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
     updates = run_page(services, _form(svg, services, steps=2000))  # far more steps than the test waits for
+    run_id = ""
     for update in updates:
+        run_id = update[8] if isinstance(update[8], str) and update[8] else run_id
         if "<progress" in str(update[0]):
             break
     updates.close()  # what Gradio does with the generator of a page that went away
-    deadline = time.monotonic() + 10
-    while services.runner.busy() and time.monotonic() < deadline:
-        time.sleep(0.05)
+    time.sleep(0.5)
+    assert services.runner.busy() == 1  # the run goes on without its page
+    assert services.records.request(run_id)["svg"] == svg  # the record keeps what was asked
+
+    again = watch_run(services, run_id, poll_s=0.05)  # a reloaded page, knowing only the id
+    first = next(again)
+    assert "<progress" in first[0] and "busy" in first[9]["value"]  # Run says why it is disabled
+    assert any('<img alt="preview' in str(u[1]) for u in [first, next(again)])
+    cancel_run(services, "A" * 22)  # an unknown id cancels nothing
+    assert services.runner.busy() == 1
+    cancel_run(services, run_id)
+    final = list(again)[-1]
+    status = services.records.status(run_id)
+    assert status.state == "cancelled" and status.partial and 0 < status.step < 2000
+    assert f"cancelled at step {status.step} of 2000" in final[0] and "partial" in final[0]
+    assert final[4].startswith("/a/") and services.store.get(final[4][3:-4]) is not None  # downloadable and shared
+    assert final[9]["interactive"] is True
     assert services.runner.busy() == 0
     services.runner.shutdown()
+
+
+def test_a_restarted_server_resumes_an_unfinished_run_from_its_checkpoint(tmp_path):
+    # the server is stopped mid-run (as by SIGTERM): the run keeps its checkpoint and its record
+    services = _services(tmp_path, prior=TINY, checkpoint_every=2)
+    svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
+    updates = run_page(services, _form(svg, services, steps=400))
+    run_id = next(updates)[8]
+    deadline = time.monotonic() + 60
+    while (services.records.status(run_id).step or 0) < 4:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    updates.close()
+    services.runner.stop()
+    services.runner.shutdown()
+    deadline = time.monotonic() + 10
+    while services.records.status(run_id).state != "interrupted":
+        assert time.monotonic() < deadline, services.records.status(run_id)
+        time.sleep(0.05)
+    assert (services.store.runs / run_id / "checkpoint.pt").is_file()
+
+    restarted = _services(tmp_path, prior=TINY, checkpoint_every=2)
+    from livesketch.webapp.tracking import resume_unfinished
+
+    # the request's steps are the record's: make the rest short by editing what was asked
+    data = restarted.records.request(run_id)
+    data["steps"] = 12
+    (restarted.records.root / run_id / "request.json").write_text(json.dumps(data))
+    assert resume_unfinished(restarted) == 1
+    final = list(watch_run(restarted, run_id, poll_s=0.05))[-1]
+    status = restarted.records.status(run_id)
+    assert status.state == "done" and status.resumed_from >= 4, status
+    assert f"resumed from step {status.resumed_from}" in final[0] and final[4].startswith("/a/")
+    restarted.runner.shutdown()
 
 
 def test_download_progress_is_reported_as_the_cache_grows(tmp_path):

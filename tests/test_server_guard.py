@@ -189,7 +189,7 @@ def test_the_run_handler_counts_runs_by_client_address(tmp_path):
     assert "Queued." in next(first)[0]
     second = list(handlers.run_page(services, form, fake_request({}, session="tab2")))  # same address, new session
     assert "You already have 1 run(s)" in second[0][0]
-    first.close()  # the page went away: its waiting run is cancelled and frees the place
+    first.close()  # the page went away; its run stays queued until the shutdown below cancels it
     release.set()
     services.runner.shutdown()
 

@@ -57,6 +57,7 @@ class AppConfig:
         runs_per_visitor: runs one visitor (client address) may have running or waiting at once.
         parse_concurrency: SVG parses (uploads, editor, Run) that may run at once; others wait.
         preview_every: steps between streamed previews.
+        checkpoint_every: steps between a run's checkpoints (what a restart resumes from).
         steps, frames, fps: the page's defaults for those controls.
         max_steps, max_frames, max_fps: the largest values the page (and its API) accepts (a
             public server's policy; steps and frames within livesketch.limits.LIMITS).
@@ -82,6 +83,7 @@ class AppConfig:
     runs_per_visitor: int = 2
     parse_concurrency: int = 2
     preview_every: int = 10
+    checkpoint_every: int = 100
     steps: int = 500
     frames: int = 24
     fps: float = 8.0

@@ -6,7 +6,9 @@ Every SVG parse waits for a place at the parse gate (Services.parse_gate).
 
 from __future__ import annotations
 
+import json
 import re
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -19,15 +21,21 @@ from livesketch.metrics import describe_motion
 from livesketch.webapp import views
 from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior
-from livesketch.webapp.jobs import Job
+from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT, make_task
+from livesketch.webapp.runs import FIT
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp import tracking
 
-#: the Run event's outputs, in order
-OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view")
+#: the Run event's outputs, in order (the reattaching page load adds the editor and the prompt)
+OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view", "run_id", "run_button")
+#: seconds between two looks at a watched run's record
+WATCH_POLL_S = 0.25
+#: how many of its own runs the browser keeps (and the page lists)
+MY_RUNS = 12
+BUSY_LABEL = "Run (busy: your run is going; Cancel it or wait)"
 HOST_ONLY = re.compile(HOST)
 
 
@@ -130,66 +138,152 @@ def _updates(**changed) -> tuple:
     return tuple(changed.get(name, gr.skip()) for name in OUTPUTS)
 
 
-def _submit(services: Services, form: RunForm, request: gr.Request | None) -> Job:
-    """Check the form, parse the sketch (at the parse gate), queue the run; LiveSketchError says what to fix."""
+def _submit(services: Services, form: RunForm, request: gr.Request | None) -> str:
+    """Check the form, parse the sketch (at the parse gate), queue the run; its id. LiveSketchError says what to fix."""
     config = services.config
     form.request(config, sketch=None)  # the cheap checks first: a refused form costs no parse
     with services.parse_gate:
         sketch = sketch_from_editor(form.svg, config.max_upload_bytes)
-    task = make_task(form.request(config, sketch), services.priors, services.store, config)
-    return services.runner.submit(task, owner=request.session_hash if request else None, visitor=visitor(request))
+    return tracking.start(services, form.request(config, sketch), form.svg, visitor(request))
 
 
 def run_page(services: Services, form: RunForm, request: gr.Request | None = None) -> Iterator[tuple]:
-    """The Run button's generator: validate, queue the job, stream its progress, show the result."""
+    """The Run button's generator: validate, start the run, then watch it (see :func:`watch_run`).
+
+    The run is a server-side job: the page going away (Gradio closes this generator) leaves it
+    running, and a page opened on ``?run=<id>`` finds it again.
+    """
     try:
-        job = _submit(services, form, request)
+        run_id = _submit(services, form, request)
     except LiveSketchError as exc:
         yield _updates(progress=views.message(str(exc), "error"))
         return
-    yield _updates(progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="")
-
-    last_step, total, ended = 0, int(form.steps), False
-    try:
-        for event in job.stream():
-            if event.kind == "queued":
-                yield _updates(progress=views.message(f"Waiting for the GPU: {event.position} run(s) ahead."))
-            elif event.kind == "status":
-                yield _updates(progress=views.message(event.message), banner=prior_banner(services))
-            elif event.kind == "progress":
-                p = event.progress
-                last_step, total = p.step, p.total
-                yield _updates(
-                    progress=views.progress_bar(p.step, p.total, p.eta_s),
-                    preview=views.animation_img(p.animation.to_svg(), f"preview at step {p.step}"),
-                )
-            elif event.kind == "done":
-                yield _finish(services, request, event.result, total)
-            elif event.kind == "cancelled":
-                note = "the server is restarting, run again in a minute" if services.runner.stopping else "the preview shows the last state"
-                yield _updates(progress=views.message(f"Cancelled at step {last_step} of {total}; {note}."))
-            else:
-                yield _updates(progress=views.message(event.message, "error"), banner=prior_banner(services))
-        ended = True
-    finally:
-        if not ended:  # the page went away mid-run (Gradio closes the generator): free the GPU
-            job.cancel.set()
+    yield _updates(progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="", run_id=run_id)
+    yield from watch_run(services, run_id, request)
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, total: int) -> tuple:
+def watch_run(services: Services, run_id: str, request: gr.Request | None = None, poll_s: float = WATCH_POLL_S) -> Iterator[tuple]:
+    """The page's view of the run ``run_id``, from its record, until the run ends.
+
+    Progress, the latest preview, then the result (a cancelled run's last state, marked partial).
+    Run is disabled, saying why, while the run goes on.
+    """
+    shown: tuple | None = None
+    preview_step = 0
+    while True:
+        status = services.records.status(run_id)
+        if status is None:
+            yield _updates(progress=views.message("There is no run with this id on this server: start a new one.", "error"), run_id="")
+            return
+        seen = (status.state, status.step, status.position, status.message, status.preview, status.result)
+        if seen != shown:
+            shown = seen
+            changed = {}
+            if status.preview != preview_step and status.state == "running":
+                preview_step = status.preview
+                svg = services.records.preview(run_id)
+                if svg:
+                    changed["preview"] = views.animation_img(svg, f"preview at step {status.preview}")
+            yield _status_view(services, request, run_id, status, changed)
+        if status.final:
+            return
+        time.sleep(poll_s)
+
+
+def _status_view(services: Services, request: gr.Request | None, run_id: str, status: RunStatus, changed: dict) -> tuple:
+    """The page's outputs for one state of a run."""
+    busy = gr.update(interactive=False, value=BUSY_LABEL)
+    if status.state == "queued":
+        line = f"Waiting for the GPU: {status.position} run(s) ahead." if status.position else (status.message or "Queued.")
+        return _updates(progress=views.message(line), run_id=run_id, run_button=busy, **changed)
+    if status.state in ("running", "interrupted", "cancelling"):
+        if status.step and status.state == "running":
+            bar = views.progress_bar(status.step, status.total, status.eta_s)
+        else:
+            bar = views.message(status.message or "Starting.")
+        return _updates(progress=bar, banner=prior_banner(services), run_id=run_id, run_button=busy, **changed)
+    ready = gr.update(interactive=True, value="Run")
+    stored = services.store.get(status.result) if status.result else None
+    if status.state == "failed" or (status.state == "done" and stored is None):
+        text = status.message or "The run stopped unexpectedly; the server log has the details. Try again."
+        return _updates(progress=views.message(text, "error"), banner=prior_banner(services), run_id=run_id, run_button=ready)
+    if stored is None:  # cancelled before it started, or while its last state is being saved
+        note = status.message or (f"Cancelled at step {status.step} of {status.total}." if status.step else "Cancelled before it started.")
+        return _updates(progress=views.message(note), run_id=run_id, run_button=ready)
+    if status.partial:
+        note = f"cancelled at step {status.step} of {status.total}: the result below is its last state (partial)"
+    elif status.resumed_from:
+        note = f"done; resumed from step {status.resumed_from} after a server restart"
+    else:
+        note = "done"
+    return _finish(services, request, stored, status.step, status.total, note, run_id=run_id, run_button=ready)
+
+
+def _finish(services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, **more) -> tuple:
     url = share_url(services.config, request, stored.id)
     return _updates(
-        progress=views.progress_bar(total, total, None, "done"),
+        **more,
+        progress=views.progress_bar(step, total, None, note),
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
         downloads=views.download_links(stored.id),
         share=url,
         embed=views.embed_snippet(url, 256),
         banner=prior_banner(services),
-        # the stored SVG, not event.animation: a Ray worker hands back only the stored result
+        # the stored SVG: a Ray worker hands back only the stored result
         motion_view=views.motion_panel(describe_motion(load_animation(stored.svg)), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
     )
 
 
-def cancel_runs(services: Services, request: gr.Request) -> None:
-    """Cancel this browser session's waiting or running job."""
-    services.runner.cancel(request.session_hash)
+def reattach(services: Services, request: gr.Request | None) -> Iterator[tuple]:
+    """The page load: on ``?run=<id>``, put the run's sketch and prompt back and watch the run.
+
+    Yields the Run outputs followed by the editor and the prompt.
+    """
+    run_id = request.query_params.get("run") if request is not None else None
+    data = services.records.request(run_id) if run_id else None
+    if data is None:
+        message = views.message("There is no run with this id on this server: start a new one.", "error") if run_id else gr.skip()
+        yield (*_updates(progress=message), gr.skip(), gr.skip())
+        return
+    try:
+        with services.parse_gate:
+            editor = editor_payload(sketch_from_editor(data.get("svg"), services.config.max_upload_bytes))
+    except SketchError:
+        editor = gr.skip()
+    first = True
+    for updates in watch_run(services, run_id, request):
+        yield (*updates, editor if first else gr.skip(), data.get("prompt", "") if first else gr.skip())
+        first = False
+
+
+def my_runs(services: Services, ids_json: object, request: gr.Request | None = None) -> str:
+    """The "Your runs" list for the run ids this browser keeps (JSON text from its local storage).
+
+    Only those ids are looked up; the server never lists runs by any other means.
+    """
+    try:
+        ids = json.loads(ids_json) if isinstance(ids_json, str) and ids_json else []
+    except ValueError:
+        ids = []
+    rows = []
+    for run_id in ids[:MY_RUNS] if isinstance(ids, list) else []:
+        status = services.records.status(run_id) if isinstance(run_id, str) else None
+        if status is None:
+            continue
+        stored = services.store.get(status.result) if status.result else None
+        rows.append(views.RunRow(
+            run_id=run_id,
+            state="partial" if status.partial else status.state,
+            step=status.step,
+            total=status.total,
+            prompt=str((services.records.request(run_id) or {}).get("prompt", "")),
+            share=share_url(services.config, request, stored.id) if stored else "",
+            thumbnail=share_path(stored.id) if stored else "",
+        ))
+    return views.runs_list(rows)
+
+
+def cancel_run(services: Services, run_id: object) -> None:
+    """Cancel the run ``run_id`` (its id is the right to cancel it), waiting or running."""
+    if isinstance(run_id, str) and services.records.status(run_id) is not None:
+        services.runner.cancel(run_id)

@@ -84,6 +84,8 @@ class Job:
         self.events: queue.Queue[JobEvent] = queue.Queue()
         self.finished = threading.Event()
         self.position = 0
+        #: what the task stored (ctx.result), set once it has returned, even when cancelled
+        self.result: object | None = None
         self._ended = False
         self._end_lock = threading.Lock()
 
@@ -238,6 +240,7 @@ class JobRunner:
         ctx = JobContext(job, self)
         try:
             animation = job.task(ctx)
+            job.result = ctx.result
             cancelled = bool(getattr(animation, "info", {}).get("cancelled"))
             final = JobEvent("cancelled" if cancelled else "done", animation=animation, result=ctx.result)
         except LiveSketchError as exc:

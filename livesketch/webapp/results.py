@@ -105,11 +105,24 @@ class ResultStore:
             if ID_PATTERN.fullmatch(entry.name) and not all((entry / name).is_file() for name in DOWNLOADS):
                 _remove(entry)
 
-    def new_run(self) -> Path:
-        """A fresh work folder for one run (its checkpoint and outputs go there)."""
-        folder = self.runs / secrets.token_urlsafe(ID_BYTES)
-        folder.mkdir()
+    def new_run(self, run_id: str | None = None) -> Path:
+        """The work folder of one run (its checkpoint and outputs go there): the run ``run_id``'s,
+        kept when a stopped server left it there, or a fresh one."""
+        if run_id is None:
+            folder = self.runs / secrets.token_urlsafe(ID_BYTES)
+            folder.mkdir()
+            return folder
+        if not ID_PATTERN.fullmatch(run_id):
+            raise ValueError("not a run id")
+        folder = self.runs / run_id
+        folder.mkdir(exist_ok=True)
         return folder
+
+    def get(self, result_id: str) -> Result | None:
+        """The complete result ``result_id``, or None for a malformed or unknown id."""
+        if not isinstance(result_id, str) or self.file(result_id) is None:
+            return None
+        return Result(result_id, self.root / result_id)
 
     def publish(self, run: Path, animation: Animation) -> Result:
         """Turn the finished run folder ``run`` of ``animation`` into a result.

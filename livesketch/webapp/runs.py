@@ -1,10 +1,11 @@
 """One run of the page as a job-layer task: the page's settings -> livesketch.animate or fit -> a result.
 
-The run works in its own folder of the result store (its checkpoint goes there every
-``CHECKPOINT_EVERY`` steps and on cancel); when it completes, the folder is published as a
-result in one rename. A run cancelled because the server stops keeps its folder (checkpoint.pt,
-run.json with its settings, and its outputs so far); any other cancelled or failed run's folder
-is removed.
+The run works in its own folder of the result store, named by its run id (its checkpoint goes
+there every ``AppConfig.checkpoint_every`` steps and on cancel); when it completes, the folder is
+published as a result in one rename. A run the user cancelled is published too, as its last state
+(a partial result the user can download and share). A run cancelled because the server stops
+keeps its folder (checkpoint.pt, run.json with its settings, its outputs so far): the next
+start-up resumes it there. A failed run's folder is removed.
 """
 
 from __future__ import annotations
@@ -28,8 +29,6 @@ log = logging.getLogger(__name__)
 
 #: the prior choice that fits a reference video instead of using a text-to-video prior
 FIT = "fit"
-#: steps between a page run's checkpoints (it also checkpoints on cancel)
-CHECKPOINT_EVERY = 100
 
 
 @dataclass
@@ -70,7 +69,7 @@ def settings(request: RunRequest, app: AppConfig) -> RunSettings:
         shear=float(request.shear),
         loop=bool(request.loop),
         preview_every=app.preview_every,
-        checkpoint_every=CHECKPOINT_EVERY,
+        checkpoint_every=app.checkpoint_every,
         device=app.device,
     )
     if request.prior == FIT:
@@ -90,23 +89,27 @@ class RunTask:
 
     Kept as data (not a closure) so a runner on other machines can ship the request and the
     settings to a worker and rebuild the task there around that worker's own priors and store.
+    ``run_id`` names the work folder (a restarted server finds its checkpoint there); with
+    ``resume`` the run continues from that checkpoint.
     """
 
     request: RunRequest
     priors: PriorProvider
     store: ResultStore
     app: AppConfig
+    run_id: str | None = None
+    resume: bool = False
 
     def __call__(self, ctx: JobContext) -> object:
         request, config = self.request, settings(self.request, self.app)
-        run = self.store.new_run()
+        run = self.store.new_run(self.run_id)
         kept = False
         try:
-            animation = _optimise(request, config, self.priors, ctx, run)
-            if not animation.info.get("cancelled"):
+            animation = _optimise(request, config, self.priors, ctx, run, self.resume)
+            kept = ctx.stopping and bool(animation.info.get("cancelled"))
+            if not kept:  # finished, or cancelled by the user: its last state is a (partial) result
                 ctx.status("Packing the downloads.")
                 ctx.result = self.store.publish(run, animation)
-            kept = ctx.stopping
             return animation
         except LiveSketchError as exc:  # e.g. a non-finite loss naming its checkpoint: no server path in the page
             raise type(exc)(str(exc).replace(str(run), "the run's folder")) from None
@@ -120,19 +123,22 @@ class RunTask:
                 shutil.rmtree(run, ignore_errors=True)
 
 
-def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path) -> object:
+def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path, resume: bool) -> object:
     if request.prior == FIT:
         ctx.status("Fitting the sketch to the reference video.")
-        return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run)
+        return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run, resume=resume)
     if not priors.holds(request.prior, config.frames):
         ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
     prior = priors.get(request.prior, config.frames, report=ctx.status)
     ctx.status("Optimising.")
     return animate(
-        request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run
+        request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run,
+        resume=resume,
     )
 
 
-def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig) -> Task:
-    """A task that runs ``request`` in the job worker, publishes its result and returns its Animation."""
-    return RunTask(request, priors, store, app)
+def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig,
+              run_id: str | None = None, resume: bool = False) -> Task:
+    """A task that runs ``request`` in the job worker (in the folder of ``run_id``, resuming it
+    from its checkpoint with ``resume``), publishes its result and returns its Animation."""
+    return RunTask(request, priors, store, app, run_id, resume)

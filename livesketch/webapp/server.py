@@ -16,6 +16,7 @@ from livesketch.webapp.guard import Guard
 from livesketch.webapp.jobs import JobContext
 from livesketch.webapp.services import Services, create_services
 from livesketch.webapp.share import share_router
+from livesketch.webapp.tracking import resume_unfinished
 from livesketch.webapp.ui import STATIC, build_page
 
 log = logging.getLogger(__name__)
@@ -58,4 +59,5 @@ def create_app(config: AppConfig) -> tuple[FastAPI, Services]:
     app.add_middleware(Guard, config=config)
     if config.ray is None:  # a Ray pool warms up its own workers
         _warm_up(services)
+    resume_unfinished(services)  # runs a stopped or killed server left: continued from their checkpoints
     return app, services

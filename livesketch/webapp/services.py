@@ -8,12 +8,13 @@ from dataclasses import dataclass, field
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobRunner
 from livesketch.webapp.priors import PriorProvider
+from livesketch.webapp.records import RunRecords
 from livesketch.webapp.results import ResultStore
 
 
 @dataclass
 class Services:
-    """Settings, the job worker, the prior cache, the result store and the SVG parse gate.
+    """Settings, the job worker, the prior cache, the result store, the run records and the SVG parse gate.
 
     ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, so a
     burst of large uploads queues instead of starving the page's other handlers.
@@ -23,9 +24,11 @@ class Services:
     runner: JobRunner
     priors: PriorProvider
     store: ResultStore
+    records: RunRecords = field(init=False)
     parse_gate: threading.BoundedSemaphore = field(init=False)
 
     def __post_init__(self) -> None:
+        self.records = RunRecords(self.config.results_dir)
         self.parse_gate = threading.BoundedSemaphore(self.config.parse_concurrency)
 
 

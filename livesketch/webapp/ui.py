@@ -20,6 +20,22 @@ STATIC = Path(__file__).resolve().parents[2] / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
+#: the browser's side of "Your runs": keep a run id (newest first) in local storage, put it in the
+#: page's address (a reload reattaches), and hand the kept ids to the server's list
+REMEMBER_RUN_JS = f"""(id) => {{
+  const key = "livesketch-runs";
+  let ids = [];
+  try {{ ids = JSON.parse(localStorage.getItem(key) || "[]"); }} catch (e) {{ ids = []; }}
+  if (!Array.isArray(ids)) ids = [];
+  if (id) {{
+    ids = [id, ...ids.filter((x) => x !== id)].slice(0, {handlers.MY_RUNS});
+    localStorage.setItem(key, JSON.stringify(ids));
+    const url = new URL(window.location.href);
+    url.searchParams.set("run", id);
+    window.history.replaceState(null, "", url);
+  }}
+  return [JSON.stringify(ids)];
+}}"""
 
 
 def example_rows() -> list[list[str]]:
@@ -92,6 +108,7 @@ def build_page(services: Services) -> gr.Blocks:
                     cancel = gr.Button("Cancel", elem_id="cancel")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
+                run_id = gr.Textbox(visible=False, elem_id="run-id")
         rows = example_rows()
         if rows:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
@@ -104,6 +121,8 @@ def build_page(services: Services) -> gr.Blocks:
                 share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
                 embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
                 motion_view = gr.HTML(elem_id="motion-view")
+        gr.Markdown("## Your runs")
+        runs_list = gr.HTML(views.runs_list([]), elem_id="my-runs")
 
         # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
@@ -114,20 +133,34 @@ def build_page(services: Services) -> gr.Blocks:
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
             yield from handlers.run_page(services, form, request)
 
+        run_outputs = [progress, preview, result, downloads, share, embed, banner, motion_view, run_id, run]
+
+        def my_runs(ids, request: gr.Request):
+            return handlers.my_runs(services, ids, request)
+
+        # "Your runs": refreshed on load, when a run starts (its id arrives) and when it ends
+        list_runs = dict(fn=my_runs, inputs=run_id, outputs=runs_list, js=REMEMBER_RUN_JS, show_progress="hidden", api_visibility="private")
         run.click(
             on_run,
             [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
-            [progress, preview, result, downloads, share, embed, banner, motion_view],
+            run_outputs,
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages
             show_progress="hidden",
             api_name="run",
-        )
+        ).then(**list_runs)
 
-        def on_cancel(request: gr.Request) -> None:
-            handlers.cancel_runs(services, request)
+        def on_cancel(rid) -> None:
+            handlers.cancel_run(services, rid)
 
-        cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        cancel.click(on_cancel, run_id, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        run_id.change(**list_runs)
+
+        def on_reattach(request: gr.Request):
+            yield from handlers.reattach(services, request)
+
+        page.load(on_reattach, None, [*run_outputs, editor, prompt], concurrency_limit=None, show_progress="hidden",
+                  api_visibility="private").then(**list_runs)
         prior_choice.change(
             lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
             show_progress="hidden", api_visibility="private",

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import html
+from dataclasses import dataclass
 
 from livesketch.webapp.results import DOWNLOADS
 from livesketch.webapp.share import download_path
@@ -82,3 +83,52 @@ def download_links(result_id: str) -> str:
         f'<li><a href="{html.escape(download_path(result_id, name), quote=True)}" download="{name}">{name}</a></li>' for name in DOWNLOADS
     )
     return f'<ul class="ls-downloads">{links}</ul>'
+
+
+@dataclass(frozen=True)
+class RunRow:
+    """One line of "Your runs": a run this browser started (ids from its local storage)."""
+
+    run_id: str
+    state: str
+    step: int
+    total: int
+    prompt: str
+    share: str = ""
+    thumbnail: str = ""
+
+
+#: what each state is called in "Your runs"
+STATE_WORDS = {
+    "queued": "waiting",
+    "running": "running",
+    "interrupted": "interrupted (resumes when the server is back)",
+    "cancelling": "cancelling",
+    "done": "done",
+    "partial": "cancelled (partial result)",
+    "cancelled": "cancelled",
+    "failed": "failed",
+}
+
+
+def runs_list(rows: list[RunRow]) -> str:
+    """The "Your runs" list: status, the animated thumbnail (the share link's own SVG) and the share link."""
+    if not rows:
+        return '<p class="ls-runs-empty">Your runs appear here (this browser remembers them).</p>'
+    items = []
+    for row in rows:
+        reopen = html.escape(f"?run={row.run_id}", quote=True)
+        words = STATE_WORDS.get(row.state, row.state)
+        if row.state in ("running", "interrupted") and row.total:
+            words += f", step {int(row.step)} / {int(row.total)}"
+        thumb = (
+            f'<img src="{html.escape(row.thumbnail, quote=True)}" width="64" height="64" alt="animation of this run">'
+            if row.thumbnail else '<span class="ls-run-blank" aria-hidden="true"></span>'
+        )
+        share = f' <a class="ls-run-share" href="{html.escape(row.share, quote=True)}">share link</a>' if row.share else ""
+        items.append(
+            f'<li class="ls-run" data-run="{html.escape(row.run_id, quote=True)}" data-state="{html.escape(row.state, quote=True)}">'
+            f'<a href="{reopen}">{thumb}</a> <a href="{reopen}">{html.escape(row.prompt[:80]) or "(fit)"}</a>'
+            f' <span class="ls-run-state">{html.escape(words)}</span>{share}</li>'
+        )
+    return f'<ul class="ls-runs">{"".join(items)}</ul>'
