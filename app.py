@@ -9,6 +9,9 @@ import signal
 import sys
 from pathlib import Path
 
+if os.environ.get("SPACES_ZERO_GPU"):  # a ZeroGPU Space: spaces must be imported before torch touches CUDA
+    import spaces  # noqa: F401
+
 import uvicorn
 
 from livesketch.errors import LiveSketchError
@@ -25,8 +28,11 @@ def parse_args(argv: list[str] | None = None) -> AppConfig:
     defaults = AppConfig()  # its prior defaults to $LIVESKETCH_PRIOR, else ModelScope
     parser = argparse.ArgumentParser(description="The livesketch web app: draw or upload a sketch, animate it, share the animated SVG.")
     parser.add_argument("--prior", default=defaults.prior, help=f"hub id, local diffusers folder, or 'tiny' (default: ${ENV_PRIOR} or {defaults.prior})")
-    parser.add_argument("--host", default=defaults.host, help="address to listen on (0.0.0.0 for every interface)")
-    parser.add_argument("--port", type=int, default=defaults.port, help="port to listen on")
+    # A Hugging Face Space names the address and port in Gradio's variables.
+    host = os.environ.get("GRADIO_SERVER_NAME", defaults.host)
+    port = int(os.environ.get("GRADIO_SERVER_PORT", defaults.port))
+    parser.add_argument("--host", default=host, help="address to listen on (0.0.0.0 for every interface; default: $GRADIO_SERVER_NAME or 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=port, help="port to listen on (default: $GRADIO_SERVER_PORT or 7860)")
     parser.add_argument("--results-dir", default=str(defaults.results_dir), help="where results, share links, uploads and caches are kept")
     parser.add_argument("--ray", default=None, metavar="auto|ADDRESS", help="run on a pool of Ray workers, one per GPU of that cluster")
     parser.add_argument(

@@ -49,3 +49,24 @@ def serve(results_dir: Path, prior: str, start_s: float = 60, **settings):
             os.environ.pop("GRADIO_TEMP_DIR", None)
         else:
             os.environ["GRADIO_TEMP_DIR"] = before
+
+
+def main() -> None:
+    """``python tests/serving.py RESULTS_DIR PORT [SETTING=VALUE ...]``: the app with the tiny
+    settings as a process of its own (the restart tests kill it), e.g. ``checkpoint_every=5``."""
+    import sys
+
+    import uvicorn
+
+    results_dir, port, *pairs = sys.argv[1:]
+    settings = {**TINY_RUNS, "prior": "tiny"}
+    for pair in pairs:
+        name, value = pair.split("=", 1)
+        settings[name] = int(value) if value.isdigit() else value
+    os.environ["GRADIO_TEMP_DIR"] = str(Path(results_dir) / "uploads")
+    app, _ = create_app(AppConfig(results_dir=Path(results_dir), **settings))
+    uvicorn.run(app, host="127.0.0.1", port=int(port), log_level="warning", proxy_headers=False)
+
+
+if __name__ == "__main__":
+    main()

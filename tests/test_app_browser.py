@@ -345,21 +345,51 @@ def test_cancel_stops_a_run_and_the_next_run_works(page):
     draw_strokes(page, 2)
     page.locator("#prompt textarea").fill("Waving.")
     page.locator("#run-settings .label-wrap").click()
-    set_steps(page, 2000)
+    set_steps(page, 1000)  # this server's most on a CPU
     watch_previews(page)
     page.locator("#run").click()
     expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
     expect(page.locator("#preview img")).to_be_visible(timeout=WAIT)
     clicked = time.monotonic()
     page.locator("#cancel").click()
-    expect(page.locator("#progress")).to_contain_text("Cancelled", timeout=5_000)
+    expect(page.locator("#progress")).to_contain_text("ancelled", timeout=5_000)
     assert time.monotonic() - clicked < 5
     expect(page.locator("#preview img")).to_be_visible()  # the last preview stays
-    assert page.locator("#result img").count() == 0
+    expect(page.locator("#progress")).to_contain_text("(partial)", timeout=WAIT)  # its last state is a result
+    expect(page.locator("#result img")).to_be_visible()
+    assert download(page, "animation.svg").startswith(b"<")
+    expect(page.locator("#run")).to_be_enabled()
 
     set_steps(page, 4)
     run_and_wait(page)
     expect(page.locator("#progress")).to_contain_text("step 4 / 4", timeout=WAIT)
+
+
+def test_reloading_mid_run_reattaches_and_the_result_appears(page):
+    draw_strokes(page, 2)
+    page.locator("#prompt textarea").fill("Waving.")
+    page.locator("#run-settings .label-wrap").click()
+    set_steps(page, 120)
+    page.locator("#run").click()
+    expect(page.locator("#preview img")).to_be_visible(timeout=60_000)
+    expect(page.locator("#run")).to_be_disabled()  # Run during a run: disabled, and it says why
+    expect(page.locator("#run")).to_contain_text("busy")
+    expect(page).to_have_url(re.compile(r"\?run=[A-Za-z0-9_-]{22}$"), timeout=WAIT)
+    run_id = page.url.rsplit("=", 1)[1]
+    page.reload()  # the run goes on; the page finds it again from its address
+    expect(page.locator("#progress progress")).to_be_visible(timeout=WAIT)
+    expect(page.locator("#preview img")).to_be_visible(timeout=WAIT)
+    expect(page.locator("#prompt textarea")).to_have_value("Waving.", timeout=WAIT)  # what was asked comes back
+    expect(editor_status(page)).to_contain_text("2 strokes", timeout=WAIT)
+    expect(page.locator("#result img")).to_be_visible(timeout=90_000)
+    expect(page.locator("#progress")).to_contain_text("step 120 / 120", timeout=WAIT)
+    row = page.locator(f'#my-runs li[data-run="{run_id}"]')  # "Your runs", from this browser's local storage
+    expect(row).to_have_attribute("data-state", "done", timeout=WAIT)
+    expect(row.locator("img")).to_have_attribute("src", re.compile(r"^/a/[A-Za-z0-9_-]{22}\.svg$"))
+    other = page.context.browser.new_context().new_page()  # another browser knows none of these runs
+    other.goto(page.url.split("?")[0])
+    expect(other.locator("#my-runs")).to_contain_text("Your runs appear here", timeout=WAIT)
+    other.context.close()
 
 
 def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, tmp_path):
@@ -378,4 +408,36 @@ def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, t
         draw_strokes(page, 1)
         page.locator("#prompt textarea").fill("A line moving to the left.")
         run_and_wait(page)
+        page.close()
+
+
+def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows_what_runs(browser, tmp_path):
+    hub = "ali-vilab/text-to-video-ms-1.7b"  # needs a GPU: unavailable here (device cpu), never loaded
+    with serve(tmp_path / "results", hub, steps=500, frames=24, size=256) as (url, services):
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page.goto(url)
+        expect(page.locator("#prior input[value=toy]")).to_be_checked(timeout=30_000)
+        default = page.locator("#prior label").filter(has_text="Text-to-video prior")
+        expect(default).to_contain_text("unavailable: this server has no GPU")
+        banner = page.locator("#prior-status .ls-notice")
+        expect(banner).to_contain_text("unavailable", timeout=WAIT)
+        assert "/" not in banner.inner_text().replace(hub, "")  # one line, no server path
+        page.locator("#run-settings .label-wrap").click()
+        expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
+        expect(page.locator("#steps input[type=number]")).to_have_value("100", timeout=WAIT)
+        # measured by the warm-up: the page says how long before anyone has run
+        expect(page.locator("#expected-time")).to_contain_text("Expected time on this server: about", timeout=WAIT)
+        for typed, shown in (("1000000", "1000"), ("2.5", "3")):  # the box shows what will run (CPU limit 1000)
+            box = page.locator("#steps input[type=number]")
+            box.fill(typed)
+            box.press("Enter")
+            expect(box).to_have_value(shown, timeout=WAIT)
+            expect(page.locator("#steps input[type=range]")).to_have_value(shown, timeout=WAIT)
+        expect(page.locator("#expected-time")).to_contain_text("3 steps", timeout=WAIT)
+        seed = page.locator("#seed input")
+        seed.fill("1e30")
+        draw_strokes(page, 1)
+        page.locator("#prompt textarea").fill("A line moving to the left.")
+        page.locator("#run").click()
+        expect(page.locator("#progress")).to_contain_text("Seed must be a whole number from 0 to 9223372036854775807.", timeout=WAIT)
         page.close()

@@ -261,7 +261,7 @@ def test_fit_to_a_reference_video_needs_no_prior(tmp_path):
 def test_leaving_the_page_keeps_the_run_another_page_reattaches_and_cancel_keeps_a_partial_result(tmp_path):
     services = _services(tmp_path, prior=TINY)
     svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
-    updates = run_page(services, _form(svg, services, steps=2000))  # far more steps than the test waits for
+    updates = run_page(services, _form(svg, services, steps=1000))  # far more steps than the test waits for
     run_id = ""
     for update in updates:
         run_id = update[8] if isinstance(update[8], str) and update[8] else run_id
@@ -281,8 +281,8 @@ def test_leaving_the_page_keeps_the_run_another_page_reattaches_and_cancel_keeps
     cancel_run(services, run_id)
     final = list(again)[-1]
     status = services.records.status(run_id)
-    assert status.state == "cancelled" and status.partial and 0 < status.step < 2000
-    assert f"cancelled at step {status.step} of 2000" in final[0] and "partial" in final[0]
+    assert status.state == "cancelled" and status.partial and 0 < status.step < 1000
+    assert f"cancelled at step {status.step} of 1000" in final[0] and "partial" in final[0]
     assert final[4].startswith("/a/") and services.store.get(final[4][3:-4]) is not None  # downloadable and shared
     assert final[9]["interactive"] is True
     assert services.runner.busy() == 0
@@ -391,3 +391,19 @@ def test_app_flags_and_environment(monkeypatch, tmp_path):
     assert (config.prior, config.host, config.port, config.results_dir) == ("tiny", "0.0.0.0", 9000, tmp_path.resolve())
     monkeypatch.delenv("LIVESKETCH_PRIOR")
     assert app.parse_args([]).prior == "ali-vilab/text-to-video-ms-1.7b"
+
+
+def test_expected_times_come_from_measured_steps_and_warn_above_ten_minutes(tmp_path):
+    from livesketch.webapp.capacity import StepTimes
+    from livesketch.webapp.handlers import expected_time
+
+    services = _services(tmp_path, prior=TINY)
+    assert "not measured on this server yet" in expected_time(services, DEFAULT_CHOICE, 100, 8)
+    services.step_times.record(TINY, services.config.size, 8, [400.0, 4000.0, 400.0])  # the median: 0.05 s per frame-step
+    shown = expected_time(services, DEFAULT_CHOICE, 100, 8)
+    assert "about 40 s (100 steps at 0.40 s per step, measured here)" in shown and 'data-kind="info"' in shown
+    slow = expected_time(services, DEFAULT_CHOICE, 1000, 24)  # 1000 x 24 x 0.05 = 20 min
+    assert "about 20 min 00 s" in slow and "over 10 minutes" in slow and 'data-kind="error"' in slow
+    assert StepTimes(tmp_path).per_frame_step(TINY, services.config.size) == pytest.approx(0.05)  # kept across restarts
+    assert expected_time(services, DEFAULT_CHOICE, "12", 8) == "" and expected_time(services, "nope", 1, 1) == ""
+    services.runner.shutdown()

@@ -20,7 +20,7 @@ from fastapi.testclient import TestClient
 import livesketch
 from livesketch.webapp import guard, handlers, sketches
 from livesketch.limits import LIMITS
-from livesketch.webapp.config import AppConfig, SetupError
+from livesketch.webapp.config import TINY, AppConfig, SetupError
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
 from livesketch.webapp.guard import PAGE_CSP, Guard
 from livesketch.webapp.jobs import JobRunner, QueueFullError
@@ -140,9 +140,9 @@ WRONG_INPUTS = [
     (dict(prior="/etc/passwd"), "Pick a prior"),
     (dict(svg=5), "The sketch must be the editor's SVG text"),
     (dict(svg={"a": 1}), "The sketch must be the editor's SVG text"),
-    (dict(steps="500"), "Steps must be a whole number from 1 to 2000."),
-    (dict(steps=10**12), "Steps must be a whole number from 1 to 2000."),
-    (dict(frames=1000), "Frames must be a whole number from 2 to 48."),
+    (dict(steps="500"), "Steps must be a whole number from 1 to 1000."),  # a server without a GPU: its CPU limits
+    (dict(steps=10**12), "Steps must be a whole number from 1 to 1000."),
+    (dict(frames=1000), "Frames must be a whole number from 2 to 24."),
     (dict(fps=float("inf")), "Frames per second must be a number from 1 to 30."),
     (dict(motion=True), "Motion vs fidelity must be a number"),
     (dict(loop="yes"), "Loop must be true or false."),
@@ -264,3 +264,28 @@ def test_page_limits_stay_within_the_librarys():
     assert AppConfig(prior="tiny", results_dir=Path("unused")).max_frames <= LIMITS.frames
     with pytest.raises(SetupError, match="within the library's"):
         AppConfig(prior="tiny", results_dir=Path("unused"), max_frames=LIMITS.frames + 1)
+
+
+def test_limits_prior_choice_and_render_size_follow_the_device(tmp_path):
+    from livesketch.webapp import capacity
+    from livesketch.webapp.config import DeviceLimits
+    from livesketch.webapp.forms import FormError, number_fields
+    from livesketch.webapp.runs import RunRequest, settings
+
+    hub = "ali-vilab/text-to-video-ms-1.7b"
+    cpu = AppConfig(prior=hub, results_dir=tmp_path, device="cpu")
+    gpu = AppConfig(prior=hub, results_dir=tmp_path, device="cuda")
+    assert capacity.limits(cpu) == cpu.cpu_limits
+    assert capacity.limits(gpu) == DeviceLimits(gpu.max_steps, gpu.max_frames, gpu.size)
+    assert (number_fields(cpu)["steps"].hi, number_fields(gpu)["steps"].hi) == (cpu.cpu_limits.steps, gpu.max_steps)
+    request = RunRequest(sketch=None, prompt="x", prior=TINY, steps=10, frames=4)
+    assert (settings(request, cpu).size, settings(request, gpu).size) == (cpu.cpu_limits.size, gpu.size)
+    with pytest.raises(SetupError, match="within the library's"):
+        AppConfig(prior="tiny", results_dir=tmp_path, cpu_limits=DeviceLimits(LIMITS.steps + 1, 8, 64))
+    # a hub model needs a GPU: unavailable on the CPU server, refused in one line there
+    assert "no GPU" in capacity.unavailable(cpu, hub) and capacity.unavailable(gpu, hub) is None
+    assert capacity.unavailable(cpu, TINY) is None and capacity.unavailable(cpu, str(tmp_path)) is None
+    form = RunForm(_sketch_svg(), "waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 7, False)
+    with pytest.raises(FormError, match="unavailable: this server has no GPU.*choose the toy prior"):
+        form.request(cpu, sketch=None)
+    assert form.request(gpu, sketch=None).prior == hub

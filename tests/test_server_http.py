@@ -48,7 +48,7 @@ def run(url: str, headers: dict | None = None, **changes):
         (dict(prior=None), "Pick a prior"),
         (dict(svg=5), "The sketch must be the editor&#x27;s SVG text"),
         (dict(svg={"svg": "<svg/>"}), "The sketch must be the editor&#x27;s SVG text"),
-        (dict(steps=10**9), "Steps must be a whole number from 1 to 2000."),
+        (dict(steps=10**9), "Steps must be a whole number from 1 to 1000."),
         (dict(prompt="x" * 5000), "over the 2000 limit"),
     ],
 )

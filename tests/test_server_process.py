@@ -1,5 +1,5 @@
 """The server as a process: an unusable results folder, SIGKILL while a result is written, SIGTERM
-with a run's event stream open.
+with a run's event stream open, SIGKILL mid-run and a restart that resumes the run.
 """
 
 from __future__ import annotations
@@ -117,3 +117,62 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
     assert list((results / "a").iterdir()) == []  # a stopped run is not published as a result
     ResultStore(results)  # the next start-up keeps it
     assert checkpoints[0].is_file()
+
+
+def _start(args: list[str], log_path: Path) -> subprocess.Popen:
+    log = open(log_path, "a")
+    return subprocess.Popen([sys.executable, *args], cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT)
+
+
+def _wait_up(proc: subprocess.Popen, url: str, log_path: Path, within_s: float = 240) -> None:
+    deadline = time.monotonic() + within_s  # a loaded 2-core box; idle, start-up takes seconds
+    while True:
+        assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
+        try:
+            if httpx.get(url + "/", timeout=2).status_code == 200:
+                return
+        except httpx.HTTPError:
+            time.sleep(0.3)
+
+
+def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
+    from playwright.sync_api import expect
+    from test_app_browser import WAIT, draw_strokes, set_steps
+
+    port, results, log_path = _free_port(), tmp_path / "results", tmp_path / "server.log"
+    url = f"http://127.0.0.1:{port}"
+    args = ["tests/serving.py", str(results), str(port), "checkpoint_every=5", "preview_every=5"]
+    proc = _start(args, log_path)
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    try:
+        _wait_up(proc, url, log_path)
+        page.goto(url)
+        draw_strokes(page, 2)
+        page.locator("#prompt textarea").fill("Waving.")
+        page.locator("#run-settings .label-wrap").click()
+        set_steps(page, 80)
+        page.locator("#run").click()
+        expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
+        run_id = page.url.rsplit("=", 1)[1]
+        deadline = time.monotonic() + 120
+        while not list((results / "runs").glob("*/checkpoint.pt")):  # a checkpoint to resume from
+            assert time.monotonic() < deadline, log_path.read_text()
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+
+        proc = _start(args, log_path)  # the same results folder and port
+        _wait_up(proc, url, log_path)
+        page.reload()
+        expect(page.locator("#result img")).to_be_visible(timeout=180_000)
+        progress = page.locator("#progress").inner_text()
+        assert "step 80 / 80" in progress and "resumed from step" in progress, progress
+        resumed_from = int(progress.split("resumed from step ")[1].split()[0])
+        assert resumed_from >= 5 and resumed_from % 5 == 0  # from the checkpoint, not from the start
+        row = page.locator(f'#my-runs li[data-run="{run_id}"]')
+        expect(row).to_have_attribute("data-state", "done", timeout=WAIT)
+    finally:
+        page.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

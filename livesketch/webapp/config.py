@@ -25,6 +25,15 @@ HOST = r"(?:[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252})|\[[0-9A-Fa-f:.]+\])(?::[0-9]{1,5
 PUBLIC_URL = re.compile(rf"https?://{HOST}(?:/[A-Za-z0-9._~/-]*)?")
 
 
+@dataclass(frozen=True)
+class DeviceLimits:
+    """The largest run one kind of device takes from the page (and its API)."""
+
+    steps: int
+    frames: int
+    size: int
+
+
 class SetupError(LiveSketchError):
     """The server cannot start with these settings (e.g. an unusable results folder)."""
 
@@ -63,6 +72,8 @@ class AppConfig:
             public server's policy; steps and frames within livesketch.limits.LIMITS).
         size: side in pixels the frames are rendered at for the prior (the GIF and MP4 are the
             library's default 512 px, written by the run itself).
+        cpu_limits: the limits (steps, frames, render size) on a server without a GPU, in place
+            of max_steps, max_frames and size (see livesketch.webapp.capacity).
         ray: None runs on this machine; ``auto`` or a Ray cluster address sends runs to a pool of
             Ray actors (one per GPU; see livesketch.webapp.ray_runner).
     """
@@ -91,6 +102,7 @@ class AppConfig:
     max_frames: int = 48
     max_fps: float = 30.0
     size: int = 256
+    cpu_limits: DeviceLimits = DeviceLimits(steps=1000, frames=24, size=128)
     ray: str | None = None
 
     def __post_init__(self) -> None:
@@ -100,7 +112,9 @@ class AppConfig:
         if url and not PUBLIC_URL.fullmatch(url):
             raise SetupError(f"the public URL {url!r} is not an http(s)://host[:port][/path] address; fix --public-url or ${ENV_PUBLIC_URL}")
         self.public_url = url
-        if not (self.max_steps <= LIMITS.steps and self.max_frames <= LIMITS.frames and 8 <= self.size <= LIMITS.size):
+        cpu = self.cpu_limits
+        if not all(s <= LIMITS.steps and f <= LIMITS.frames and 8 <= z <= LIMITS.size
+                   for s, f, z in ((self.max_steps, self.max_frames, self.size), (cpu.steps, cpu.frames, cpu.size))):
             raise SetupError(
                 f"the page's limits must stay within the library's: steps <= {LIMITS.steps}, frames <= {LIMITS.frames}, "
                 f"size 8 to {LIMITS.size}"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from livesketch.errors import LiveSketchError
 from livesketch.limits import LIMITS
+from livesketch.webapp import capacity
 from livesketch.webapp.config import TOY, AppConfig
 from livesketch.webapp.runs import FIT, RunRequest
 
@@ -31,9 +32,17 @@ def choice_prior(config: AppConfig, choice: object) -> str:
     return config.prior if choice == DEFAULT_CHOICE else str(choice)
 
 
+def prior_label(config: AppConfig) -> str:
+    """The configured prior as the page names it: its hub id, or a local folder's own name only
+    (never a server path), and why it is unavailable here when it is."""
+    name = Path(config.prior).name if Path(config.prior).is_absolute() else config.prior
+    why = capacity.unavailable(config, config.prior)
+    return f"Text-to-video prior: {name}" + (f" (unavailable: {why})" if why else "")
+
+
 def prior_choices(config: AppConfig) -> list[tuple[str, str]]:
     """(label, value) of the prior radio: the configured prior, the toy one (offline), fit."""
-    choices = [(f"Text-to-video prior: {config.prior}", DEFAULT_CHOICE)]
+    choices = [(prior_label(config), DEFAULT_CHOICE)]
     if config.prior != TOY:
         choices.append(("Toy prior (offline, small: nine simple motions)", TOY))
     choices.append(("Fit to a reference video (no prior)", FIT))
@@ -66,15 +75,17 @@ class NumberField:
 
 
 def number_fields(config: AppConfig) -> dict[str, NumberField]:
-    """The numeric controls of the Run form, keyed by RunRequest field (the UI's sliders use the same ranges)."""
+    """The numeric controls of the Run form, keyed by RunRequest field (the UI's sliders use the
+    same ranges; steps and frames are this server's device's limits)."""
+    device = capacity.limits(config)
     return {
         "motion": NumberField("Motion vs fidelity", 0, 1),
         "translation": NumberField("Translation weight", 0, 2),
         "rotation": NumberField("Rotation weight", 0, 0.2),
         "scale": NumberField("Scale weight", 0, 0.5),
         "shear": NumberField("Shear weight", 0, 0.5),
-        "steps": NumberField("Steps", 1, config.max_steps, whole=True),
-        "frames": NumberField("Frames", 2, config.max_frames, whole=True),
+        "steps": NumberField("Steps", 1, device.steps, whole=True),
+        "frames": NumberField("Frames", 2, device.frames, whole=True),
         "fps": NumberField("Frames per second", 1, config.max_fps),
         "seed": NumberField("Seed", 0, LIMITS.seed, whole=True),
     }
@@ -108,7 +119,11 @@ class RunForm:
         values = [value for _, value in prior_choices(config)]
         if self.prior not in values:
             raise FormError("Pick a prior: the text-to-video prior, the toy prior or fit to a reference video.")
-        return choice_prior(config, self.prior)
+        name = choice_prior(config, self.prior)
+        why = capacity.unavailable(config, name) if name != FIT else None
+        if why:
+            raise FormError(f"The text-to-video prior is unavailable: {why}; choose the toy prior or fit to a reference video.")
+        return name
 
     def prompt_text(self, config: AppConfig, needed: bool) -> str:
         """The prompt, stripped; FormError when it is missing (and needed) or too long."""

@@ -20,10 +20,11 @@ from livesketch.errors import LiveSketchError, SketchError
 from livesketch.metrics import describe_motion
 from livesketch.webapp import views
 from livesketch.webapp.config import HOST, TOY, AppConfig
-from livesketch.webapp.forms import RunForm, choice_prior
+from livesketch.webapp import capacity
+from livesketch.webapp.forms import RunForm, choice_prior, prior_choices
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT
+from livesketch.webapp.runs import FIT, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
@@ -67,16 +68,20 @@ def load_upload(services: Services, path: object) -> tuple:
     return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
 
 
+FALLBACK = "so this page runs with the toy prior (offline; it knows nine simple motions) or fits your sketch to a reference video."
+
+
 def prior_banner(services: Services) -> str:
-    """One sentence about the configured prior when it is loading or cannot be loaded, else nothing."""
+    """One sentence about the configured prior when it is unavailable here, loading or cannot be
+    loaded, else nothing; never a server path."""
     name = services.config.prior
+    shown = Path(name).name if Path(name).is_absolute() else name
+    why = capacity.unavailable(services.config, name)
+    if why:
+        return views.notice(f"The prior {shown} is unavailable: {why}, {FALLBACK}")
     failure = services.priors.failure(name)
     if failure:
-        return views.notice(
-            f"The prior {name} could not be loaded, so this page runs with the toy prior (offline; it knows nine "
-            "simple motions) or fits your sketch to a reference video.",
-            detail=failure,
-        )
+        return views.notice(f"The prior {shown} could not be loaded, {FALLBACK}", detail=views.without_paths(failure))
     if services.priors.loading == name:
         return views.notice(f"The prior {name} is loading (a first use downloads it from the Hugging Face hub); runs start once it is ready.")
     return ""
@@ -85,8 +90,9 @@ def prior_banner(services: Services) -> str:
 def page_state(services: Services) -> tuple:
     """The banner, and the prior choice to preselect (the toy prior when the configured one failed;
     selecting it shows its vocabulary and applies its settings, see :func:`prior_settings`)."""
-    failed = services.priors.failure(services.config.prior) is not None
-    choice = TOY if failed and services.config.prior != TOY else gr.skip()
+    config = services.config
+    failed = services.priors.failure(config.prior) is not None or capacity.unavailable(config, config.prior) is not None
+    choice = TOY if failed and config.prior != TOY else gr.skip()
     return prior_banner(services), choice
 
 
@@ -98,12 +104,28 @@ def prior_settings(services: Services, choice: str) -> tuple:
     config = services.config
     name = choice_prior(config, choice)
     base = recommended(name)["animate"] if name != FIT else {}
+    device = capacity.limits(config)
     return (
         gr.update(visible=name == TOY),
-        base.get("steps", config.steps),
-        base.get("frames", config.frames),
+        min(base.get("steps", config.steps), device.steps),
+        min(base.get("frames", config.frames), device.frames),
         base.get("motion", 0.5),
     )
+
+
+def expected_time(services: Services, choice: object, steps: object, frames: object) -> str:
+    """The expected time of a run with these settings on this server, from measured step times;
+    a warning above capacity.WARN_S. Empty when the inputs are not numbers yet."""
+    config = services.config
+    if choice not in [value for _, value in prior_choices(config)] or isinstance(steps, bool) or isinstance(frames, bool):
+        return ""
+    if not isinstance(steps, (int, float)) or not isinstance(frames, (int, float)) or steps < 1 or frames < 1:
+        return ""
+    name = choice_prior(config, choice)
+    if name != FIT and capacity.unavailable(config, name):
+        return views.message("This prior is unavailable here; choose the toy prior or fit.", "error")
+    seconds = services.step_times.expected_s(name, render_size(name, config), int(steps), int(frames))
+    return views.expected_time(seconds, int(steps), capacity.WARN_S)
 
 
 def share_url(config: AppConfig, request: gr.Request | None, result_id: str) -> str:
@@ -205,7 +227,7 @@ def _status_view(services: Services, request: gr.Request | None, run_id: str, st
     ready = gr.update(interactive=True, value="Run")
     stored = services.store.get(status.result) if status.result else None
     if status.state == "failed" or (status.state == "done" and stored is None):
-        text = status.message or "The run stopped unexpectedly; the server log has the details. Try again."
+        text = views.without_paths(status.message or "The run stopped unexpectedly; the server log has the details. Try again.")
         return _updates(progress=views.message(text, "error"), banner=prior_banner(services), run_id=run_id, run_button=ready)
     if stored is None:  # cancelled before it started, or while its last state is being saved
         note = status.message or (f"Cancelled at step {status.step} of {status.total}." if status.step else "Cancelled before it started.")

@@ -15,15 +15,19 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from livesketch import AnimateConfig, FitConfig, animate, fit
-from livesketch.animator import RunSettings
+from livesketch.animator import Progress, RunSettings
 from livesketch.prior.recommended import recommended
 from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.sketch import Sketch
+from livesketch.webapp.capacity import StepTimes, limits
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobContext, Task
 from livesketch.webapp.priors import PriorProvider
 from livesketch.webapp.results import ResultStore
+from livesketch.webapp.zerogpu import PROVIDERS, Chunk, run_in_calls, zero_gpu
 
 log = logging.getLogger(__name__)
 
@@ -55,13 +59,20 @@ class RunRequest:
     loop: bool = False
 
 
+def render_size(prior: str, app: AppConfig) -> int:
+    """The side in pixels a run with ``prior`` renders at here: the prior's own recommendation
+    (the toy prior's 64), else the page's, within this server's device's limit."""
+    own = recommended(prior)["animate"].get("size") if prior != FIT else None
+    return min(int(own or app.size), limits(app).size)
+
+
 def settings(request: RunRequest, app: AppConfig) -> RunSettings:
     """The optimiser's settings for ``request`` on this server (FitConfig for ``fit``)."""
     common = dict(
         steps=int(request.steps),
         frames=int(request.frames),
         fps=float(request.fps),
-        size=app.size,
+        size=render_size(request.prior, app),
         seed=int(request.seed),
         translation=float(request.translation),
         rotation=float(request.rotation),
@@ -74,12 +85,8 @@ def settings(request: RunRequest, app: AppConfig) -> RunSettings:
     )
     if request.prior == FIT:
         return FitConfig(**common)
-    # a prior's own settings (the toy prior's) fill what the page does not set, its render size included
-    common.pop("size")
-    config = AnimateConfig.for_prior(request.prior, motion=float(request.motion), **common)
-    if "size" not in recommended(request.prior)["animate"]:
-        config.size = app.size
-    return config
+    # a prior's own settings (the toy prior's) fill what the page does not set
+    return AnimateConfig.for_prior(request.prior, motion=float(request.motion), **common)
 
 
 @dataclass
@@ -105,7 +112,7 @@ class RunTask:
         run = self.store.new_run(self.run_id)
         kept = False
         try:
-            animation = _optimise(request, config, self.priors, ctx, run, self.resume)
+            animation = _optimise(request, config, self.priors, ctx, run, self.resume, self.app)
             kept = ctx.stopping and bool(animation.info.get("cancelled"))
             if not kept:  # finished, or cancelled by the user: its last state is a (partial) result
                 ctx.status("Packing the downloads.")
@@ -123,18 +130,41 @@ class RunTask:
                 shutil.rmtree(run, ignore_errors=True)
 
 
-def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path, resume: bool) -> object:
+def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path, resume: bool,
+              app: AppConfig) -> object:
     if request.prior == FIT:
         ctx.status("Fitting the sketch to the reference video.")
+    else:
+        if not priors.holds(request.prior, config.frames):
+            ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
+        prior = priors.get(request.prior, config.frames, report=ctx.status)
+        ctx.status("Optimising.")
+    spaces = zero_gpu()
+    if spaces is not None:  # borrowed GPU calls of bounded length, each resuming from the checkpoint
+        return _in_gpu_calls(spaces, request, config, priors, ctx, run, resume, app)
+    if request.prior == FIT:
         return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run, resume=resume)
-    if not priors.holds(request.prior, config.frames):
-        ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
-    prior = priors.get(request.prior, config.frames, report=ctx.status)
-    ctx.status("Optimising.")
     return animate(
         request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run,
         resume=resume,
     )
+
+
+def _in_gpu_calls(spaces: object, request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext,
+                  run: Path, resume: bool, app: AppConfig) -> object:
+    """The run as several ZeroGPU calls (zerogpu.run_in_calls), the page hearing of each call's end."""
+    PROVIDERS[str(app.results_dir)] = priors  # where a forked call finds the prior loaded here
+    per_frame = StepTimes(app.results_dir).per_frame_step(request.prior, config.size)
+    step_s = per_frame * config.frames if per_frame is not None else None
+
+    def report(animation: object) -> None:
+        done, losses = animation.info["steps_done"], animation.info["loss"]
+        loss = float(np.mean([v[-1] for v in losses.values() if v])) if losses else float("nan")
+        eta = (config.steps - done) * (step_s or 0.0)
+        ctx.progress(Progress(done, config.steps, loss, eta, build=lambda: animation))
+
+    chunk = Chunk(request, config, run, str(app.results_dir))
+    return run_in_calls(spaces, chunk, step_s, resume, report, ctx.cancel)
 
 
 def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig,

@@ -11,27 +11,58 @@ import logging
 import gradio as gr
 from fastapi import FastAPI
 
-from livesketch.webapp.config import AppConfig
+from livesketch import animate, load_svg
+from livesketch.prior.recommended import recommended
+from livesketch.webapp import capacity
+from livesketch.webapp.config import TOY, AppConfig
 from livesketch.webapp.guard import Guard
 from livesketch.webapp.jobs import JobContext
+from livesketch.webapp.runs import RunRequest, render_size, settings
 from livesketch.webapp.services import Services, create_services
 from livesketch.webapp.share import share_router
 from livesketch.webapp.tracking import resume_unfinished
-from livesketch.webapp.ui import STATIC, build_page
+from livesketch.webapp.ui import EXAMPLES, STATIC, build_page
 
 log = logging.getLogger(__name__)
 
 
+#: steps the warm-up times with the page's default settings (when none were measured before)
+CALIBRATION_STEPS = 3
+
+
 def _warm_up(services: Services) -> None:
-    """Load the configured prior in the worker before the first run (its failure feeds the banner)."""
+    """Load the prior the page preselects in the worker before the first run (its failure feeds
+    the banner; a prior unavailable on this device is not loaded, the toy prior is), and time a
+    few steps of it so the page can say how long a run takes before anyone has run one."""
+    config = services.config
+    name = config.prior if capacity.unavailable(config, config.prior) is None else TOY
 
     def task(ctx: JobContext) -> None:
-        try:
-            services.priors.get(services.config.prior, services.config.frames)
-        except Exception as exc:  # remembered by the provider (PriorError) or logged; the page says so
-            log.warning("prior %s not loaded: %s", services.config.prior, exc)
+        for choice in dict.fromkeys((name, TOY)):  # the toy prior is what the page falls back to
+            count = min(recommended(choice)["animate"].get("frames", config.frames), capacity.limits(config).frames)
+            try:
+                prior = services.priors.get(choice, count)
+            except Exception as exc:  # remembered by the provider (PriorError) or logged; the page says so
+                log.warning("prior %s not loaded: %s", choice, exc)
+                continue
+            if services.step_times.per_frame_step(choice, render_size(choice, config)) is None:
+                _calibrate(services, choice, prior, count, ctx)
+            return
 
     services.runner.submit(task)
+
+
+def _calibrate(services: Services, name: str, prior: object, frames: int, ctx: JobContext) -> None:
+    """Time ``CALIBRATION_STEPS`` steps of an example sketch into the measured step times."""
+    request = RunRequest(sketch=load_svg(EXAMPLES / "fish.svg"), prompt="A fish moving to the left.", prior=name,
+                         steps=CALIBRATION_STEPS, frames=frames)
+    config = settings(request, services.config)
+    try:
+        animation = animate(request.sketch, request.prompt, prior=prior, config=config, cancel=ctx.cancel)
+    except Exception as exc:  # a page without an estimate is still a working page
+        log.warning("timing the prior %s failed: %s", name, exc)
+        return
+    services.step_times.record(name, config.size, frames, animation.info["timings_ms"]["per_step"])
 
 
 def create_app(config: AppConfig) -> tuple[FastAPI, Services]:

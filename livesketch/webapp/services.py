@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass, field
 
+from livesketch.webapp.capacity import StepTimes
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobRunner
 from livesketch.webapp.priors import PriorProvider
@@ -14,7 +15,8 @@ from livesketch.webapp.results import ResultStore
 
 @dataclass
 class Services:
-    """Settings, the job worker, the prior cache, the result store, the run records and the SVG parse gate.
+    """Settings, the job worker, the prior cache, the result store, the run records, the measured
+    step times and the SVG parse gate.
 
     ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, so a
     burst of large uploads queues instead of starving the page's other handlers.
@@ -25,10 +27,12 @@ class Services:
     priors: PriorProvider
     store: ResultStore
     records: RunRecords = field(init=False)
+    step_times: StepTimes = field(init=False)
     parse_gate: threading.BoundedSemaphore = field(init=False)
 
     def __post_init__(self) -> None:
         self.records = RunRecords(self.config.results_dir)
+        self.step_times = StepTimes(self.config.results_dir)
         self.parse_gate = threading.BoundedSemaphore(self.config.parse_concurrency)
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from livesketch.errors import LiveSketchError
 from livesketch.webapp.jobs import Job
 from livesketch.webapp.records import RunRecords
-from livesketch.webapp.runs import RunRequest, make_task
+from livesketch.webapp.runs import RunRequest, make_task, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.sketches import sketch_from_editor
 
@@ -72,6 +72,7 @@ def follow(services: Services, run_id: str, job: Job) -> None:
             records.update(run_id, state="running", position=0, step=p.step, total=p.total, eta_s=p.eta_s)
         elif event.kind == "done":
             info = getattr(event.animation, "info", {}) or {}
+            _measured(services, run_id, info)
             total = records.status(run_id).total
             records.update(run_id, state="done", step=total, eta_s=None, result=getattr(event.result, "id", None),
                            resumed_from=info.get("resumed_from"), message="")
@@ -79,6 +80,15 @@ def follow(services: Services, run_id: str, job: Job) -> None:
             _cancelled(services, run_id, job)
         else:
             records.update(run_id, state="failed", message=event.message)
+
+
+def _measured(services: Services, run_id: str, info: dict) -> None:
+    """Add a finished run's time per step to what the page's expected times are made of."""
+    asked = services.records.request(run_id) or {}
+    prior, frames = asked.get("prior"), asked.get("frames")
+    step_ms = (info.get("timings_ms") or {}).get("per_step") or []
+    if isinstance(prior, str) and isinstance(frames, int):
+        services.step_times.record(prior, render_size(prior, services.config), frames, step_ms)
 
 
 def _cancelled(services: Services, run_id: str, job: Job) -> None:

@@ -106,6 +106,7 @@ def build_page(services: Services) -> gr.Blocks:
                 with gr.Row():
                     run = gr.Button("Run", variant="primary", elem_id="run")
                     cancel = gr.Button("Cancel", elem_id="cancel")
+                estimate = gr.HTML(elem_id="expected-time")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
                 run_id = gr.Textbox(visible=False, elem_id="run-id")
@@ -161,6 +162,19 @@ def build_page(services: Services) -> gr.Blocks:
 
         page.load(on_reattach, None, [*run_outputs, editor, prompt], concurrency_limit=None, show_progress="hidden",
                   api_visibility="private").then(**list_runs)
+
+        # The expected time before Run, for the settings chosen, refreshed as they change and as runs end.
+        def on_settings(choice, st, fr):
+            return handlers.expected_time(services, choice, st, fr)
+
+        timing = dict(fn=on_settings, inputs=[prior_choice, steps, frames], outputs=estimate, preprocess=False,
+                      show_progress="hidden", api_visibility="private")
+        for control in (prior_choice, steps, frames):
+            control.change(**timing, trigger_mode="always_last")
+        page.load(**timing)
+        run_id.change(**timing)
+        # A number box shows what will run: typed values are brought into the control's range and step.
+        page.load(None, None, None, js=(STATIC / "numbers.js").read_text(encoding="utf-8"))
         prior_choice.change(
             lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
             show_progress="hidden", api_visibility="private",

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from dataclasses import dataclass
 
 from livesketch.webapp.results import DOWNLOADS
@@ -33,8 +34,33 @@ def motion_panel(summary: str, motion_svg: str, onion_svg: str) -> str:
 def _eta(seconds: float | None) -> str:
     if seconds is None or seconds != seconds or seconds < 0:
         return ""
+    return f"ETA {_duration(seconds)}" if seconds >= 1 else "ETA 0 s"
+
+
+#: an absolute file path inside a message (what a page must never show)
+SERVER_PATH = re.compile(r"(?<![\w.:/])/(?:[\w.+@-]+/)*[\w.+@-]+/?")
+
+
+def without_paths(text: str) -> str:
+    """``text`` with every absolute file path replaced by "a server folder"."""
+    return SERVER_PATH.sub("a server folder", text)
+
+
+def _duration(seconds: float) -> str:
     seconds = int(round(seconds))
-    return f"ETA {seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"ETA {seconds} s"
+    if seconds >= 3600:
+        return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+    return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{max(seconds, 1)} s"
+
+
+def expected_time(seconds: float | None, steps: int, warn_s: float) -> str:
+    """The expected time of a run before Run: measured here, or said to be unmeasured; a warning above ``warn_s``."""
+    if seconds is None:
+        return message("Expected time: not measured on this server yet for these settings (the first run measures it).")
+    text = f"Expected time on this server: about {_duration(seconds)} ({steps} steps at {seconds / steps:.2f} s per step, measured here)."
+    if seconds > warn_s:
+        return message(text + f" That is over {warn_s // 60:.0f} minutes: lower the steps or frames for a quicker result.", "error")
+    return message(text)
 
 
 def progress_bar(step: int, total: int, eta_s: float | None = None, note: str = "") -> str:

@@ -1,0 +1,105 @@
+"""What this server can do: whether it has a GPU, its limits per device, and how long a run takes.
+
+Limits. A GPU server takes AppConfig's ``max_steps`` / ``max_frames`` / ``size``; a server without
+one takes the smaller ``cpu_limits`` (a CPU step is tens of times slower). The page's controls
+show these ranges and the Run form refuses anything outside them, so what a box shows is what runs.
+
+Time. Every finished run leaves its measured time per step, per frame, in
+``<results_dir>/step_times.json`` (keyed by prior and render size; the warm-up measures the page's
+default settings once at start-up, so the first visitor already sees a figure). A step renders
+and scores every frame, so its time grows with the frame count; the expected time of a run is
+``steps x frames x seconds per step and frame``. The page shows it before Run and warns above
+``WARN_S``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import statistics
+import threading
+from pathlib import Path
+
+from livesketch.webapp.config import TINY, TOY, AppConfig, DeviceLimits
+
+log = logging.getLogger(__name__)
+
+#: an expected time above this gets a warning before Run
+WARN_S = 600
+#: weight of the newest measurement in the running average
+NEWEST = 0.5
+
+
+def has_gpu(config: AppConfig) -> bool:
+    """Whether runs get a CUDA GPU here (``spaces`` reporting ZeroGPU counts: each run borrows one)."""
+    from livesketch.webapp.zerogpu import zero_gpu
+
+    if config.device == "cpu":
+        return False
+    if config.device.startswith("cuda") or zero_gpu() is not None:
+        return True
+    import torch
+
+    return torch.cuda.is_available()
+
+
+def limits(config: AppConfig) -> DeviceLimits:
+    """The limits of this server's device."""
+    if has_gpu(config):
+        return DeviceLimits(config.max_steps, config.max_frames, config.size)
+    return config.cpu_limits
+
+
+def needs_gpu(prior: str) -> bool:
+    """A prior from the Hugging Face hub (ModelScope, zeroscope) is far too slow without a GPU;
+    the toy and tiny priors and local folders are tried anywhere."""
+    return prior not in (TOY, TINY) and not Path(prior).expanduser().is_dir() and not os.path.isabs(prior)
+
+
+def unavailable(config: AppConfig, prior: str) -> str | None:
+    """Why ``prior`` cannot be chosen on this server (one line, no server path), or None."""
+    if needs_gpu(prior) and not has_gpu(config):
+        return "this server has no GPU, and the model needs one (a run would take hours)"
+    return None
+
+
+class StepTimes:
+    """Measured seconds per step and frame, per (prior, render size), kept across restarts."""
+
+    def __init__(self, results_dir: Path) -> None:
+        self.path = Path(results_dir) / "step_times.json"
+        self._lock = threading.Lock()
+        try:
+            self._table: dict[str, float] = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            self._table = {}
+
+    @staticmethod
+    def key(prior: str, size: int) -> str:
+        return f"{prior}@{int(size)}"
+
+    def per_frame_step(self, prior: str, size: int) -> float | None:
+        """Seconds per step and frame measured for ``prior`` at ``size`` px, or None."""
+        return self._table.get(self.key(prior, size))
+
+    def record(self, prior: str, size: int, frames: int, step_ms: list[float]) -> None:
+        """Add a run's per-step times (ms; the median, so a slow first step does not count)."""
+        if not step_ms or frames < 1:
+            return
+        value = statistics.median(step_ms) / 1000.0 / frames
+        with self._lock:
+            old = self._table.get(self.key(prior, size))
+            self._table[self.key(prior, size)] = value if old is None else NEWEST * value + (1 - NEWEST) * old
+            tmp = self.path.with_name(self.path.name + ".tmp")
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                tmp.write_text(json.dumps(self._table, indent=1), encoding="utf-8")
+                os.replace(tmp, self.path)
+            except OSError:
+                log.warning("could not store the measured step times in %s", self.path)
+
+    def expected_s(self, prior: str, size: int, steps: int, frames: int) -> float | None:
+        """Expected seconds of a run of ``steps`` steps of ``frames`` frames, or None when unmeasured."""
+        per = self.per_frame_step(prior, size)
+        return None if per is None else per * steps * frames
