@@ -56,6 +56,17 @@ def browser():
         b.close()
 
 
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread for the test: oversubscribed threads on the two shared cores stall the tiny prior."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 NPM_MODULES = ROOT / ".ci" / "npm" / "node_modules"
 
 

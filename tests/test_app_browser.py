@@ -365,12 +365,17 @@ def test_cancel_stops_a_run_and_the_next_run_works(page):
     expect(page.locator("#progress")).to_contain_text("step 4 / 4", timeout=WAIT)
 
 
-def test_reloading_mid_run_reattaches_and_the_result_appears(page):
+def start_run(page, steps: int) -> None:
+    """Two drawn strokes, a prompt, ``steps`` steps, Run."""
     draw_strokes(page, 2)
     page.locator("#prompt textarea").fill("Waving.")
     page.locator("#run-settings .label-wrap").click()
-    set_steps(page, 120)
+    set_steps(page, steps)
     page.locator("#run").click()
+
+
+def test_reloading_mid_run_reattaches_and_the_result_appears(page):
+    start_run(page, 60)
     expect(page.locator("#preview img")).to_be_visible(timeout=60_000)
     expect(page.locator("#run")).to_be_disabled()  # Run during a run: disabled, and it says why
     expect(page.locator("#run")).to_contain_text("busy")
@@ -382,7 +387,7 @@ def test_reloading_mid_run_reattaches_and_the_result_appears(page):
     expect(page.locator("#prompt textarea")).to_have_value("Waving.", timeout=WAIT)  # what was asked comes back
     expect(editor_status(page)).to_contain_text("2 strokes", timeout=WAIT)
     expect(page.locator("#result img")).to_be_visible(timeout=90_000)
-    expect(page.locator("#progress")).to_contain_text("step 120 / 120", timeout=WAIT)
+    expect(page.locator("#progress")).to_contain_text("step 60 / 60", timeout=WAIT)
     row = page.locator(f'#my-runs li[data-run="{run_id}"]')  # "Your runs", from this browser's local storage
     expect(row).to_have_attribute("data-state", "done", timeout=WAIT)
     expect(row.locator("img")).to_have_attribute("src", re.compile(r"^/a/[A-Za-z0-9_-]{22}\.svg$"))

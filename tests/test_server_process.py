@@ -98,7 +98,7 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
             except httpx.HTTPError:
                 time.sleep(0.3)
         svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")  # 24 frames: the prior warmed up at start
-        job = Client(url, verbose=False).submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 2000, 24, 8, 1, False, api_name="/run")
+        job = Client(url, verbose=False).submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 1000, 24, 8, 1, False, api_name="/run")
         while not any("Optimising" in str(out[0]) for out in job.outputs()):  # the run has started, its stream is open
             assert not job.done() and time.monotonic() < deadline, job.outputs()
             time.sleep(0.2)
@@ -137,7 +137,7 @@ def _wait_up(proc: subprocess.Popen, url: str, log_path: Path, within_s: float =
 
 def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
     from playwright.sync_api import expect
-    from test_app_browser import WAIT, draw_strokes, set_steps
+    from test_app_browser import WAIT, start_run
 
     port, results, log_path = _free_port(), tmp_path / "results", tmp_path / "server.log"
     url = f"http://127.0.0.1:{port}"
@@ -147,11 +147,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
     try:
         _wait_up(proc, url, log_path)
         page.goto(url)
-        draw_strokes(page, 2)
-        page.locator("#prompt textarea").fill("Waving.")
-        page.locator("#run-settings .label-wrap").click()
-        set_steps(page, 80)
-        page.locator("#run").click()
+        start_run(page, 40)
         expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
         run_id = page.url.rsplit("=", 1)[1]
         deadline = time.monotonic() + 120
@@ -166,7 +162,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         page.reload()
         expect(page.locator("#result img")).to_be_visible(timeout=180_000)
         progress = page.locator("#progress").inner_text()
-        assert "step 80 / 80" in progress and "resumed from step" in progress, progress
+        assert "step 40 / 40" in progress and "resumed from step" in progress, progress
         resumed_from = int(progress.split("resumed from step ")[1].split()[0])
         assert resumed_from >= 5 and resumed_from % 5 == 0  # from the checkpoint, not from the start
         row = page.locator(f'#my-runs li[data-run="{run_id}"]')

@@ -9,7 +9,6 @@ import types
 
 import numpy as np
 import pytest
-import torch
 
 import livesketch
 from livesketch.webapp import zerogpu
@@ -21,6 +20,7 @@ from livesketch.webapp.runs import RunRequest, make_task
 from livesketch.webapp.capacity import StepTimes
 
 STEPS, FRAMES, SIZE = 12, 2, 32
+pytestmark = pytest.mark.usefixtures("one_torch_thread")  # two shared cores
 
 
 class FakeSpaces(types.ModuleType):
@@ -38,14 +38,6 @@ class FakeSpaces(types.ModuleType):
             return pickle.loads(pickle.dumps(fn(*args)))  # ... and the result back
 
         return call
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def _run(tmp_path, name: str) -> livesketch.Animation:

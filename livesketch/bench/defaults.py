@@ -30,8 +30,9 @@ def run(args: argparse.Namespace) -> int:
     import re
 
     from livesketch.webapp.config import AppConfig
-    from livesketch.webapp.forms import RunForm
+    from livesketch.webapp.forms import RunForm, choice_prior
     from livesketch.webapp.handlers import expected_time, page_state, prior_settings, run_page
+    from livesketch.webapp.runs import render_size
     from livesketch.webapp.server import create_app
     from livesketch.webapp.ui import EXAMPLES
 
@@ -45,14 +46,19 @@ def run(args: argparse.Namespace) -> int:
         choice = choice if isinstance(choice, str) else "default"
         _, steps, frames, motion = prior_settings(services, choice)
         shown = expected_time(services, choice, steps, frames)
+        name = choice_prior(services.config, choice)
+        expected_s = services.step_times.expected_s(name, render_size(name, services.config), steps, frames)
+        warm_up_step_s = expected_s / steps if expected_s is not None else None
         svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")
         form = RunForm(svg, "A fish moving to the left.", choice, None, motion, 1.0, 0.01, 0.05, 0.1, steps, frames, 8.0, 1000, False)
+        size = render_size(name, services.config)
         t1 = time.perf_counter()
         try:
             last = list(run_page(services, form))[-1]
         finally:
             services.runner.shutdown()
         wall = time.perf_counter() - t1
+        after = services.step_times.expected_s(name, size, steps, frames)  # the warm-up's and the run's
     expected = re.search(r"about ([^(]+) \(", shown)
     print(json.dumps({
         "benchmark": "defaults",
@@ -61,6 +67,9 @@ def run(args: argparse.Namespace) -> int:
         "frames": frames,
         "start_s": round(start_s, 1),
         "expected_shown": expected.group(1).strip() if expected else None,
+        "expected_s": round(expected_s, 1) if expected_s is not None else None,
+        "warm_up_step_s": round(warm_up_step_s, 3) if warm_up_step_s is not None else None,
+        "expected_after_run_s": round(after, 1) if after is not None else None,
         "wall_s": round(wall, 1),
         "finished": str(last[4]).startswith("/a/"),
         "goal_s": GOAL_S,

@@ -6,7 +6,9 @@ show these ranges and the Run form refuses anything outside them, so what a box 
 
 Time. Every finished run leaves its measured time per step, per frame, in
 ``<results_dir>/step_times.json`` (keyed by prior and render size; the warm-up measures the page's
-default settings once at start-up, so the first visitor already sees a figure). A step renders
+default settings once at start-up, so the first visitor already sees a figure). The figure is the
+average of the measurements weighted by their steps, over the last ``MEMORY_STEPS`` steps: a
+finished run of 100 steps outweighs the warm-up's 3. A step renders
 and scores every frame, so its time grows with the frame count; the expected time of a run is
 ``steps x frames x seconds per step and frame``. The page shows it before Run and warns above
 ``WARN_S``.
@@ -27,8 +29,8 @@ log = logging.getLogger(__name__)
 
 #: an expected time above this gets a warning before Run
 WARN_S = 600
-#: weight of the newest measurement in the running average
-NEWEST = 0.5
+#: steps of measurements the running average remembers (older ones fade as new runs finish)
+MEMORY_STEPS = 300
 
 
 def has_gpu(config: AppConfig) -> bool:
@@ -70,8 +72,8 @@ class StepTimes:
     def __init__(self, results_dir: Path) -> None:
         self.path = Path(results_dir) / "step_times.json"
         self._lock = threading.Lock()
-        try:
-            self._table: dict[str, float] = json.loads(self.path.read_text(encoding="utf-8"))
+        try:  # key -> [seconds per step and frame, steps it was measured over]
+            self._table: dict[str, list[float]] = json.loads(self.path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             self._table = {}
 
@@ -81,16 +83,18 @@ class StepTimes:
 
     def per_frame_step(self, prior: str, size: int) -> float | None:
         """Seconds per step and frame measured for ``prior`` at ``size`` px, or None."""
-        return self._table.get(self.key(prior, size))
+        entry = self._table.get(self.key(prior, size))
+        return float(entry[0]) if entry else None
 
     def record(self, prior: str, size: int, frames: int, step_ms: list[float]) -> None:
         """Add a run's per-step times (ms; the median, so a slow first step does not count)."""
         if not step_ms or frames < 1:
             return
-        value = statistics.median(step_ms) / 1000.0 / frames
+        value, weight = statistics.median(step_ms) / 1000.0 / frames, len(step_ms)
         with self._lock:
-            old = self._table.get(self.key(prior, size))
-            self._table[self.key(prior, size)] = value if old is None else NEWEST * value + (1 - NEWEST) * old
+            old, old_weight = self._table.get(self.key(prior, size), (0.0, 0))
+            old_weight = min(old_weight, max(MEMORY_STEPS - weight, 0))
+            self._table[self.key(prior, size)] = [(old * old_weight + value * weight) / (old_weight + weight), old_weight + weight]
             tmp = self.path.with_name(self.path.name + ".tmp")
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)

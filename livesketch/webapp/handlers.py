@@ -18,9 +18,8 @@ from gradio.utils import get_upload_folder
 from livesketch.animation import load_animation
 from livesketch.errors import LiveSketchError, SketchError
 from livesketch.metrics import describe_motion
-from livesketch.webapp import views
+from livesketch.webapp import capacity, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
-from livesketch.webapp import capacity
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
@@ -28,7 +27,6 @@ from livesketch.webapp.runs import FIT, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import share_path
 from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
-from livesketch.webapp import tracking
 
 #: the Run event's outputs, in order (the reattaching page load adds the editor and the prompt)
 OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view", "run_id", "run_button")
@@ -37,6 +35,7 @@ WATCH_POLL_S = 0.25
 #: how many of its own runs the browser keeps (and the page lists)
 MY_RUNS = 12
 BUSY_LABEL = "Run (busy: your run is going; Cancel it or wait)"
+FALLBACK = "so this page runs with the toy prior (offline; it knows nine simple motions) or fits your sketch to a reference video."
 HOST_ONLY = re.compile(HOST)
 
 
@@ -68,9 +67,6 @@ def load_upload(services: Services, path: object) -> tuple:
     return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
 
 
-FALLBACK = "so this page runs with the toy prior (offline; it knows nine simple motions) or fits your sketch to a reference video."
-
-
 def prior_banner(services: Services) -> str:
     """One sentence about the configured prior when it is unavailable here, loading or cannot be
     loaded, else nothing; never a server path."""
@@ -83,7 +79,7 @@ def prior_banner(services: Services) -> str:
     if failure:
         return views.notice(f"The prior {shown} could not be loaded, {FALLBACK}", detail=views.without_paths(failure))
     if services.priors.loading == name:
-        return views.notice(f"The prior {name} is loading (a first use downloads it from the Hugging Face hub); runs start once it is ready.")
+        return views.notice(f"The prior {shown} is loading (a first use downloads it from the Hugging Face hub); runs start once it is ready.")
     return ""
 
 
@@ -208,6 +204,10 @@ def watch_run(services: Services, run_id: str, request: gr.Request | None = None
                     changed["preview"] = views.animation_img(svg, f"preview at step {status.preview}")
             yield _status_view(services, request, run_id, status, changed)
         if status.final:
+            return
+        if services.runner.stopping:  # open event streams must end for the server to stop
+            note = "The server is restarting; your run continues from its checkpoint when it is back: reload this page in a minute."
+            yield _updates(progress=views.message(note), run_id=run_id, run_button=gr.update(interactive=True, value="Run"))
             return
         time.sleep(poll_s)
 

@@ -7,6 +7,7 @@ are blocked outright), downloads go through the share route. guard.Guard wraps e
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import gradio as gr
 from fastapi import FastAPI
@@ -53,12 +54,16 @@ def _warm_up(services: Services) -> None:
 
 
 def _calibrate(services: Services, name: str, prior: object, frames: int, ctx: JobContext) -> None:
-    """Time ``CALIBRATION_STEPS`` steps of an example sketch into the measured step times."""
-    request = RunRequest(sketch=load_svg(EXAMPLES / "fish.svg"), prompt="A fish moving to the left.", prior=name,
-                         steps=CALIBRATION_STEPS, frames=frames)
-    config = settings(request, services.config)
+    """Time ``CALIBRATION_STEPS`` steps of an example sketch into the measured step times.
+
+    A one-step run goes first, untimed: a process's first run is several times slower per step
+    (measured with the toy prior on the CPU: 6.8-10 s against 1.7-2.1 s per step for the next run).
+    """
+    request = RunRequest(sketch=load_svg(EXAMPLES / "fish.svg"), prompt="A fish moving to the left.", prior=name, frames=frames)
     try:
-        animation = animate(request.sketch, request.prompt, prior=prior, config=config, cancel=ctx.cancel)
+        for steps in (1, CALIBRATION_STEPS):
+            config = settings(replace(request, steps=steps), services.config)
+            animation = animate(request.sketch, request.prompt, prior=prior, config=config, cancel=ctx.cancel)
     except Exception as exc:  # a page without an estimate is still a working page
         log.warning("timing the prior %s failed: %s", name, exc)
         return

@@ -14,7 +14,7 @@ import threading
 from pathlib import Path
 
 from livesketch.errors import LiveSketchError
-from livesketch.webapp.jobs import Job
+from livesketch.webapp.jobs import Job, JobEvent
 from livesketch.webapp.records import RunRecords
 from livesketch.webapp.runs import RunRequest, make_task, render_size
 from livesketch.webapp.services import Services
@@ -59,27 +59,35 @@ def _follow_in_background(services: Services, run_id: str, job: Job) -> None:
 
 
 def follow(services: Services, run_id: str, job: Job) -> None:
-    """Write every event of ``job`` into the record of ``run_id`` until its end."""
-    records = services.records
+    """Write every event of ``job`` into the record of ``run_id`` until its end (a failed write,
+    e.g. a full disk, is logged and the run goes on)."""
     for event in job.stream():
-        if event.kind == "queued":
-            records.update(run_id, state="queued", position=event.position)
-        elif event.kind == "status":
-            records.update(run_id, state="running", position=0, message=event.message)
-        elif event.kind == "progress":
-            p = event.progress
-            records.write_preview(run_id, p.animation.to_svg(), p.step)
-            records.update(run_id, state="running", position=0, step=p.step, total=p.total, eta_s=p.eta_s)
-        elif event.kind == "done":
-            info = getattr(event.animation, "info", {}) or {}
-            _measured(services, run_id, info)
-            total = records.status(run_id).total
-            records.update(run_id, state="done", step=total, eta_s=None, result=getattr(event.result, "id", None),
-                           resumed_from=info.get("resumed_from"), message="")
-        elif event.kind == "cancelled":
-            _cancelled(services, run_id, job)
-        else:
-            records.update(run_id, state="failed", message=event.message)
+        try:
+            _record(services, run_id, job, event)
+        except OSError:
+            log.exception("writing the record of run %s failed", run_id)
+
+
+def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
+    records = services.records
+    if event.kind == "queued":
+        records.update(run_id, state="queued", position=event.position)
+    elif event.kind == "status":
+        records.update(run_id, state="running", position=0, message=event.message)
+    elif event.kind == "progress":
+        p = event.progress
+        records.write_preview(run_id, p.animation.to_svg(), p.step)
+        records.update(run_id, state="running", position=0, step=p.step, total=p.total, eta_s=p.eta_s)
+    elif event.kind == "done":
+        info = getattr(event.animation, "info", {}) or {}
+        _measured(services, run_id, info)
+        total = records.status(run_id).total
+        records.update(run_id, state="done", step=total, eta_s=None, result=getattr(event.result, "id", None),
+                       resumed_from=info.get("resumed_from"), message="")
+    elif event.kind == "cancelled":
+        _cancelled(services, run_id, job)
+    else:
+        records.update(run_id, state="failed", message=event.message)
 
 
 def _measured(services: Services, run_id: str, info: dict) -> None:

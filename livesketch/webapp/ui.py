@@ -139,6 +139,12 @@ def build_page(services: Services) -> gr.Blocks:
         def my_runs(ids, request: gr.Request):
             return handlers.my_runs(services, ids, request)
 
+        # The expected time before Run, for the settings chosen, refreshed as they change and as runs end.
+        def on_settings(choice, st, fr):
+            return handlers.expected_time(services, choice, st, fr)
+
+        timing = dict(fn=on_settings, inputs=[prior_choice, steps, frames], outputs=estimate, preprocess=False,
+                      show_progress="hidden", api_visibility="private")
         # "Your runs": refreshed on load, when a run starts (its id arrives) and when it ends
         list_runs = dict(fn=my_runs, inputs=run_id, outputs=runs_list, js=REMEMBER_RUN_JS, show_progress="hidden", api_visibility="private")
         run.click(
@@ -149,7 +155,7 @@ def build_page(services: Services) -> gr.Blocks:
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages
             show_progress="hidden",
             api_name="run",
-        ).then(**list_runs)
+        ).then(**list_runs).then(**timing)
 
         def on_cancel(rid) -> None:
             handlers.cancel_run(services, rid)
@@ -161,18 +167,11 @@ def build_page(services: Services) -> gr.Blocks:
             yield from handlers.reattach(services, request)
 
         page.load(on_reattach, None, [*run_outputs, editor, prompt], concurrency_limit=None, show_progress="hidden",
-                  api_visibility="private").then(**list_runs)
+                  api_visibility="private").then(**list_runs).then(**timing)
 
-        # The expected time before Run, for the settings chosen, refreshed as they change and as runs end.
-        def on_settings(choice, st, fr):
-            return handlers.expected_time(services, choice, st, fr)
-
-        timing = dict(fn=on_settings, inputs=[prior_choice, steps, frames], outputs=estimate, preprocess=False,
-                      show_progress="hidden", api_visibility="private")
         for control in (prior_choice, steps, frames):
             control.change(**timing, trigger_mode="always_last")
         page.load(**timing)
-        run_id.change(**timing)
         # A number box shows what will run: typed values are brought into the control's range and step.
         page.load(None, None, None, js=(STATIC / "numbers.js").read_text(encoding="utf-8"))
         prior_choice.change(
