@@ -399,7 +399,7 @@ def test_expected_times_come_from_measured_steps_and_warn_above_ten_minutes(tmp_
 
     services = _services(tmp_path, prior=TINY)
     assert "not measured on this server yet" in expected_time(services, DEFAULT_CHOICE, 100, 8)
-    services.step_times.record(TINY, services.config.size, 8, [400.0, 4000.0, 400.0])  # the median: 0.05 s per frame-step
+    services.step_times.record(TINY, services.config.size, 8, [4000.0, 400.0, 400.0])  # the first step aside: 0.05 s per frame-step
     shown = expected_time(services, DEFAULT_CHOICE, 100, 8)
     assert "about 40 s (100 steps at 0.40 s per step, measured here)" in shown and 'data-kind="info"' in shown
     slow = expected_time(services, DEFAULT_CHOICE, 1000, 24)  # 1000 x 24 x 0.05 = 20 min

@@ -87,10 +87,12 @@ class StepTimes:
         return float(entry[0]) if entry else None
 
     def record(self, prior: str, size: int, frames: int, step_ms: list[float]) -> None:
-        """Add a run's per-step times (ms; the median, so a slow first step does not count)."""
-        if not step_ms or frames < 1:
+        """Add a run's per-step times (ms): their mean, stalls included (a busy server's runs take
+        that long), the first step left out when there are more (it carries one-off set-up)."""
+        steps = step_ms[1:] if len(step_ms) > 1 else step_ms
+        if not steps or frames < 1:
             return
-        value, weight = statistics.median(step_ms) / 1000.0 / frames, len(step_ms)
+        value, weight = statistics.fmean(steps) / 1000.0 / frames, len(steps)
         with self._lock:
             old, old_weight = self._table.get(self.key(prior, size), (0.0, 0))
             old_weight = min(old_weight, max(MEMORY_STEPS - weight, 0))

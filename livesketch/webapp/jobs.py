@@ -120,7 +120,7 @@ class JobRunner:
     """Runs tasks one at a time on one device, with at most ``max_waiting`` waiting.
 
     ``per_visitor`` bounds the jobs (running or waiting) of one visitor, so that one client
-    cannot take every place in the queue; ``owner`` (a page session) is what Cancel cancels.
+    cannot take every place in the queue; ``owner`` (the page's run id) is what Cancel cancels.
     """
 
     def __init__(self, max_waiting: int, per_visitor: int | None = None) -> None:

@@ -118,7 +118,7 @@ def run_in_calls(spaces: ModuleType, chunk: Chunk, step_s: float | None, resume:
         resume = True
         done = int(animation.info["steps_done"])
         measured = animation.info["timings_ms"]["per_step"][-per:]
-        step_s = statistics.median(measured) / 1000.0 if measured else step_s
+        step_s = statistics.fmean(measured) / 1000.0 if measured else step_s
         report(animation)
         if cancel.is_set():
             return call(chunk, None, True, True, call_duration(0, step_s))
