@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -147,8 +148,11 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
     try:
         _wait_up(proc, url, log_path)
         page.goto(url)
-        start_run(page, 40)
+        expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
+        page.wait_for_load_state("networkidle")  # the editor's script is running
+        start_run(page, 60)
         expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
+        expect(page).to_have_url(re.compile(r"\?run=[A-Za-z0-9_-]{22}$"), timeout=WAIT)
         run_id = page.url.rsplit("=", 1)[1]
         deadline = time.monotonic() + 120
         while not list((results / "runs").glob("*/checkpoint.pt")):  # a checkpoint to resume from
@@ -162,7 +166,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         page.reload()
         expect(page.locator("#result img")).to_be_visible(timeout=180_000)
         progress = page.locator("#progress").inner_text()
-        assert "step 40 / 40" in progress and "resumed from step" in progress, progress
+        assert "step 60 / 60" in progress and "resumed from step" in progress, progress
         resumed_from = int(progress.split("resumed from step ")[1].split()[0])
         assert resumed_from >= 5 and resumed_from % 5 == 0  # from the checkpoint, not from the start
         row = page.locator(f'#my-runs li[data-run="{run_id}"]')
