@@ -289,3 +289,55 @@ def test_limits_prior_choice_and_render_size_follow_the_device(tmp_path):
     with pytest.raises(FormError, match="unavailable: this server has no GPU.*choose the toy prior"):
         form.request(cpu, sketch=None)
     assert form.request(gpu, sketch=None).prior == hub
+
+
+def test_an_upload_gone_from_the_server_is_a_one_line_message(tmp_path):
+    services = _services(tmp_path / "results")
+    gone = tmp_path / "uploads" / "h" / "fish.svg"  # what another instance's clean-up leaves behind
+    editor, message = handlers.load_upload(services, str(gone))
+    assert "no longer on the server" in message and "\n" not in message
+    assert str(tmp_path) not in message and "Errno" not in message and "fish" not in message
+    services.runner.shutdown()
+
+
+def test_a_reference_video_sets_the_frames_to_its_own_count(tmp_path):
+    import imageio.v3 as iio
+
+    services = _services(tmp_path / "results", max_frames=48)
+    gif = tmp_path / "twelve.gif"
+    iio.imwrite(gif, np.full((12, 8, 8, 3), 255, np.uint8) - np.arange(12, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    frames, message = handlers.reference_frames(services, str(gif))
+    assert frames == 12 and "has 12 frames" in message
+    long = tmp_path / "long.gif"
+    iio.imwrite(long, np.full((60, 8, 8, 3), 255, np.uint8) - np.arange(60, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    frames, message = handlers.reference_frames(services, str(long))
+    assert frames == 48 and "the most this server makes" in message
+    (tmp_path / "broken.gif").write_bytes(b"GIF89a nonsense")
+    _, message = handlers.reference_frames(services, str(tmp_path / "broken.gif"))
+    assert "cannot be read" in message and "broken" not in message and str(tmp_path) not in message
+    services.runner.shutdown()
+
+
+def test_an_upload_message_names_what_was_dropped_in_the_users_words(tmp_path):
+    services = _services(tmp_path / "results")
+    svg = tmp_path / "drawing.svg"
+    svg.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="100" height="100"><style>@font-face{font-family:Zq9Secret}'
+        '.a{stroke:red}</style><text>Zq9Secret</text><path class="a" d="M 10 10 L 90 90"/></svg>'
+    )
+    _, message = handlers.load_upload(services, str(svg))
+    assert "Loaded into the editor" in message
+    assert "the &lt;style&gt; sheet&#x27;s @font-face rule was ignored" in message and "1 text element(s)" in message
+    assert "Zq9Secret" not in message and "max_" not in message
+    services.runner.shutdown()
+
+
+def test_choosing_fit_keeps_the_frames_a_reference_set(tmp_path):
+    import gradio as gr
+
+    from livesketch.webapp.runs import FIT
+
+    services = _services(tmp_path / "results")
+    _, _, frames, _ = handlers.prior_settings(services, FIT)
+    assert frames == gr.skip()  # the slider keeps the reference's count
+    services.runner.shutdown()

@@ -1,5 +1,5 @@
 """The server as a process: an unusable results folder, SIGKILL while a result is written, SIGTERM
-with a run's event stream open, SIGKILL mid-run and a restart that resumes the run.
+with a run's event stream open, SIGKILL mid-run and a restart that resumes the run, two instances on one host.
 """
 
 from __future__ import annotations
@@ -120,13 +120,25 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
     assert checkpoints[0].is_file()
 
 
-def _start(args: list[str], log_path: Path) -> subprocess.Popen:
-    log = open(log_path, "a")
-    return subprocess.Popen([sys.executable, *args], cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT)
+def _serve(args: list[str], log_path: Path) -> subprocess.Popen:
+    """``python ARGS`` in the repository, its output appended to ``log_path``."""
+    with open(log_path, "a") as log:
+        return subprocess.Popen([sys.executable, *args], cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT)
 
 
-def _wait_up(proc: subprocess.Popen, url: str, log_path: Path, within_s: float = 240) -> None:
-    deadline = time.monotonic() + within_s  # a loaded 2-core box; idle, start-up takes seconds
+def _start(results: Path, log_path: Path, env: dict) -> tuple[subprocess.Popen, str]:
+    port = _free_port()
+    log = open(log_path, "w")
+    proc = subprocess.Popen(
+        [sys.executable, "app.py", "--prior", "tiny", "--port", str(port), "--results-dir", str(results)],
+        cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
+    )
+    log.close()
+    return proc, f"http://127.0.0.1:{port}"
+
+
+def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
+    deadline = time.monotonic() + 240
     while True:
         assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
         try:
@@ -143,7 +155,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
     port, results, log_path = _free_port(), tmp_path / "results", tmp_path / "server.log"
     url = f"http://127.0.0.1:{port}"
     args = ["tests/serving.py", str(results), str(port), "checkpoint_every=5", "preview_every=5"]
-    proc = _start(args, log_path)
+    proc = _serve(args, log_path)
     page = browser.new_page(viewport={"width": 1280, "height": 1000})
     try:
         _wait_up(proc, url, log_path)
@@ -161,7 +173,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
 
-        proc = _start(args, log_path)  # the same results folder and port
+        proc = _serve(args, log_path)  # the same results folder and port
         _wait_up(proc, url, log_path)
         page.reload()
         expect(page.locator("#result img")).to_be_visible(timeout=180_000)
@@ -176,3 +188,36 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_two_instances_on_one_host_do_not_break_each_others_examples(tmp_path, browser):
+    """Both servers share the host's temp folder; stopping one must leave the other's example files."""
+    from playwright.sync_api import expect
+
+    shared_tmp = tmp_path / "host-tmp"  # the system temp folder both would otherwise share
+    shared_tmp.mkdir()
+    env = {**_env(), "TMPDIR": str(shared_tmp)}
+    a_results, b_results = tmp_path / "a", tmp_path / "b"
+    a, a_url = _start(a_results, tmp_path / "a.log", env)
+    b, b_url = _start(b_results, tmp_path / "b.log", env)
+    try:
+        _wait_up(a, a_url, tmp_path / "a.log")
+        _wait_up(b, b_url, tmp_path / "b.log")
+        b.send_signal(signal.SIGTERM)  # B cleans up on the way out
+        assert b.wait(timeout=60) == 0, (tmp_path / "b.log").read_text()
+        assert list(a_results.glob("uploads/**/fish.svg")), "A's examples live under A's results folder"
+        page = browser.new_page(viewport={"width": 1280, "height": 1000})
+        page.goto(a_url)
+        rows = page.locator("#examples tbody tr")
+        expect(rows.first).to_be_visible(timeout=30_000)
+        rows.filter(has_text="A fish swimming").first.click()
+        expect(page.locator("#upload-info")).to_contain_text("Loaded into the editor", timeout=30_000)
+        expect(page.locator("#sketch-editor .ls-status")).to_contain_text("7 strokes", timeout=30_000)
+        body = page.locator("body").inner_text()
+        assert "Errno" not in body and "No such file" not in body and str(tmp_path) not in body
+        page.close()
+    finally:
+        for proc in (a, b):
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()

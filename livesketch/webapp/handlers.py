@@ -23,10 +23,10 @@ from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT, render_size
+from livesketch.webapp.runs import FIT, NOTE, render_size
 from livesketch.webapp.services import Services
-from livesketch.webapp.share import share_path
-from livesketch.webapp.sketches import describe, editor_payload, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp.share import file_stem, share_path
+from livesketch.webapp.sketches import describe, editor_payload, editor_stem, read_upload, sketch_from_editor, warnings_line
 
 #: the Run event's outputs, in order (the reattaching page load adds the editor and the prompt)
 OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view", "run_id", "run_button")
@@ -60,11 +60,31 @@ def load_upload(services: Services, path: object) -> tuple:
     try:
         with services.parse_gate:
             sketch = read_upload(path, services.config.max_upload_bytes)
+    except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
+        return gr.skip(), views.message("Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error")
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
         return gr.skip(), views.message(f"Upload refused: {exc}", "error")
-    return editor_payload(sketch), views.message("Loaded into the editor." + warnings_line(sketch))
+    # downloads are named after the file (fish.svg: fish-animation.svg); the editor keeps the name
+    return editor_payload(sketch, file_stem(Path(path).name)), views.message("Loaded into the editor." + warnings_line(sketch))
+
+
+def reference_frames(services: Services, path: object) -> tuple:
+    """(Frames slider, message) for an uploaded reference video: fit makes as many frames as it has."""
+    from livesketch.reference import frame_count
+
+    if not path or not isinstance(path, str):
+        return gr.skip(), ""
+    try:
+        with services.parse_gate:
+            count = frame_count(path)
+    except (LiveSketchError, OSError):
+        return gr.skip(), views.message("The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error")
+    frames = min(max(count, 2), services.config.max_frames)
+    note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
+    note += "." if frames == count else ", the most this server makes." if count > frames else ", the fewest an animation has."
+    return frames, views.message(note)
 
 
 def prior_banner(services: Services) -> str:
@@ -94,7 +114,8 @@ def page_state(services: Services) -> tuple:
 
 def prior_settings(services: Services, choice: str) -> tuple:
     """(vocabulary visibility, steps, frames, motion) for a prior choice: the toy prior's recommended
-    settings and its vocabulary when it is chosen, the page's defaults for the others."""
+    settings and its vocabulary when it is chosen, the page's defaults for the others; fit leaves
+    Frames alone (an uploaded reference sets it to its own count, :func:`reference_frames`)."""
     from livesketch.prior.recommended import recommended
 
     config = services.config
@@ -104,7 +125,7 @@ def prior_settings(services: Services, choice: str) -> tuple:
     return (
         gr.update(visible=name == TOY),
         min(base.get("steps", config.steps), device.steps),
-        min(base.get("frames", config.frames), device.frames),
+        min(base.get("frames", config.frames), device.frames) if name != FIT else gr.skip(),
         base.get("motion", 0.5),
     )
 
@@ -220,7 +241,7 @@ def _status_view(services: Services, request: gr.Request | None, run_id: str, st
         return _updates(progress=views.message(line), run_id=run_id, run_button=busy, **changed)
     if status.state in ("running", "interrupted", "cancelling"):
         if status.step and status.state == "running":
-            bar = views.progress_bar(status.step, status.total, status.eta_s)
+            bar = views.progress_bar(status.step, status.total, status.eta_s, status.note)
         else:
             bar = views.message(status.message or "Starting.")
         return _updates(progress=bar, banner=prior_banner(services), run_id=run_id, run_button=busy, **changed)
@@ -238,21 +259,27 @@ def _status_view(services: Services, request: gr.Request | None, run_id: str, st
         note = f"done; resumed from step {status.resumed_from} after a server restart"
     else:
         note = "done"
-    return _finish(services, request, stored, status.step, status.total, note, run_id=run_id, run_button=ready)
+    note = f"{note}. {status.note}" if status.note else note
+    stem = editor_stem((services.records.request(run_id) or {}).get("svg"))
+    return _finish(services, request, stored, status.step, status.total, note, stem, run_id=run_id, run_button=ready)
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, **more) -> tuple:
+def _finish(services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, stem: str,
+            **more) -> tuple:
+    """The result (its downloads named ``stem``-..., sketches.editor_stem) with ``note`` beside the bar."""
     url = share_url(services.config, request, stored.id)
+    animation = load_animation(stored.svg)  # the stored SVG: a Ray worker hands back only the stored result
+    vb = animation.sketch.viewbox
     return _updates(
         **more,
         progress=views.progress_bar(step, total, None, note),
+        preview="",  # the result takes the preview's place, right under Run
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
-        downloads=views.download_links(stored.id),
+        downloads=views.download_links(stored.id, stem),
         share=url,
-        embed=views.embed_snippet(url, 256),
+        embed=views.embed_snippet(url, vb.doc_width, vb.doc_height),
         banner=prior_banner(services),
-        # the stored SVG: a Ray worker hands back only the stored result
-        motion_view=views.motion_panel(describe_motion(load_animation(stored.svg)), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
+        motion_view=views.motion_panel(describe_motion(animation), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
     )
 
 

@@ -42,6 +42,8 @@ class RunStatus:
         step, total: steps done and planned; ``eta_s`` the optimiser's estimate of the time left.
         position: runs ahead of it while queued.
         message: one line for the page (the last status line, or why it failed).
+        note: a line kept beside the progress for the whole run (runs.NOTE, e.g. the prompt's
+            words the text encoder does not read).
         result: the published result's id (a cancelled run's is its last state, ``partial``).
         resumed_from: the step a restarted run continued from.
         preview: the step of the latest ``preview.svg`` (0: none yet).
@@ -55,6 +57,7 @@ class RunStatus:
     eta_s: float | None = None
     position: int = 0
     message: str = ""
+    note: str = ""
     result: str | None = None
     partial: bool = False
     resumed_from: int | None = None

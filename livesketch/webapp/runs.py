@@ -33,6 +33,8 @@ log = logging.getLogger(__name__)
 
 #: the prior choice that fits a reference video instead of using a text-to-video prior
 FIT = "fit"
+#: starts a status line the page keeps beside the progress for the whole run (not a passing step)
+NOTE = "Note: "
 
 
 @dataclass
@@ -138,6 +140,9 @@ def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, c
         if not priors.holds(request.prior, config.frames):
             ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
         prior = priors.get(request.prior, config.frames, report=ctx.status)
+        read = prior.encode_prompt(request.prompt).read  # cached: animate reuses this embedding
+        if read is not None and read.cut:
+            ctx.status(NOTE + read.notice())
         ctx.status("Optimising.")
     spaces = zero_gpu()
     if spaces is not None:  # borrowed GPU calls of bounded length, each resuming from the checkpoint

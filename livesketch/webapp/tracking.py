@@ -16,7 +16,7 @@ from pathlib import Path
 from livesketch.errors import LiveSketchError
 from livesketch.webapp.jobs import Job, JobEvent
 from livesketch.webapp.records import RunRecords
-from livesketch.webapp.runs import RunRequest, make_task, render_size
+from livesketch.webapp.runs import NOTE, RunRequest, make_task, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.sketches import sketch_from_editor
 
@@ -72,6 +72,8 @@ def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
     records = services.records
     if event.kind == "queued":
         records.update(run_id, state="queued", position=event.position)
+    elif event.kind == "status" and event.message.startswith(NOTE):
+        records.update(run_id, state="running", position=0, note=event.message[len(NOTE):])
     elif event.kind == "status":
         records.update(run_id, state="running", position=0, message=event.message)
     elif event.kind == "progress":

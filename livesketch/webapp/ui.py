@@ -47,6 +47,14 @@ def example_rows() -> list[list[str]]:
     return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
 
 
+def copy_button(label: str, target: str) -> gr.Button:
+    """A button named for what it copies: the text box ``target``'s value, copied in the browser."""
+    button = gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
+    script = f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); if (box && box.value) navigator.clipboard.writeText(box.value); }}"
+    button.click(None, None, None, js=script)
+    return button
+
+
 def build_page(services: Services) -> gr.Blocks:
     """The gr.Blocks of the app (queue not yet configured)."""
     config = services.config
@@ -88,6 +96,7 @@ def build_page(services: Services) -> gr.Blocks:
                     type="filepath",
                     elem_id="reference",
                 )
+                reference_info = gr.HTML(elem_id="reference-info")
                 with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
                     motion = slider("motion", 0.5, 0.05, "Higher moves more; lower keeps closer to your drawing (the local learning rate).")
                     translation = slider("translation", 1.0, 0.05, "How far the whole sketch may travel.")
@@ -109,26 +118,32 @@ def build_page(services: Services) -> gr.Blocks:
                 estimate = gr.HTML(elem_id="expected-time")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
+                # right under Run, so a phone (one column) shows the result where the run started
+                result = gr.HTML(elem_id="result")
                 run_id = gr.Textbox(visible=False, elem_id="run-id")
+        gr.Markdown("## Result")
+        with gr.Row():
+            with gr.Column():
+                gr.Markdown("Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames")
+                downloads = gr.HTML(elem_id="downloads")
+            with gr.Column():
+                share = gr.Textbox(label="Share link", interactive=False, elem_id="share-link")
+                copy_button("Copy share link", "share-link")
+                embed = gr.Textbox(label="Embed in a web page", interactive=False, elem_id="embed")
+                copy_button("Copy embed code", "embed")
+        motion_view = gr.HTML(elem_id="motion-view")
+        gr.Markdown("## Your runs")
+        runs_list = gr.HTML(views.runs_list([]), elem_id="my-runs")
         rows = example_rows()
         if rows:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
-        gr.Markdown("## Result")
-        with gr.Row():
-            result = gr.HTML(elem_id="result")
-            with gr.Column():
-                gr.Markdown("Downloads: animation.svg, Lottie (.json, .lottie), MP4, GIF, frames")
-                downloads = gr.HTML(elem_id="downloads")
-                share = gr.Textbox(label="Share link", interactive=False, buttons=["copy"], elem_id="share-link")
-                embed = gr.Textbox(label="Embed in a web page", interactive=False, buttons=["copy"], elem_id="embed")
-                motion_view = gr.HTML(elem_id="motion-view")
-        gr.Markdown("## Your runs")
-        runs_list = gr.HTML(views.runs_list([]), elem_id="my-runs")
 
         # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
         parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
         editor.change(lambda svg: handlers.describe_editor(services, svg), editor, sketch_info, trigger_mode="always_last", **parsing)
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
+        # fit makes as many frames as the reference has: the slider shows it before Run
+        reference.change(lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing)
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
@@ -174,6 +189,8 @@ def build_page(services: Services) -> gr.Blocks:
         page.load(**timing)
         # A number box shows what will run: typed values are brought into the control's range and step.
         page.load(None, None, None, js=(STATIC / "numbers.js").read_text(encoding="utf-8"))
+        # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
+        prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(
             lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
             show_progress="hidden", api_visibility="private",
