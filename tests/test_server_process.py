@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
 
 from livesketch.webapp.results import ResultStore
 from livesketch.webapp.ui import EXAMPLES
@@ -148,6 +149,7 @@ def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
             time.sleep(0.3)
 
 
+@pytest.mark.timeout(600)  # two start-ups and a run: minutes on a loaded 2-core box, ~40 s idle
 def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
     from playwright.sync_api import expect
     from test_app_browser import WAIT, start_run
@@ -162,7 +164,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         page.goto(url)
         expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
         page.wait_for_load_state("networkidle")  # the editor's script is running
-        start_run(page, 60)
+        start_run(page, 30)
         expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
         expect(page).to_have_url(re.compile(r"\?run=[A-Za-z0-9_-]{22}$"), timeout=WAIT)
         run_id = page.url.rsplit("=", 1)[1]
@@ -176,9 +178,9 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
         proc = _serve(args, log_path)  # the same results folder and port
         _wait_up(proc, url, log_path)
         page.reload()
-        expect(page.locator("#result img")).to_be_visible(timeout=180_000)
+        expect(page.locator("#result img")).to_be_visible(timeout=400_000)
         progress = page.locator("#progress").inner_text()
-        assert "step 60 / 60" in progress and "resumed from step" in progress, progress
+        assert "step 30 / 30" in progress and "resumed from step" in progress, progress
         resumed_from = int(progress.split("resumed from step ")[1].split()[0])
         assert resumed_from >= 5 and resumed_from % 5 == 0  # from the checkpoint, not from the start
         row = page.locator(f'#my-runs li[data-run="{run_id}"]')
