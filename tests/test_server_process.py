@@ -1,11 +1,12 @@
 """The server as a process: an unusable results folder, SIGKILL while a result is written, SIGTERM
-with a run's event stream open.
+with a run's event stream open, SIGKILL mid-run and a restart that resumes the run, two instances on one host.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -14,6 +15,7 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
 
 from livesketch.webapp.results import ResultStore
 from livesketch.webapp.ui import EXAMPLES
@@ -98,7 +100,7 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
             except httpx.HTTPError:
                 time.sleep(0.3)
         svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")  # 24 frames: the prior warmed up at start
-        job = Client(url, verbose=False).submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 2000, 24, 8, 1, False, api_name="/run")
+        job = Client(url, verbose=False).submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 1000, 24, 8, 1, False, api_name="/run")
         while not any("Optimising" in str(out[0]) for out in job.outputs()):  # the run has started, its stream is open
             assert not job.done() and time.monotonic() < deadline, job.outputs()
             time.sleep(0.2)
@@ -117,6 +119,12 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
     assert list((results / "a").iterdir()) == []  # a stopped run is not published as a result
     ResultStore(results)  # the next start-up keeps it
     assert checkpoints[0].is_file()
+
+
+def _serve(args: list[str], log_path: Path) -> subprocess.Popen:
+    """``python ARGS`` in the repository, its output appended to ``log_path``."""
+    with open(log_path, "a") as log:
+        return subprocess.Popen([sys.executable, *args], cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT)
 
 
 def _start(results: Path, log_path: Path, env: dict) -> tuple[subprocess.Popen, str]:
@@ -139,6 +147,49 @@ def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
                 return
         except httpx.HTTPError:
             time.sleep(0.3)
+
+
+@pytest.mark.timeout(600)  # two start-ups and a run: minutes on a loaded 2-core box, ~40 s idle
+def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
+    from playwright.sync_api import expect
+    from test_app_browser import WAIT, start_run
+
+    port, results, log_path = _free_port(), tmp_path / "results", tmp_path / "server.log"
+    url = f"http://127.0.0.1:{port}"
+    args = ["tests/serving.py", str(results), str(port), "checkpoint_every=5", "preview_every=5"]
+    proc = _serve(args, log_path)
+    page = browser.new_page(viewport={"width": 1280, "height": 1000})
+    try:
+        _wait_up(proc, url, log_path)
+        page.goto(url)
+        expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
+        page.wait_for_load_state("networkidle")  # the editor's script is running
+        start_run(page, 30)
+        expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
+        expect(page).to_have_url(re.compile(r"\?run=[A-Za-z0-9_-]{22}$"), timeout=WAIT)
+        run_id = page.url.rsplit("=", 1)[1]
+        deadline = time.monotonic() + 120
+        while not list((results / "runs").glob("*/checkpoint.pt")):  # a checkpoint to resume from
+            assert time.monotonic() < deadline, log_path.read_text()
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+
+        proc = _serve(args, log_path)  # the same results folder and port
+        _wait_up(proc, url, log_path)
+        page.reload()
+        expect(page.locator("#result img")).to_be_visible(timeout=400_000)
+        progress = page.locator("#progress").inner_text()
+        assert "step 30 / 30" in progress and "resumed from step" in progress, progress
+        resumed_from = int(progress.split("resumed from step ")[1].split()[0])
+        assert resumed_from >= 5 and resumed_from % 5 == 0  # from the checkpoint, not from the start
+        row = page.locator(f'#my-runs li[data-run="{run_id}"]')
+        expect(row).to_have_attribute("data-state", "done", timeout=WAIT)
+    finally:
+        page.close()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def test_two_instances_on_one_host_do_not_break_each_others_examples(tmp_path, browser):

@@ -1,10 +1,11 @@
 """One run of the page as a job-layer task: the page's settings -> livesketch.animate or fit -> a result.
 
-The run works in its own folder of the result store (its checkpoint goes there every
-``CHECKPOINT_EVERY`` steps and on cancel); when it completes, the folder is published as a
-result in one rename. A run cancelled because the server stops keeps its folder (checkpoint.pt,
-run.json with its settings, and its outputs so far); any other cancelled or failed run's folder
-is removed.
+The run works in its own folder of the result store, named by its run id (its checkpoint goes
+there every ``AppConfig.checkpoint_every`` steps and on cancel); when it completes, the folder is
+published as a result in one rename. A run the user cancelled is published too, as its last state
+(a partial result the user can download and share). A run cancelled because the server stops
+keeps its folder (checkpoint.pt, run.json with its settings, its outputs so far): the next
+start-up resumes it there. A failed run's folder is removed.
 """
 
 from __future__ import annotations
@@ -14,15 +15,19 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from livesketch import AnimateConfig, FitConfig, animate, fit
-from livesketch.animator import RunSettings
+from livesketch.animator import Progress, RunSettings
 from livesketch.prior.recommended import recommended
 from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.sketch import Sketch
+from livesketch.webapp.capacity import StepTimes, limits
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobContext, Task
 from livesketch.webapp.priors import PriorProvider
 from livesketch.webapp.results import ResultStore
+from livesketch.webapp.zerogpu import PROVIDERS, Chunk, run_in_calls, zero_gpu
 
 log = logging.getLogger(__name__)
 
@@ -30,8 +35,6 @@ log = logging.getLogger(__name__)
 FIT = "fit"
 #: starts a status line the page keeps beside the progress for the whole run (not a passing step)
 NOTE = "Note: "
-#: steps between a page run's checkpoints (it also checkpoints on cancel)
-CHECKPOINT_EVERY = 100
 
 
 @dataclass
@@ -58,13 +61,20 @@ class RunRequest:
     loop: bool = False
 
 
+def render_size(prior: str, app: AppConfig) -> int:
+    """The side in pixels a run with ``prior`` renders at here: the prior's own recommendation
+    (the toy prior's 64), else the page's, within this server's device's limit."""
+    own = recommended(prior)["animate"].get("size") if prior != FIT else None
+    return min(int(own or app.size), limits(app).size)
+
+
 def settings(request: RunRequest, app: AppConfig) -> RunSettings:
     """The optimiser's settings for ``request`` on this server (FitConfig for ``fit``)."""
     common = dict(
         steps=int(request.steps),
         frames=int(request.frames),
         fps=float(request.fps),
-        size=app.size,
+        size=render_size(request.prior, app),
         seed=int(request.seed),
         translation=float(request.translation),
         rotation=float(request.rotation),
@@ -72,17 +82,13 @@ def settings(request: RunRequest, app: AppConfig) -> RunSettings:
         shear=float(request.shear),
         loop=bool(request.loop),
         preview_every=app.preview_every,
-        checkpoint_every=CHECKPOINT_EVERY,
+        checkpoint_every=app.checkpoint_every,
         device=app.device,
     )
     if request.prior == FIT:
         return FitConfig(**common)
-    # a prior's own settings (the toy prior's) fill what the page does not set, its render size included
-    common.pop("size")
-    config = AnimateConfig.for_prior(request.prior, motion=float(request.motion), **common)
-    if "size" not in recommended(request.prior)["animate"]:
-        config.size = app.size
-    return config
+    # a prior's own settings (the toy prior's) fill what the page does not set
+    return AnimateConfig.for_prior(request.prior, motion=float(request.motion), **common)
 
 
 @dataclass
@@ -92,23 +98,27 @@ class RunTask:
 
     Kept as data (not a closure) so a runner on other machines can ship the request and the
     settings to a worker and rebuild the task there around that worker's own priors and store.
+    ``run_id`` names the work folder (a restarted server finds its checkpoint there); with
+    ``resume`` the run continues from that checkpoint.
     """
 
     request: RunRequest
     priors: PriorProvider
     store: ResultStore
     app: AppConfig
+    run_id: str | None = None
+    resume: bool = False
 
     def __call__(self, ctx: JobContext) -> object:
         request, config = self.request, settings(self.request, self.app)
-        run = self.store.new_run()
+        run = self.store.new_run(self.run_id)
         kept = False
         try:
-            animation = _optimise(request, config, self.priors, ctx, run)
-            if not animation.info.get("cancelled"):
+            animation = _optimise(request, config, self.priors, ctx, run, self.resume, self.app)
+            kept = ctx.stopping and bool(animation.info.get("cancelled"))
+            if not kept:  # finished, or cancelled by the user: its last state is a (partial) result
                 ctx.status("Packing the downloads.")
                 ctx.result = self.store.publish(run, animation)
-            kept = ctx.stopping
             return animation
         except LiveSketchError as exc:  # e.g. a non-finite loss naming its checkpoint: no server path in the page
             raise type(exc)(str(exc).replace(str(run), "the run's folder")) from None
@@ -122,22 +132,48 @@ class RunTask:
                 shutil.rmtree(run, ignore_errors=True)
 
 
-def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path) -> object:
+def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path, resume: bool,
+              app: AppConfig) -> object:
     if request.prior == FIT:
         ctx.status("Fitting the sketch to the reference video.")
-        return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run)
-    if not priors.holds(request.prior, config.frames):
-        ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
-    prior = priors.get(request.prior, config.frames, report=ctx.status)
-    read = prior.encode_prompt(request.prompt).read  # cached: animate reuses this embedding
-    if read is not None and read.cut:
-        ctx.status(NOTE + read.notice())
-    ctx.status("Optimising.")
+    else:
+        if not priors.holds(request.prior, config.frames):
+            ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
+        prior = priors.get(request.prior, config.frames, report=ctx.status)
+        read = prior.encode_prompt(request.prompt).read  # cached: animate reuses this embedding
+        if read is not None and read.cut:
+            ctx.status(NOTE + read.notice())
+        ctx.status("Optimising.")
+    spaces = zero_gpu()
+    if spaces is not None:  # borrowed GPU calls of bounded length, each resuming from the checkpoint
+        return _in_gpu_calls(spaces, request, config, priors, ctx, run, resume, app)
+    if request.prior == FIT:
+        return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run, resume=resume)
     return animate(
-        request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run
+        request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run,
+        resume=resume,
     )
 
 
-def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig) -> Task:
-    """A task that runs ``request`` in the job worker, publishes its result and returns its Animation."""
-    return RunTask(request, priors, store, app)
+def _in_gpu_calls(spaces: object, request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext,
+                  run: Path, resume: bool, app: AppConfig) -> object:
+    """The run as several ZeroGPU calls (zerogpu.run_in_calls), the page hearing of each call's end."""
+    PROVIDERS[str(app.results_dir)] = priors  # where a forked call finds the prior loaded here
+    per_frame = StepTimes(app.results_dir).per_frame_step(request.prior, config.size)
+    step_s = per_frame * config.frames if per_frame is not None else None
+
+    def report(animation: object) -> None:
+        done, losses = animation.info["steps_done"], animation.info["loss"]
+        loss = float(np.mean([v[-1] for v in losses.values() if v])) if losses else float("nan")
+        eta = (config.steps - done) * (step_s or 0.0)
+        ctx.progress(Progress(done, config.steps, loss, eta, build=lambda: animation))
+
+    chunk = Chunk(request, config, run, str(app.results_dir))
+    return run_in_calls(spaces, chunk, step_s, resume, report, ctx.cancel)
+
+
+def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig,
+              run_id: str | None = None, resume: bool = False) -> Task:
+    """A task that runs ``request`` in the job worker (in the folder of ``run_id``, resuming it
+    from its checkpoint with ``resume``), publishes its result and returns its Animation."""
+    return RunTask(request, priors, store, app, run_id, resume)

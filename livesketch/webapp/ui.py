@@ -20,6 +20,22 @@ STATIC = Path(__file__).resolve().parents[2] / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
+#: the browser's side of "Your runs": keep a run id (newest first) in local storage, put it in the
+#: page's address (a reload reattaches), and hand the kept ids to the server's list
+REMEMBER_RUN_JS = f"""(id) => {{
+  const key = "livesketch-runs";
+  let ids = [];
+  try {{ ids = JSON.parse(localStorage.getItem(key) || "[]"); }} catch (e) {{ ids = []; }}
+  if (!Array.isArray(ids)) ids = [];
+  if (id) {{
+    ids = [id, ...ids.filter((x) => x !== id)].slice(0, {handlers.MY_RUNS});
+    localStorage.setItem(key, JSON.stringify(ids));
+    const url = new URL(window.location.href);
+    url.searchParams.set("run", id);
+    window.history.replaceState(null, "", url);
+  }}
+  return [JSON.stringify(ids)];
+}}"""
 
 
 def example_rows() -> list[list[str]]:
@@ -99,10 +115,12 @@ def build_page(services: Services) -> gr.Blocks:
                 with gr.Row():
                     run = gr.Button("Run", variant="primary", elem_id="run")
                     cancel = gr.Button("Cancel", elem_id="cancel")
+                estimate = gr.HTML(elem_id="expected-time")
                 progress = gr.HTML(elem_id="progress")
                 preview = gr.HTML(elem_id="preview")
                 # right under Run, so a phone (one column) shows the result where the run started
                 result = gr.HTML(elem_id="result")
+                run_id = gr.Textbox(visible=False, elem_id="run-id")
         gr.Markdown("## Result")
         with gr.Row():
             with gr.Column():
@@ -114,6 +132,8 @@ def build_page(services: Services) -> gr.Blocks:
                 embed = gr.Textbox(label="Embed in a web page", interactive=False, elem_id="embed")
                 copy_button("Copy embed code", "embed")
         motion_view = gr.HTML(elem_id="motion-view")
+        gr.Markdown("## Your runs")
+        runs_list = gr.HTML(views.runs_list([]), elem_id="my-runs")
         rows = example_rows()
         if rows:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
@@ -129,20 +149,46 @@ def build_page(services: Services) -> gr.Blocks:
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
             yield from handlers.run_page(services, form, request)
 
+        run_outputs = [progress, preview, result, downloads, share, embed, banner, motion_view, run_id, run]
+
+        def my_runs(ids, request: gr.Request):
+            return handlers.my_runs(services, ids, request)
+
+        # The expected time before Run, for the settings chosen, refreshed as they change and as runs end.
+        def on_settings(choice, st, fr):
+            return handlers.expected_time(services, choice, st, fr)
+
+        timing = dict(fn=on_settings, inputs=[prior_choice, steps, frames], outputs=estimate, preprocess=False,
+                      show_progress="hidden", api_visibility="private")
+        # "Your runs": refreshed on load, when a run starts (its id arrives) and when it ends
+        list_runs = dict(fn=my_runs, inputs=run_id, outputs=runs_list, js=REMEMBER_RUN_JS, show_progress="hidden", api_visibility="private")
         run.click(
             on_run,
             [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
-            [progress, preview, result, downloads, share, embed, banner, motion_view],
+            run_outputs,
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages
             show_progress="hidden",
             api_name="run",
-        )
+        ).then(**list_runs).then(**timing)
 
-        def on_cancel(request: gr.Request) -> None:
-            handlers.cancel_runs(services, request)
+        def on_cancel(rid) -> None:
+            handlers.cancel_run(services, rid)
 
-        cancel.click(on_cancel, None, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        cancel.click(on_cancel, run_id, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
+        run_id.change(**list_runs)
+
+        def on_reattach(request: gr.Request):
+            yield from handlers.reattach(services, request)
+
+        page.load(on_reattach, None, [*run_outputs, editor, prompt], concurrency_limit=None, show_progress="hidden",
+                  api_visibility="private").then(**list_runs).then(**timing)
+
+        for control in (prior_choice, steps, frames):
+            control.change(**timing, trigger_mode="always_last")
+        page.load(**timing)
+        # A number box shows what will run: typed values are brought into the control's range and step.
+        page.load(None, None, None, js=(STATIC / "numbers.js").read_text(encoding="utf-8"))
         # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
         prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import base64
 import html
+import re
+from dataclasses import dataclass
 
 from livesketch.webapp.results import DOWNLOADS
 from livesketch.webapp.share import DEFAULT_STEM, download_name, download_path
@@ -32,8 +34,33 @@ def motion_panel(summary: str, motion_svg: str, onion_svg: str) -> str:
 def _eta(seconds: float | None) -> str:
     if seconds is None or seconds != seconds or seconds < 0:
         return ""
+    return f"ETA {_duration(seconds)}" if seconds >= 1 else "ETA 0 s"
+
+
+#: an absolute file path inside a message (what a page must never show)
+SERVER_PATH = re.compile(r"(?<![\w.:/])/(?:[\w.+@-]+/)*[\w.+@-]+/?")
+
+
+def without_paths(text: str) -> str:
+    """``text`` with every absolute file path replaced by "a server folder"."""
+    return SERVER_PATH.sub("a server folder", text)
+
+
+def _duration(seconds: float) -> str:
     seconds = int(round(seconds))
-    return f"ETA {seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"ETA {seconds} s"
+    if seconds >= 3600:
+        return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+    return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{max(seconds, 1)} s"
+
+
+def expected_time(seconds: float | None, steps: int, warn_s: float) -> str:
+    """The expected time of a run before Run: measured here, or said to be unmeasured; a warning above ``warn_s``."""
+    if seconds is None:
+        return message("Expected time: not measured on this server yet for these settings (the first run measures it).")
+    text = f"Expected time on this server: about {_duration(seconds)} ({steps} steps at {seconds / steps:.2f} s per step, measured here)."
+    if seconds > warn_s:
+        return message(text + f" That is over {warn_s // 60:.0f} minutes: lower the steps or frames for a quicker result.", "error")
+    return message(text)
 
 
 def progress_bar(step: int, total: int, eta_s: float | None = None, note: str = "") -> str:
@@ -86,3 +113,52 @@ def download_links(result_id: str, stem: str = DEFAULT_STEM) -> str:
         for name in DOWNLOADS
     )
     return f'<ul class="ls-downloads">{links}</ul>'
+
+
+@dataclass(frozen=True)
+class RunRow:
+    """One line of "Your runs": a run this browser started (ids from its local storage)."""
+
+    run_id: str
+    state: str
+    step: int
+    total: int
+    prompt: str
+    share: str = ""
+    thumbnail: str = ""
+
+
+#: what each state is called in "Your runs"
+STATE_WORDS = {
+    "queued": "waiting",
+    "running": "running",
+    "interrupted": "interrupted (resumes when the server is back)",
+    "cancelling": "cancelling",
+    "done": "done",
+    "partial": "cancelled (partial result)",
+    "cancelled": "cancelled",
+    "failed": "failed",
+}
+
+
+def runs_list(rows: list[RunRow]) -> str:
+    """The "Your runs" list: status, the animated thumbnail (the share link's own SVG) and the share link."""
+    if not rows:
+        return '<p class="ls-runs-empty">Your runs appear here (this browser remembers them).</p>'
+    items = []
+    for row in rows:
+        reopen = html.escape(f"?run={row.run_id}", quote=True)
+        words = STATE_WORDS.get(row.state, row.state)
+        if row.state in ("running", "interrupted") and row.total:
+            words += f", step {int(row.step)} / {int(row.total)}"
+        thumb = (
+            f'<img src="{html.escape(row.thumbnail, quote=True)}" width="64" height="64" alt="animation of this run">'
+            if row.thumbnail else '<span class="ls-run-blank" aria-hidden="true"></span>'
+        )
+        share = f' <a class="ls-run-share" href="{html.escape(row.share, quote=True)}">share link</a>' if row.share else ""
+        items.append(
+            f'<li class="ls-run" data-run="{html.escape(row.run_id, quote=True)}" data-state="{html.escape(row.state, quote=True)}">'
+            f'<a href="{reopen}">{thumb}</a> <a href="{reopen}">{html.escape(row.prompt[:80]) or "(fit)"}</a>'
+            f' <span class="ls-run-state">{html.escape(words)}</span>{share}</li>'
+        )
+    return f'<ul class="ls-runs">{"".join(items)}</ul>'
