@@ -123,8 +123,9 @@ def test_a_phone_shows_the_examples_prompts_and_the_result_under_run(browser, se
     page.locator("#run").tap()
     wait_result(page)
     run, result = page.locator("#run").bounding_box(), page.locator("#result img").bounding_box()
-    progress = page.locator("#progress").bounding_box()
-    assert 0 <= result["y"] - (run["y"] + run["height"]) <= progress["height"] + 160  # Run, its progress, then the result
+    progress, estimate = page.locator("#progress").bounding_box(), page.locator("#expected-time").bounding_box()
+    between = progress["height"] + (estimate["height"] if estimate else 0) + 160
+    assert 0 <= result["y"] - (run["y"] + run["height"]) <= between  # Run, its estimate and progress, then the result
     assert result["width"] >= 300  # the phone's width, not a thumbnail
     assert result["y"] < page.locator("#examples").bounding_box()["y"]
     ctx.close()

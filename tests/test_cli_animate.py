@@ -135,13 +135,14 @@ def test_ctrl_c_saves_the_run_and_exits_130(tiny, sketch_path, tmp_path, monkeyp
             os.kill(os.getpid(), signal.SIGINT)
 
     monkeypatch.setattr(cli_animate._Bar, "__call__", interrupt_at_3)
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN when the suite runs in a background job
     out = tmp_path / "out"
     args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(out), "--prior", str(tiny)]
     assert main(args + ["--steps", "10", "--frames", "4", "--size", "32", "--device", "cpu"]) == 130
     assert "--resume" in capsys.readouterr().err
     assert torch.load(out / "checkpoint.pt", weights_only=True)["steps_done"] == 3
     assert json.loads((out / "run.json").read_text())["cancelled"] is True
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_fit_command_follows_a_gif(sketch_path, tmp_path):

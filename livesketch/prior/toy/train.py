@@ -42,8 +42,9 @@ from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig
 
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
 #: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
-#: (high noise, where the text matters), learning rates raised for a 100-step run. Not yet
-#: validated by ``bench follow``: the shipped prior does not follow its prompts (README).
+#: (high noise, where the text matters), learning rates raised for a 100-step run. Measured by
+#: ``bench follow``: scale and stillness follow the prompt at them, translation and rotation not yet
+#: (README, "The toy prior").
 RECOMMENDED = {
     "animate": {
         "steps": 100,
