@@ -82,7 +82,7 @@ def test_the_prompt_drives_the_scale_end_to_end(prior):
     for name in SKETCHES:
         for motion in MOTIONS:
             animation = animate(EXAMPLES / name, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
-            got = measure(np.asarray(animation.frames), CANVAS)
+            got = measure(np.asarray(animation.frames), float(animation.sketch.canvas))
             scales[name, motion] = got.scale
             if motion == "still":
                 still[name] = got
