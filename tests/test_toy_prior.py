@@ -4,8 +4,8 @@
   classified as what they are: the classifier and the clip generator agree.
 * The toy prior loads by name with its recommended settings, and those become the defaults.
 * End to end (text -> text encoder -> UNet3D -> guidance -> SDS -> VAE encoder -> rasterizer ->
-  field): two example sketches animated with the toy prior under "growing", "shrinking" and
-  "staying still", measured from the animation's control points.
+  field): two example sketches animated with the toy prior under "moving to the left / right",
+  "shrinking" and "staying still", measured from the animation's control points.
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from livesketch.prior.toy.world import CANVAS, motion_points
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
-MOTIONS = ("growing", "shrinking", "still")
-#: steps per animation (the recommended 100 take twice as long and measure the same signs)
-STEPS = 50
-#: growing's scale must exceed shrinking's by this (measured 0.36 and 0.43 at 50 steps)
-SCALE_MARGIN = 0.15
+MOTIONS = ("left", "right", "shrinking", "still")
+#: "right" must end further right than "left" by this share of the canvas side (measured at the
+#: recommended 100 steps: 0.91 for bird, 0.52 for cat; at 50 steps half the prompts had not yet
+#: left the still sketch)
+SHIFT_MARGIN = 0.10
 
 
 @pytest.mark.parametrize("motion", list(vocabulary()))
@@ -65,30 +65,29 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
 
-def test_the_prompt_drives_the_scale_end_to_end(prior):
-    """Growing grows and shrinking shrinks the same sketch, and still stays still.
+def test_the_prompt_drives_the_motion_end_to_end(prior):
+    """Left goes left and right goes right, shrinking shrinks, and still stays still.
 
-    The shipped toy prior carries scale and stillness through score distillation but not yet
-    translation or rotation (README, "The toy prior"), so this end-to-end check uses the motions it
-    knows. It compares the two prompts of each sketch (growing's scale above shrinking's by a
-    margin) rather than each against the 15 % threshold, which 50 steps do not always reach.
-    Injected bugs it catches (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance
-    halves, a flipped SDS sign, frames and channels mixed up before the UNet, the text embedding
-    dropped.
+    The shipped toy prior carries translation, shrinking and stillness through score distillation
+    reliably; growing is right on about half the sketches and rotation not at all (README, "The toy
+    prior"), so this check uses the first three. The recommended settings (100 steps), measured
+    from the animation's control points: right's x shift above left's by a margin (not each against
+    the threshold), shrinking classified shrinking, still classified still. Injected bugs it
+    catches (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped
+    SDS sign, frames and channels mixed up before the UNet, the text embedding dropped.
     """
     phrases = vocabulary()
-    config = AnimateConfig.for_prior(TOY, steps=STEPS)
-    scales, still = {}, {}
+    config = AnimateConfig.for_prior(TOY)
+    got = {}
     for name in SKETCHES:
         for motion in MOTIONS:
             animation = animate(EXAMPLES / name, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
-            got = measure(np.asarray(animation.frames), float(animation.sketch.canvas))
-            scales[name, motion] = got.scale
-            if motion == "still":
-                still[name] = got
+            got[name, motion] = measure(np.asarray(animation.frames), float(animation.sketch.canvas))
     for name in SKETCHES:
-        assert scales[name, "growing"] - scales[name, "shrinking"] > SCALE_MARGIN, f"{name}: {scales}"
-        assert still[name].motion == "still", f"{name} under 'staying still': {still[name]}"
+        shift = got[name, "right"].translation_pct[0] - got[name, "left"].translation_pct[0]
+        assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"
+        assert got[name, "shrinking"].motion == "shrinking", f"{name} under 'shrinking': {got[name, 'shrinking']}"
+        assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
 
 
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():

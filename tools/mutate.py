@@ -42,7 +42,7 @@ class Mutation:
 
 
 #: the end-to-end check that the toy prior moves sketches the way the prompt says
-FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_scale_end_to_end"
+FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
 
 MUTATIONS = (
     Mutation(

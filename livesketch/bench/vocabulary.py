@@ -17,8 +17,15 @@ its decoder, DDIM), no rasterizer, field or optimiser:
   knows the arrow of time has ``reversed`` clearly above ``right``; one that only knows "something
   moves" has them equal, and its samples move in random directions.
 
+* *Still drawings*: what score distillation asks. Held-out drawings (first frames of world clips)
+  are held still over all frames, noised at fixed timesteps, and the conditional x0 estimate
+  ``(x_t - sqrt(1 - ab) e_c) / sqrt(ab)`` per caption is decoded and measured like the samples:
+  the ink centroid's move first to last frame and the spread ratio. A prior whose score can move a
+  still sketch the prompted way moves "left" left and "right" right here.
+
 One JSON line: per motion the mean and spread of the measured move and spread ratio and the share
-of samples showing the motion, and the three losses per timestep.
+of samples showing the motion, the three losses per timestep, and per timestep and motion the
+still drawings' mean move (dx, dy) and spread ratio.
 """
 
 from __future__ import annotations
@@ -86,7 +93,7 @@ def shows(motion: str, dx: float, dy: float, ratio: float) -> bool | None:
 
 
 def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance: float = 5.0,
-            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0) -> dict:
+            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0, still_drawings: int = 32) -> dict:
     """Both measurements (module docstring) as a dict."""
     import torch
 
@@ -153,7 +160,35 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
                 losses[kind] = round(float(sum(err) / n), 6)
             denoising[str(t)] = losses
         report["denoising"] = denoising | {"clips": n}
+        report["still"] = _still_drawings(embed, unet, vae, scheduler, videos[:still_drawings, 0], timesteps, gen) | {"drawings": still_drawings}
     return report
+
+
+def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict:
+    """Per timestep and motion: mean (dx, dy, spread ratio) of the decoded conditional x0 estimate
+    of each drawing in ``firsts`` (N, 3, H, W) uint8 held still over the prior's frames."""
+    import torch
+
+    from livesketch.prior.toy.world import MOTIONS, WorldConfig
+
+    n, frames, scale = len(firsts), WorldConfig().frames, vae.config.scaling_factor
+    latents = vae.encode(firsts.float() / 127.5 - 1.0).latent_dist.mean * scale
+    held = latents[:, :, None].expand(-1, -1, frames, -1, -1).contiguous()
+    out = {}
+    for t in timesteps:
+        steps = torch.full((n,), t)
+        noisy = scheduler.add_noise(held, torch.randn(held.shape, generator=gen), steps)
+        ab = scheduler.alphas_cumprod[t]
+        row = {}
+        for motion, phrase in MOTIONS.items():
+            eps = unet(noisy, steps, encoder_hidden_states=embed([f"A cat {phrase}."] * n)).sample
+            x0 = (noisy - (1 - ab).sqrt() * eps) / ab.sqrt()
+            images = vae.decode((x0 / scale).permute(0, 2, 1, 3, 4).flatten(0, 1)).sample
+            grey = ((images.clamp(-1, 1) + 1) / 2).mean(1).reshape(n, frames, *images.shape[-2:])
+            dx, dy, ratio = ink_motion(grey)
+            row[motion] = [round(float(dx.mean()), 3), round(float(dy.mean()), 3), round(float(ratio.mean()), 3)]
+        out[str(t)] = row
+    return out
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

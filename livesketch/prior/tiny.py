@@ -25,6 +25,11 @@ def save_components(parts: Components, directory: Path) -> None:
     parts.vae.save_pretrained(directory / "vae")
     parts.text_encoder.save_pretrained(directory / "text_encoder")
     parts.scheduler.save_pretrained(directory / "scheduler")
+    for name in ("unet", "vae"):  # a model loaded from a folder records its path: keep machine paths out
+        path = directory / name / "config.json"
+        config = json.loads(path.read_text(encoding="utf-8"))
+        if config.pop("_name_or_path", None) is not None:
+            path.write_text(json.dumps(config, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     index = {
         "_class_name": "TextToVideoSDPipeline",
         "_diffusers_version": diffusers.__version__,

@@ -94,7 +94,8 @@ def toy_vocabulary() -> str:
     phrases = ", ".join(f"<q>{html.escape(p)}</q>" for p in vocabulary().values())
     return (
         '<div class="ls-message ls-info" data-kind="info">The toy prior knows nine motions of the whole sketch: '
-        f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q></div>"
+        f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q> "
+        "It has not learnt rotation yet: the rotating prompts leave the sketch unturned.</div>"
     )
 
 

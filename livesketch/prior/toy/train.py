@@ -1,4 +1,4 @@
-"""Train the toy prior on this machine: ``livesketch prior train-toy DIR [--steps N] [--seed S]``.
+"""Train the toy prior on this machine: ``livesketch prior train-toy DIR [--steps N] [--seed S] [--init F]``.
 
 Four stages, each with a progress bar, all seeded:
 
@@ -21,6 +21,32 @@ Four stages, each with a progress bar, all seeded:
    clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
+The shipped prior is two runs: ``train-toy STAGE1`` with the defaults (plain diffusion training as
+above), then ``train-toy DIR --init STAGE1`` (``CONTINUE``), which loads STAGE1 (its VAE kept),
+draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
+the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
+caption of the opposite direction changed its loss by 0.00 % and its prediction for a still
+drawing was the same for "left", "right", "up" and "down" to three decimals.
+
+* *Anchored clips* (``anchor_share``): in training a clip's direction of motion is visible in the
+  noisy clip itself at every noise level where its position is, so the caption's direction word is
+  redundant and the UNet never learns to read it. Score distillation asks something else: the
+  motion of a *still* sketch, where only the caption can say which way. So half of the clips are
+  shown as one of their frames held still (the noisy input built from that frame repeated) while
+  the target stays the moving clip: the epsilon ``eps + sqrt(ab / (1 - ab)) (still - z)`` whose
+  x0 is the clip ``z``. The model learns the world's motion of a still drawing given its caption,
+  which is what its score is asked for.
+* *Text probe* (``text_probe_weight``): a training-only linear classifier of the caption's motion
+  on the text encoder's output. Jointly trained, the text encoder had left "left" and "right" 0.007
+  apart (mean over the 77 positions the UNet attends to; "growing" and "shrinking": 3.7), a saddle
+  neither network leaves alone. With the probe they are apart from the first steps.
+
+Measured on 32 held-out still drawings (the conditional x0 estimate at t = 500, decoded, ink
+centroid from the first to the last frame, fraction of the side; README, "The toy prior"): "right"
+minus "left" was 0.30 with both additions after 400 steps of stage two, 0.01 with the anchored
+share at a quarter, 0.008 with the probe alone (800 steps) and 0.000 with anchored clips alone
+(1,000 steps).
+
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
 parameter counts, versions) and the loss curve (``loss.json`` and ``loss.svg``). The checkpoint is
@@ -38,13 +64,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from livesketch.errors import PriorError
 from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig, caption, render_clips
 
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
 #: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
-#: (high noise, where the text matters), learning rates raised for a 100-step run. Measured by
-#: ``bench follow``: scale and stillness follow the prompt at them, translation and rotation not yet
-#: (README, "The toy prior").
+#: (high noise, where the text matters), learning rates raised for a 100-step run, and the global
+#: translation's weight at 5 px per unit (the field's default 1 px reaches about 10 % of the side
+#: only after most of 100 noisy steps). Measured by ``bench follow`` (README, "The toy prior").
 RECOMMENDED = {
     "animate": {
         "steps": 100,
@@ -54,8 +81,25 @@ RECOMMENDED = {
         "guidance_global": 40.0,
         "lr_local": 5e-3,
         "lr_global": 1e-2,
+        "translation": 5.0,
     },
     "sds": {"t_min": 400, "t_max": 950},
+}
+
+
+#: the second stage of the shipped prior, ``train-toy DIR --init STAGE1`` (what ``--init`` applies,
+#: under ``--steps`` / ``--seed`` given explicitly): a fresh world (seed 1), anchored clips and the
+#: text probe, translations and rotations three times as often as scale and stillness.
+CONTINUE = {
+    "steps": 2500,
+    "seed": 1,
+    "clips": 6000,
+    "lr": 1e-3,
+    "warmup": 50,
+    "save_every": 250,
+    "anchor_share": 0.5,
+    "text_probe_weight": 0.1,
+    "motion_weights": {m: 3.0 for m in ("left", "right", "up", "down", "clockwise", "counterclockwise")},
 }
 
 
@@ -75,6 +119,23 @@ class TrainConfig:
         t_min: smallest training timestep: the UNet only learns t in [t_min, 1000), where score
             distillation samples (``RECOMMENDED["sds"]``); low noise is never scored.
         save_every: write the checkpoint every this many UNet steps (and at the end).
+        text_probe_weight: weight of a training-only linear probe that predicts the caption's
+            motion from the text encoder's output (mean over the 77 positions, cross-entropy; the
+            probe is not saved). Jointly trained from scratch, the text encoder and the UNet sit
+            at a saddle for words they both ignore: the UNet gains nothing from "left" vs
+            "right" while their embeddings are alike, and the text encoder gains nothing from
+            separating them while the UNet ignores them (measured: after 4,500 steps the reversed
+            caption of a translation changed the loss by 0.00 %). The probe separates the motion
+            words from the start. 0 turns it off.
+        anchor_share: share of clips whose noisy input is built from one of their frames held still
+            (a random frame, repeated) while the target stays the moving clip: the model is asked
+            for the motion of a still drawing, the question score distillation asks of a still
+            sketch (module docstring, "Anchored clips"). 0 turns it off.
+        motion_weights: relative frequency of each motion in the UNet batches (motion name ->
+            weight; a motion not named keeps weight 1). Empty: all equally often.
+        init: a folder written by ``train-toy`` to continue from: its tokenizer, text encoder, UNet
+            and VAE (with its scaling factor) are loaded, the VAE stage is skipped, and the UNet
+            stage runs ``steps`` more steps on a world drawn with ``seed``.
         world: the procedural world.
     """
 
@@ -93,6 +154,10 @@ class TrainConfig:
     max_weight: float = 20.0
     t_min: int = 300
     save_every: int = 500
+    text_probe_weight: float = 0.0
+    anchor_share: float = 0.0
+    motion_weights: dict[str, float] = field(default_factory=dict)
+    init: str | None = None
     world: WorldConfig = field(default_factory=WorldConfig)
 
 
@@ -130,7 +195,7 @@ def train_vae(vae, clips: torch.Tensor, cfg: TrainConfig, gen: torch.Generator, 
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             bar.update(1)
             bar.set_postfix(loss=f"{losses[-1]:.4f}", refresh=False)
     return losses
@@ -155,6 +220,22 @@ def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> 
         return x.reshape(n, f, *x.shape[1:]).permute(0, 2, 1, 3, 4).contiguous()
 
     return shape(means), shape(stds)
+
+
+def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator):
+    """Anchored clips (see ``TrainConfig.anchor_share``): (start, target) for latents ``z`` (B, C, F, h, w).
+
+    For a share of the clips, ``start`` repeats one random frame of ``z`` over all frames; the noisy
+    input is then ``sqrt(ab) start + sqrt(1 - ab) noise`` and the epsilon whose x0 is the moving
+    clip ``z`` is ``noise + sqrt(ab / (1 - ab)) (start - z)``. The others keep ``(z, noise)``.
+    """
+    b, f = z.shape[0], z.shape[2]
+    anchored = torch.rand(b, generator=gen) < share
+    frame = torch.randint(0, f, (b,), generator=gen)
+    still = z[torch.arange(b), :, frame][:, :, None].expand_as(z)
+    start = torch.where(anchored[:, None, None, None, None], still, z)
+    ratio = (alpha_bar / (1.0 - alpha_bar)).sqrt()[:, None, None, None, None]
+    return start, noise + ratio * (start - z)
 
 
 def _lr_factor(step: int, cfg: TrainConfig) -> float:
@@ -183,6 +264,29 @@ def _smooth(values: list[float], every: int) -> list[float]:
     return [round(float(np.mean(values[i : i + every])), 6) for i in range(0, len(values), every)]
 
 
+def _load_init(folder: Path, directory: Path):
+    """The components, tokenizer (copied into ``directory``) and records of a ``train-toy`` folder."""
+    import shutil
+
+    from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
+    from transformers import CLIPTextModel, CLIPTokenizer
+
+    from livesketch.prior.architecture import Components
+
+    if folder.resolve() != (directory / "tokenizer").parent.resolve():
+        shutil.copytree(folder / "tokenizer", directory / "tokenizer", dirs_exist_ok=True)
+    parts = Components(
+        unet=UNet3DConditionModel.from_pretrained(folder, subfolder="unet"),
+        vae=AutoencoderKL.from_pretrained(folder, subfolder="vae"),
+        text_encoder=CLIPTextModel.from_pretrained(folder, subfolder="text_encoder"),
+        scheduler=DDIMScheduler.from_pretrained(folder, subfolder="scheduler"),
+    )
+    record = json.loads((folder / "training.json").read_text(encoding="utf-8"))
+    curves = json.loads((folder / "loss.json").read_text(encoding="utf-8"))
+    previous = {"record": record, "vae": curves["vae"], "unet": curves["unet"]}
+    return parts, CLIPTokenizer.from_pretrained(directory / "tokenizer"), previous
+
+
 def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progress: bool = True) -> Path:
     """Train the toy prior and write it (and its records) into ``directory``; return the folder."""
     from transformers import CLIPTokenizer
@@ -197,6 +301,11 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     cfg = config
+    if cfg.init and not (Path(cfg.init) / "training.json").is_file():
+        raise PriorError(f"{cfg.init} is not a folder written by `livesketch prior train-toy` (no training.json); pass one to --init")
+    unknown = set(cfg.motion_weights) - set(MOTIONS)
+    if unknown:
+        raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(MOTIONS)}")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
     torch.manual_seed(cfg.seed)
@@ -206,27 +315,42 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     clips, labels = render_clips(cfg.clips, cfg.seed, cfg.world, progress=progress)
     times["world_s"] = time.perf_counter() - t0
 
-    vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus())
-    tokenizer = CLIPTokenizer.from_pretrained(directory / "tokenizer")
-    ids = {"vocab_size": vocab_size, "bos_token_id": vocab_size - 2, "eos_token_id": vocab_size - 1, "pad_token_id": vocab_size - 1}
-    parts = build_components("toy", text_encoder_overrides=ids)
+    if cfg.init:
+        parts, tokenizer, previous = _load_init(Path(cfg.init), directory)
+        t = time.perf_counter()
+        mean, std = encode_clips(parts.vae, clips, progress)
+        scaling = float(parts.vae.config.scaling_factor)
+        times["encode_s"] = time.perf_counter() - t
+    else:
+        vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus())
+        tokenizer = CLIPTokenizer.from_pretrained(directory / "tokenizer")
+        ids = {"vocab_size": vocab_size, "bos_token_id": vocab_size - 2, "eos_token_id": vocab_size - 1, "pad_token_id": vocab_size - 1}
+        parts = build_components("toy", text_encoder_overrides=ids)
 
-    t = time.perf_counter()
-    vae_losses = train_vae(parts.vae, clips, cfg, gen, progress)
-    times["vae_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        vae_losses = train_vae(parts.vae, clips, cfg, gen, progress)
+        times["vae_s"] = time.perf_counter() - t
 
-    t = time.perf_counter()
-    mean, std = encode_clips(parts.vae, clips, progress)
-    scaling = float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2)))
-    parts.vae.register_to_config(scaling_factor=scaling)
-    times["encode_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        mean, std = encode_clips(parts.vae, clips, progress)
+        scaling = float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2)))
+        parts.vae.register_to_config(scaling_factor=scaling)
+        times["encode_s"] = time.perf_counter() - t
     del clips
+    if cfg.init:
+        vae_curve, unet_before = previous["vae"], previous["unet"]
+        vae_final = previous["record"]["final_loss"]["vae"]
+    else:
+        vae_curve, unet_before = _smooth(vae_losses, 10), []
+        vae_final = round(float(np.mean(vae_losses[-20:])), 6)
 
     unet, text = parts.unet.train(), parts.text_encoder.train()
-    params = [*unet.parameters(), *text.parameters()]
+    probe = torch.nn.Linear(text.config.hidden_size, len(MOTIONS))
+    params = [*unet.parameters(), *text.parameters()] + ([*probe.parameters()] if cfg.text_probe_weight else [])
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
     alphas = parts.scheduler.alphas_cumprod
     names = list(MOTIONS)
+    clip_weights = torch.tensor([float(cfg.motion_weights.get(names[label], 1.0)) for label in labels])
     losses: list[float] = []
     t = time.perf_counter()
 
@@ -235,17 +359,19 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         save_components(parts, directory)
         unet.train(), text.train()
         record = {
-            "config": asdict(cfg),
+            "config": asdict(cfg) | ({"init": Path(cfg.init).name} if cfg.init else {}),  # no machine paths
             "steps_done": done,
             "scaling_factor": scaling,
             "vocabulary": MOTIONS,
             "times_s": {k: round(v, 1) for k, v in times.items()} | {"unet_s": round(time.perf_counter() - t, 1), "total_s": round(time.perf_counter() - t0, 1)},
             "parameters": parts.parameter_counts(),
             "versions": package_versions(),
-            "final_loss": {"vae": round(float(np.mean(vae_losses[-20:])), 6), "unet": round(float(np.mean(losses[-100:])), 6) if losses else None},
+            "final_loss": {"vae": vae_final, "unet": round(float(np.mean(losses[-100:])), 6) if losses else None},
         }
+        if cfg.init:
+            record["init"] = previous["record"]
         (directory / "training.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-        curves = {"vae": _smooth(vae_losses, 10), "vae_every": 10, "unet": _smooth(losses, 25), "unet_every": 25}
+        curves = {"vae": vae_curve, "vae_every": 10, "unet": unet_before + _smooth(losses, 25), "unet_every": 25}
         (directory / "loss.json").write_text(json.dumps(curves) + "\n", encoding="utf-8")
         (directory / "loss.svg").write_text(_loss_svg(curves["unet"] or [1.0], "UNet loss per 25 steps"), encoding="utf-8")
         (directory / "livesketch.json").write_text(json.dumps(RECOMMENDED, indent=1) + "\n", encoding="utf-8")
@@ -254,22 +380,35 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         for step in range(cfg.steps):
             for g in opt.param_groups:
                 g["lr"] = cfg.lr * _lr_factor(step, cfg)
-            idx = torch.randint(0, len(mean), (cfg.batch,), generator=gen)
+            if cfg.motion_weights:
+                idx = torch.multinomial(clip_weights, cfg.batch, replacement=True, generator=gen)
+            else:
+                idx = torch.randint(0, len(mean), (cfg.batch,), generator=gen)
             z = (mean[idx] + std[idx] * torch.randn(mean[idx].shape, generator=gen)) * scaling
             timesteps = torch.randint(cfg.t_min, len(alphas), (cfg.batch,), generator=gen)
             noise = torch.randn(z.shape, generator=gen)
-            noisy = parts.scheduler.add_noise(z, noise, timesteps)
-            prompts = ["" if rng.uniform() < cfg.uncond_share else caption(names[labels[i]], rng) for i in idx.tolist()]
+            start, target = z, noise
+            if cfg.anchor_share:
+                start, target = _anchor(z, noise, alphas[timesteps], cfg.anchor_share, gen)
+            noisy = parts.scheduler.add_noise(start, noise, timesteps)
+            empty, prompts = [], []
+            for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
+                empty.append(rng.uniform() < cfg.uncond_share)
+                prompts.append("" if empty[-1] else caption(names[labels[i]], rng))
             tokens = tokenizer(prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt")
             hidden = text(tokens.input_ids)[0]
             pred = unet(noisy, timesteps, encoder_hidden_states=hidden).sample
             weight = (1.0 / alphas[timesteps]).clamp(max=cfg.max_weight)
-            loss = (weight * (pred - noise).pow(2).mean(dim=(1, 2, 3, 4))).mean()
+            loss = (weight * (pred - target).pow(2).mean(dim=(1, 2, 3, 4))).mean()
+            if cfg.text_probe_weight:
+                target = torch.tensor([-100 if e else int(labels[i]) for e, i in zip(empty, idx.tolist())])
+                if (target >= 0).any():
+                    loss = loss + cfg.text_probe_weight * torch.nn.functional.cross_entropy(probe(hidden.mean(dim=1)), target, ignore_index=-100)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(params, 1.0)
             opt.step()
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             bar.update(1)
             bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}", refresh=False)
             if (step + 1) % cfg.save_every == 0 and step + 1 < cfg.steps:

@@ -1,0 +1,67 @@
+"""The toy prior's training script: the anchored target, and a tiny two-stage run through the CLI.
+
+The shipped weights take an hour to train; these checks run the same code at a few steps so that
+the script that reproduces the checkpoint cannot rot: it writes the TextToVideoSD layout that
+``load_prior`` reads, records its settings, and ``--init`` continues from a folder it wrote.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from livesketch.cli import main
+from livesketch.prior import load_prior
+from livesketch.prior.toy.train import TrainConfig, _anchor, train_toy
+from livesketch.prior.toy.world import WorldConfig
+
+
+def test_an_anchored_target_is_the_epsilon_of_the_moving_clip():
+    gen = torch.Generator().manual_seed(0)
+    z = torch.randn(64, 4, 8, 3, 3, generator=gen)
+    noise = torch.randn(z.shape, generator=gen)
+    alpha_bar = torch.rand(64, generator=gen) * 0.9 + 0.05
+    start, target = _anchor(z, noise, alpha_bar, 0.5, gen)
+    a = alpha_bar[:, None, None, None, None]
+    noisy = a.sqrt() * start + (1 - a).sqrt() * noise
+    x0 = (noisy - (1 - a).sqrt() * target) / a.sqrt()  # what the target tells the UNet the clean clip is
+    torch.testing.assert_close(x0, z, rtol=1e-4, atol=1e-4)
+    still = (start == start[:, :, :1]).flatten(1).all(1)  # every frame equal to the first
+    moving = (start == z).flatten(1).all(1)
+    assert bool((still | moving).all()) and 16 < int(still.sum()) < 48  # about half are anchored
+    held = [any(torch.equal(start[i, :, 0], z[i, :, k]) for k in range(8)) for i in range(64) if still[i]]
+    assert all(held)  # the held frame is one of the clip's own
+
+
+def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
+    world = WorldConfig(frames=4, size=32, resolution=32)
+    first = train_toy(tmp_path / "a", TrainConfig(steps=2, clips=18, batch=2, vae_steps=2, vae_batch=4, save_every=100, world=world), progress=False)
+    record = json.loads((first / "training.json").read_text())
+    assert record["steps_done"] == 2 and "init" not in record
+    assert load_prior(str(first), device="cpu", num_frames=4).resolution == (32, 32)
+
+    before = (first / "unet" / "diffusion_pytorch_model.safetensors").read_bytes()
+    second = train_toy(
+        tmp_path / "b",
+        TrainConfig(steps=3, clips=18, batch=2, seed=1, init=str(first), anchor_share=0.5, text_probe_weight=0.1,
+                    motion_weights={"left": 3.0}, save_every=100, world=world),
+        progress=False,
+    )
+    record = json.loads((second / "training.json").read_text())
+    assert record["steps_done"] == 3 and record["init"]["steps_done"] == 2  # the chain is recorded
+    written = "".join(f.read_text() for f in second.rglob("*.json"))
+    assert str(tmp_path) not in written and record["config"]["init"] == "a"  # no machine paths
+    assert (second / "unet" / "diffusion_pytorch_model.safetensors").read_bytes() != before  # it trained
+    curves = json.loads((second / "loss.json").read_text())
+    assert len(curves["unet"]) == 2  # stage one's curve, then stage two's (25 steps a point)
+    assert load_prior(str(second), device="cpu", num_frames=4).resolution == (32, 32)
+
+
+def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
+    assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
+    assert "not a folder written by" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown motion 'sideways'"):
+        train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
+                                             motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)
