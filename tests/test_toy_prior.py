@@ -5,7 +5,7 @@
 * The toy prior loads by name with its recommended settings, and those become the defaults.
 * End to end (text -> text encoder -> UNet3D -> guidance -> SDS -> VAE encoder -> rasterizer ->
   field): two example sketches animated with the toy prior under "moving to the left / right",
-  "shrinking" and "staying still", measured from the animation's control points.
+  "moving up" and "staying still", measured from the animation's control points.
 """
 
 from __future__ import annotations
@@ -25,10 +25,11 @@ from livesketch.prior.toy.world import CANVAS, motion_points
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
-MOTIONS = ("left", "right", "shrinking", "still")
-#: "right" must end further right than "left" by this share of the canvas side (measured at the
-#: recommended 100 steps: 0.91 for bird, 0.52 for cat; at 50 steps half the prompts had not yet
-#: left the still sketch)
+MOTIONS = ("left", "right", "up", "still")
+#: "right" must end further right than "left", and "up" higher than where it started, by this
+#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.99
+#: for bird, 1.12 for cat; up 0.46 and 0.64; at 50 steps half the prompts had not yet left the
+#: still sketch)
 SHIFT_MARGIN = 0.10
 
 
@@ -66,15 +67,15 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
 
 
 def test_the_prompt_drives_the_motion_end_to_end(prior):
-    """Left goes left and right goes right, shrinking shrinks, and still stays still.
+    """Left goes left and right goes right, up goes up, and still stays still.
 
-    The shipped toy prior carries translation, shrinking and stillness through score distillation
-    reliably; growing is right on about half the sketches and rotation not at all (README, "The toy
-    prior"), so this check uses the first three. The recommended settings (100 steps), measured
-    from the animation's control points: right's x shift above left's by a margin (not each against
-    the threshold), shrinking classified shrinking, still classified still. Injected bugs it
-    catches (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped
-    SDS sign, frames and channels mixed up before the UNet, the text embedding dropped.
+    The shipped toy prior carries translation and stillness through score distillation reliably;
+    scale follows on about half the sketches and rotation not at all (README, "The toy prior"), so
+    this check uses the first two. At the recommended settings (100 steps), measured from the
+    animation's control points: right's x shift above left's by a margin (not each against the
+    threshold), up's y shift upwards by the margin, still classified still. Injected bugs it catches
+    (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
+    frames and channels mixed up before the UNet, the text embedding dropped.
     """
     phrases = vocabulary()
     config = AnimateConfig.for_prior(TOY)
@@ -86,7 +87,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     for name in SKETCHES:
         shift = got[name, "right"].translation_pct[0] - got[name, "left"].translation_pct[0]
         assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"
-        assert got[name, "shrinking"].motion == "shrinking", f"{name} under 'shrinking': {got[name, 'shrinking']}"
+        assert got[name, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{name} under 'moving up': {got[name, 'up']}"
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
 
 
