@@ -25,7 +25,7 @@ The shipped prior is two runs: ``train-toy STAGE1`` with the defaults (plain dif
 above), then ``train-toy DIR --init STAGE1`` (``CONTINUE``), which loads STAGE1 (its VAE kept),
 draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
 the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
-caption of the opposite direction changed its loss by 0.00 % and its prediction for a still
+caption of the opposite direction changed its loss by 0.03 % or less and its prediction for a still
 drawing was the same for "left", "right", "up" and "down" to three decimals.
 
 * *Anchored clips* (``anchor_share``): in training a clip's direction of motion is visible in the
@@ -70,8 +70,9 @@ from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
 #: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
 #: (high noise, where the text matters), learning rates raised for a 100-step run, and the global
-#: translation's weight at 5 px per unit (the field's default 1 px reaches about 10 % of the side
-#: only after most of 100 noisy steps). Measured by ``bench follow`` (README, "The toy prior").
+#: translation's weight at 5 px per unit (with the field's default 1, no translation prompt on bird
+#: and cat was classified right; 10 cost the shrinking prompts). Measured by ``bench follow``
+#: (README, "The toy prior").
 RECOMMENDED = {
     "animate": {
         "steps": 100,
@@ -125,7 +126,7 @@ class TrainConfig:
             at a saddle for words they both ignore: the UNet gains nothing from "left" vs
             "right" while their embeddings are alike, and the text encoder gains nothing from
             separating them while the UNet ignores them (measured: after 4,500 steps the reversed
-            caption of a translation changed the loss by 0.00 %). The probe separates the motion
+            caption of a translation changed the loss by 0.00 % at t = 500). The probe separates the motion
             words from the start. 0 turns it off.
         anchor_share: share of clips whose noisy input is built from one of their frames held still
             (a random frame, repeated) while the target stays the moving clip: the model is asked
@@ -273,7 +274,7 @@ def _load_init(folder: Path, directory: Path):
 
     from livesketch.prior.architecture import Components
 
-    if folder.resolve() != (directory / "tokenizer").parent.resolve():
+    if folder.resolve() != directory.resolve():
         shutil.copytree(folder / "tokenizer", directory / "tokenizer", dirs_exist_ok=True)
     parts = Components(
         unet=UNet3DConditionModel.from_pretrained(folder, subfolder="unet"),
@@ -317,10 +318,8 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
 
     if cfg.init:
         parts, tokenizer, previous = _load_init(Path(cfg.init), directory)
-        t = time.perf_counter()
-        mean, std = encode_clips(parts.vae, clips, progress)
-        scaling = float(parts.vae.config.scaling_factor)
-        times["encode_s"] = time.perf_counter() - t
+        vae_curve, unet_before = previous["vae"], previous["unet"]
+        vae_final = previous["record"]["final_loss"]["vae"]
     else:
         vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus())
         tokenizer = CLIPTokenizer.from_pretrained(directory / "tokenizer")
@@ -330,23 +329,22 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         t = time.perf_counter()
         vae_losses = train_vae(parts.vae, clips, cfg, gen, progress)
         times["vae_s"] = time.perf_counter() - t
-
-        t = time.perf_counter()
-        mean, std = encode_clips(parts.vae, clips, progress)
-        scaling = float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2)))
-        parts.vae.register_to_config(scaling_factor=scaling)
-        times["encode_s"] = time.perf_counter() - t
-    del clips
-    if cfg.init:
-        vae_curve, unet_before = previous["vae"], previous["unet"]
-        vae_final = previous["record"]["final_loss"]["vae"]
-    else:
         vae_curve, unet_before = _smooth(vae_losses, 10), []
         vae_final = round(float(np.mean(vae_losses[-20:])), 6)
 
+    t = time.perf_counter()
+    mean, std = encode_clips(parts.vae, clips, progress)
+    if not cfg.init:  # a continued run keeps its first stage's latent scale
+        parts.vae.register_to_config(scaling_factor=float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2))))
+    scaling = float(parts.vae.config.scaling_factor)
+    times["encode_s"] = time.perf_counter() - t
+    del clips
+
     unet, text = parts.unet.train(), parts.text_encoder.train()
-    probe = torch.nn.Linear(text.config.hidden_size, len(MOTIONS))
-    params = [*unet.parameters(), *text.parameters()] + ([*probe.parameters()] if cfg.text_probe_weight else [])
+    params = [*unet.parameters(), *text.parameters()]
+    if cfg.text_probe_weight:
+        probe = torch.nn.Linear(text.config.hidden_size, len(MOTIONS))
+        params += [*probe.parameters()]
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
     alphas = parts.scheduler.alphas_cumprod
     names = list(MOTIONS)
