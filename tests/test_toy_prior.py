@@ -66,6 +66,7 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
 
+@pytest.mark.timeout(900)  # eight 100-step animations: ~2.5 min idle on 2 cores, more on a loaded box
 def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, and still stays still.
 
