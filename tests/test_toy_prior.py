@@ -107,3 +107,14 @@ def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
     assert abs(float(dx[1])) < 1e-6 and abs(float(ratio[1]) - (35 / 3) ** 0.5) < 1e-5
     assert shows("right", float(dx[0]), float(dy[0]), float(ratio[0])) and not shows("left", float(dx[0]), 0.0, 1.0)
     assert shows("growing", 0.0, 0.0, float(ratio[1])) and shows("clockwise", 0.0, 0.0, 1.0) is None
+
+
+def test_the_score_at_a_still_sketch_points_the_prompted_way():
+    """The SDS descent direction at the still bird (``bench vocabulary``'s SDS probe): "left" shifts
+    it left, "right" right, "up" up (y points down). The first-stage prior gave left and right the
+    same value; this is the prior-level twin of the end-to-end test, seconds instead of minutes."""
+    from livesketch.bench.vocabulary import sds_directions
+
+    got = sds_directions(TOY, draws=8, motions=("left", "right", "up"))
+    assert got["left"][0] < 0 < got["right"][0], got
+    assert got["up"][1] < 0, got

@@ -23,9 +23,17 @@ its decoder, DDIM), no rasterizer, field or optimiser:
   the ink centroid's move first to last frame and the spread ratio. A prior whose score can move a
   still sketch the prompted way moves "left" left and "right" right here.
 
+* *SDS at a still sketch*: through the whole scoring chain (rasterizer at the recommended size,
+  VAE encoder, UNet with the recommended guidance and timesteps), the descent direction of the SDS
+  loss at the still bird example with respect to four motions of the clip, each growing linearly
+  from the middle frame: a shift in x and in y (fractions of the canvas over the clip), log scale
+  and angle (radians, clockwise on screen), averaged over ``sds_draws`` draws of timestep and
+  noise. A positive entry means score distillation moves the sketch that way.
+
 One JSON line: per motion the mean and spread of the measured move and spread ratio and the share
 of samples showing the motion, the three losses per timestep, and per timestep and motion the
-still drawings' mean move (dx, dy) and spread ratio.
+still drawings' mean move (dx, dy) and spread ratio, and per motion the four SDS descent
+directions.
 """
 
 from __future__ import annotations
@@ -93,7 +101,8 @@ def shows(motion: str, dx: float, dy: float, ratio: float) -> bool | None:
 
 
 def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance: float = 5.0,
-            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0, still_drawings: int = 32) -> dict:
+            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0, still_drawings: int = 32,
+            sds_draws: int = 16) -> dict:
     """Both measurements (module docstring) as a dict."""
     import torch
 
@@ -161,7 +170,45 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
             denoising[str(t)] = losses
         report["denoising"] = denoising | {"clips": n}
         report["still"] = _still_drawings(embed, unet, vae, scheduler, videos[:still_drawings, 0], timesteps, gen) | {"drawings": still_drawings}
+    report["sds"] = sds_directions(prior, draws=sds_draws) | {"draws": sds_draws, "order": ["x", "y", "log_scale", "angle"]}
     return report
+
+
+def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[str, ...] | None = None) -> dict:
+    """Per motion (default: all): the mean SDS descent direction at the still bird example (module docstring)."""
+    from importlib import resources
+
+    import torch
+
+    import livesketch
+    from livesketch.prior import load_prior
+    from livesketch.prior.recommended import recommended
+    from livesketch.prior.toy.world import MOTIONS, WorldConfig
+    from livesketch.raster import Rasterizer
+
+    frames, settings = WorldConfig().frames, recommended(prior)["animate"]
+    model = load_prior(prior, device="cpu", num_frames=frames)
+    sketch = livesketch.load_svg(str(resources.files("livesketch").joinpath("examples", "bird.svg")))
+    points = torch.as_tensor(sketch.points, dtype=torch.float32)
+    centre, canvas = points.mean(0), float(sketch.canvas)
+    render = Rasterizer(sketch, size=settings.get("size", 64))
+    u = (torch.arange(frames, dtype=torch.float32) / (frames - 1) - 0.5)[:, None]
+    out = {}
+    for motion in motions or tuple(MOTIONS):
+        prompt = model.encode_prompt(f"A bird {MOTIONS[motion]}.")
+        gen = torch.Generator().manual_seed(seed)
+        total = torch.zeros(4)
+        for _ in range(draws):
+            motion_params = torch.zeros(4, requires_grad=True)  # x, y, log scale, angle per unit of u
+            angle = motion_params[3] * u
+            q = points[None] - centre
+            turned = torch.stack([torch.cos(angle) * q[..., 0] - torch.sin(angle) * q[..., 1],
+                                  torch.sin(angle) * q[..., 0] + torch.cos(angle) * q[..., 1]], -1)
+            moved = centre + turned * torch.exp(motion_params[2] * u)[..., None] + torch.cat([motion_params[0] * u, motion_params[1] * u], -1)[:, None] * canvas
+            model.sds_loss(render(moved), prompt, settings.get("guidance_local", 30.0), gen).backward()
+            total -= motion_params.grad
+        out[motion] = [round(float(v), 1) for v in total / draws]
+    return out
 
 
 def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict:
