@@ -1,8 +1,8 @@
 """``livesketch bench vocabulary``: does a toy-world prior know its motions, before any SDS?
 
 ``bench follow`` judges the whole chain; when it fails, this tells whether the prior itself is the
-cause. Two measurements, on the prior's own components (tokenizer, text encoder, UNet, VAE with
-its decoder, DDIM), no rasterizer, field or optimiser:
+cause. Four measurements; the first three on the prior's own components only (tokenizer, text
+encoder, UNet, VAE with its decoder, DDIM), no rasterizer, field or optimiser:
 
 * *Generation*: for every motion, ``samples`` clips drawn by DDIM (``ddim_steps``, classifier-free
   guidance ``guidance``) for "A cat {phrase}.", decoded, and measured by their ink (1 - brightness):
@@ -16,13 +16,11 @@ its decoder, DDIM), no rasterizer, field or optimiser:
   for a clip moving right; "still" clips are left out) and with the empty prompt. A prior that
   knows the arrow of time has ``reversed`` clearly above ``right``; one that only knows "something
   moves" has them equal, and its samples move in random directions.
-
 * *Still drawings*: what score distillation asks. Held-out drawings (first frames of world clips)
   are held still over all frames, noised at fixed timesteps, and the conditional x0 estimate
   ``(x_t - sqrt(1 - ab) e_c) / sqrt(ab)`` per caption is decoded and measured like the samples:
   the ink centroid's move first to last frame and the spread ratio. A prior whose score can move a
   still sketch the prompted way moves "left" left and "right" right here.
-
 * *SDS at a still sketch*: through the whole scoring chain (rasterizer at the recommended size,
   VAE encoder, UNet with the recommended guidance and timesteps), the descent direction of the SDS
   loss at the still bird example with respect to four motions of the clip, each growing linearly
@@ -76,6 +74,12 @@ def _components(prior: str):
     )
 
 
+def decoded_grey(vae, latents):
+    """Grey frames (B, F, H, W) in [0, 1] decoded from scaled latents (B, C, F, h, w)."""
+    images = vae.decode((latents / vae.config.scaling_factor).permute(0, 2, 1, 3, 4).flatten(0, 1)).sample
+    return ((images.clamp(-1, 1) + 1) / 2).mean(1).reshape(latents.shape[0], latents.shape[2], *images.shape[-2:])
+
+
 def ink_motion(frames):
     """(dx, dy, spread ratio) per clip of (B, F, H, W) grey frames in [0, 1]: the ink centroid's
     move from the first to the last frame (fraction of the width / height) and its spread ratio."""
@@ -103,7 +107,7 @@ def shows(motion: str, dx: float, dy: float, ratio: float) -> bool | None:
 def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance: float = 5.0,
             clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0, still_drawings: int = 32,
             sds_draws: int = 16) -> dict:
-    """Both measurements (module docstring) as a dict."""
+    """The four measurements (module docstring) as a dict."""
     import torch
 
     from livesketch.prior.toy.world import MOTIONS, WorldConfig, caption, render_clips
@@ -130,9 +134,7 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
             for t in scheduler.timesteps:
                 e_u, e_c = unet(torch.cat([z, z]), t, encoder_hidden_states=torch.cat([empty, cond])).sample.chunk(2)
                 z = scheduler.step(e_u + guidance * (e_c - e_u), t, z).prev_sample
-            images = vae.decode((z / scale).permute(0, 2, 1, 3, 4).flatten(0, 1)).sample
-            grey = ((images.clamp(-1, 1) + 1) / 2).mean(1).reshape(samples, frames, *images.shape[-2:])
-            dx, dy, ratio = (v.numpy() for v in ink_motion(grey))
+            dx, dy, ratio = (v.numpy() for v in ink_motion(decoded_grey(vae, z)))
             shown = [shows(motion, *v) for v in zip(dx.tolist(), dy.tolist(), ratio.tolist())]
             generation[motion] = {
                 "dx": [round(float(dx.mean()), 3), round(float(dx.std()), 3)],
@@ -230,9 +232,7 @@ def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict
         for motion, phrase in MOTIONS.items():
             eps = unet(noisy, steps, encoder_hidden_states=embed([f"A cat {phrase}."] * n)).sample
             x0 = (noisy - (1 - ab).sqrt() * eps) / ab.sqrt()
-            images = vae.decode((x0 / scale).permute(0, 2, 1, 3, 4).flatten(0, 1)).sample
-            grey = ((images.clamp(-1, 1) + 1) / 2).mean(1).reshape(n, frames, *images.shape[-2:])
-            dx, dy, ratio = ink_motion(grey)
+            dx, dy, ratio = ink_motion(decoded_grey(vae, x0))
             row[motion] = [round(float(dx.mean()), 3), round(float(dy.mean()), 3), round(float(ratio.mean()), 3)]
         out[str(t)] = row
     return out
