@@ -21,7 +21,7 @@ from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY
 from livesketch.webapp.ui import EXAMPLES
-from serving import one_torch_thread, serve  # noqa: F401  (the fixture: one torch thread for the module)
+from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -56,10 +56,8 @@ def page(browser, server):
     page = context.new_page()
     violations: list[str] = []
     page.on("console", lambda msg: violations.append(msg.text) if "Content Security Policy" in msg.text else None)
-    response = page.goto(server[0])
+    response = open_editor(page, server[0])
     assert "frame-ancestors 'none'" in response.headers["content-security-policy"]  # the page works under its CSP
-    expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
-    page.wait_for_load_state("networkidle")
     yield page
     context.close()
     assert violations == []

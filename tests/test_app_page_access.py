@@ -17,7 +17,7 @@ from lxml import etree
 from playwright.sync_api import expect
 
 from livesketch.webapp.config import TINY
-from serving import one_torch_thread, serve  # noqa: F401  (the fixture: one torch thread for the module)
+from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -47,9 +47,7 @@ def server(tmp_path_factory):
 def open_page(browser, url: str, **context):
     ctx = browser.new_context(accept_downloads=True, **({"viewport": {"width": 1280, "height": 1000}} | context))
     page = ctx.new_page()
-    page.goto(url)
-    expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
-    page.wait_for_load_state("networkidle")
+    open_editor(page, url)
     return ctx, page
 
 

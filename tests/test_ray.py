@@ -20,8 +20,9 @@ from livesketch.prior import make_tiny
 from livesketch import load_svg
 from livesketch.webapp.config import TINY
 from livesketch.webapp.runs import RunRequest, make_task
+from serving import open_editor, serve
 # one torch thread in this process too, as in each one-CPU Ray task: the same arithmetic, the same results
-from test_app_browser import draw_strokes, one_torch_thread, run_and_wait, serve, share_link, watch_previews  # noqa: F401
+from test_app_browser import draw_strokes, one_torch_thread, run_and_wait, share_link, watch_previews  # noqa: F401
 
 ray = pytest.importorskip("ray")
 
@@ -147,14 +148,10 @@ def test_a_broken_svg_fails_with_its_reason_and_the_other_jobs_finish(cluster, t
 
 @pytest.mark.browser
 def test_the_web_app_on_a_ray_pool_completes_a_run_and_streams_previews(cluster, browser, tmp_path):
-    from playwright.sync_api import expect
-
     # a loaded 2-core box needs minutes to start a worker process and load the prior in it
     with serve(tmp_path / "results", TINY, start_s=300, ray="auto") as (url, services):
         page = browser.new_page(viewport={"width": 1280, "height": 1000})
-        page.goto(url)
-        expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
-        page.wait_for_load_state("networkidle")
+        open_editor(page, url)
         draw_strokes(page, 2)
         page.locator("#prompt textarea").fill("The lines are waving.")
         watch_previews(page)

@@ -152,6 +152,7 @@ def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
 @pytest.mark.timeout(600)  # two start-ups and a run: minutes on a loaded 2-core box, ~40 s idle
 def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
     from playwright.sync_api import expect
+    from serving import open_editor
     from test_app_browser import WAIT, start_run
 
     port, results, log_path = _free_port(), tmp_path / "results", tmp_path / "server.log"
@@ -161,9 +162,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
     page = browser.new_page(viewport={"width": 1280, "height": 1000})
     try:
         _wait_up(proc, url, log_path)
-        page.goto(url)
-        expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
-        page.wait_for_load_state("networkidle")  # the editor's script is running
+        open_editor(page, url)
         start_run(page, 30)
         expect(page.locator("#progress progress")).to_be_visible(timeout=60_000)
         expect(page).to_have_url(re.compile(r"\?run=[A-Za-z0-9_-]{22}$"), timeout=WAIT)
