@@ -64,23 +64,23 @@ def serve(results_dir: Path, prior: str, start_s: float = 60, **settings):
             os.environ["GRADIO_TEMP_DIR"] = before
 
 
-def open_editor(page, url: str, visible_ms: int = 30_000, settle_ms: int = 15_000):
+def open_editor(page, url: str):
     """Go to the app's page; return, with the response to the page's request, once its editor shows
-    and its load events have had ``settle_ms`` to answer (no request open for half a second).
+    and its load events have had 15 s to answer (no request open for half a second).
 
     On a page without ``?run=`` the load events (the banner, the time estimate, the list of runs)
     leave the editor and the prompt alone; the wait only keeps a test's first stroke from racing
-    them. It is bounded, not a failure: Gradio's event stream sometimes stays open far longer (a
-    CI run, and once here under load: the page's ``queue/data`` request still open after 90 s),
+    them. It is bounded, not a failure: the page sometimes does not go quiet for far longer (30 s
+    in a CI run; here, once under load, Gradio's ``queue/data`` stream was still open after 90 s),
     and every test then waits for what it needs with its own expectations.
     """
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
     from playwright.sync_api import expect
 
     response = page.goto(url)
-    expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=visible_ms)
+    expect(page.locator("#sketch-editor svg.ls-canvas")).to_be_visible(timeout=30_000)
     try:
-        page.wait_for_load_state("networkidle", timeout=settle_ms)
+        page.wait_for_load_state("networkidle", timeout=15_000)
     except PlaywrightTimeout:
         pass
     return response
