@@ -52,6 +52,20 @@ def test_classification_thresholds():
     assert classify(0.2 * side, 0, 16, 1, side) == "right"  # the one furthest past its threshold wins
 
 
+def test_the_unseen_sketches_load_and_are_not_in_the_training_world():
+    """``livesketch/bench/unseen`` measures sketches the toy prior never trained on: none of them
+    may be one of the world's subjects (its example share draws from ``livesketch/examples``)."""
+    from livesketch.prior.toy.world import _examples
+
+    unseen = sorted((EXAMPLES.parent / "bench" / "unseen").glob("*.svg"))
+    assert len(unseen) >= 4
+    trained = [example.points for example in _examples()]
+    for path in unseen:
+        points = livesketch.load_svg(path).points
+        assert len(points) >= 8, path.name
+        assert not any(t.shape == points.shape and np.allclose(t, points) for t in trained), path.name
+
+
 @pytest.fixture(scope="module")
 def prior():
     return load_prior(TOY, device="cpu", num_frames=recommended(TOY)["animate"]["frames"])
