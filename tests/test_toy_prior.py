@@ -86,9 +86,10 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
 
     The shipped toy prior carries translation and stillness through score distillation reliably
     (64 of 80 and 19 of 20 on the paper's 20 sketches); scale follows on few sketches (5 of 40) and
-    rotation not at all (README, "The toy prior"), so this check uses the first two. At the recommended settings (100 steps), measured from the
-    animation's control points: right's x shift above left's by a margin (not each against the
-    threshold), up's y shift upwards by the margin, still classified still. Injected bugs it catches
+    rotation not at all (README, "The toy prior"), so this check uses the first two. At the
+    recommended settings (100 steps), measured from the animation's control points: right's x
+    shift above left's by a margin (not each against the threshold), up's y shift upwards by the
+    margin, still classified still. Injected bugs it catches
     (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
     frames and channels mixed up before the UNet, the text embedding dropped.
     """

@@ -57,21 +57,17 @@ REVERSED = {
 
 
 def _components(prior: str):
-    from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
-    from transformers import CLIPTextModel, CLIPTokenizer
+    from transformers import CLIPTokenizer
 
+    from livesketch.prior.architecture import Components
     from livesketch.prior.checkpoint import resolve_checkpoint
     from livesketch.prior.logs import quiet_libraries
 
     quiet_libraries()
     folder = resolve_checkpoint(prior, prefer_fp16=False).folder
-    return (
-        CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer"),
-        CLIPTextModel.from_pretrained(folder, subfolder="text_encoder").eval(),
-        UNet3DConditionModel.from_pretrained(folder, subfolder="unet").eval(),
-        AutoencoderKL.from_pretrained(folder, subfolder="vae").eval(),
-        DDIMScheduler.from_pretrained(folder, subfolder="scheduler"),
-    )
+    parts = Components.from_folder(folder)
+    tokenizer = CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer")
+    return tokenizer, parts.text_encoder.eval(), parts.unet.eval(), parts.vae.eval(), parts.scheduler
 
 
 def decoded_grey(vae, latents):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 
 import torch
 from diffusers import AutoencoderKL, AutoencoderTiny, DDIMScheduler, UNet3DConditionModel
@@ -31,6 +32,17 @@ class Components:
     vae: AutoencoderKL
     text_encoder: CLIPTextModel
     scheduler: DDIMScheduler
+
+    @classmethod
+    def from_folder(cls, folder: str | Path) -> Components:
+        """The four parts of a local TextToVideoSD folder in full precision (a ``train-toy`` folder,
+        or any checkpoint already resolved to a folder); ``load_prior`` is the guarded path for users."""
+        return cls(
+            unet=UNet3DConditionModel.from_pretrained(folder, subfolder="unet"),
+            vae=AutoencoderKL.from_pretrained(folder, subfolder="vae"),
+            text_encoder=CLIPTextModel.from_pretrained(folder, subfolder="text_encoder"),
+            scheduler=DDIMScheduler.from_pretrained(folder, subfolder="scheduler"),
+        )
 
     def parameter_counts(self) -> dict[str, int]:
         """Number of parameters of each network."""

@@ -269,19 +269,13 @@ def _load_init(folder: Path, directory: Path):
     """The components, tokenizer (copied into ``directory``) and records of a ``train-toy`` folder."""
     import shutil
 
-    from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
-    from transformers import CLIPTextModel, CLIPTokenizer
+    from transformers import CLIPTokenizer
 
     from livesketch.prior.architecture import Components
 
     if folder.resolve() != directory.resolve():
         shutil.copytree(folder / "tokenizer", directory / "tokenizer", dirs_exist_ok=True)
-    parts = Components(
-        unet=UNet3DConditionModel.from_pretrained(folder, subfolder="unet"),
-        vae=AutoencoderKL.from_pretrained(folder, subfolder="vae"),
-        text_encoder=CLIPTextModel.from_pretrained(folder, subfolder="text_encoder"),
-        scheduler=DDIMScheduler.from_pretrained(folder, subfolder="scheduler"),
-    )
+    parts = Components.from_folder(folder)
     record = json.loads((folder / "training.json").read_text(encoding="utf-8"))
     curves = json.loads((folder / "loss.json").read_text(encoding="utf-8"))
     previous = {"record": record, "vae": curves["vae"], "unet": curves["unet"]}
