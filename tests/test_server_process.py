@@ -149,6 +149,26 @@ def _wait_up(proc: subprocess.Popen, url: str, log_path: Path) -> None:
             time.sleep(0.3)
 
 
+def _reopen(page, url: str, tries: int = 5) -> None:
+    """Open ``url`` in ``page`` as its user would once the restarted server answers.
+
+    Gradio's page may be reloading itself at that moment: an event broken by the kill shows
+    "Connection Lost", then the page asks the server every 2 s whether it is back and calls
+    ``location.reload()`` when it is. A navigation from the test that lands in the middle of that
+    one fails ("Not attached to an active page", in a CI run); the next try finds the page settled.
+    """
+    from playwright.sync_api import Error
+
+    for attempt in range(tries):
+        try:
+            page.goto(url)
+            return
+        except Error:
+            if attempt == tries - 1:
+                raise
+            time.sleep(1)
+
+
 @pytest.mark.timeout(600)  # two start-ups and a run: minutes on a loaded 2-core box, ~40 s idle
 def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_result(browser, tmp_path):
     from playwright.sync_api import expect
@@ -176,7 +196,7 @@ def test_a_run_survives_a_server_killed_with_sigkill_and_the_page_gets_its_resul
 
         proc = _serve(args, log_path)  # the same results folder and port
         _wait_up(proc, url, log_path)
-        page.reload()
+        _reopen(page, f"{url}/?run={run_id}")
         expect(page.locator("#result img")).to_be_visible(timeout=400_000)
         progress = page.locator("#progress").inner_text()
         assert "step 30 / 30" in progress and "resumed from step" in progress, progress
