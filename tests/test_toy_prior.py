@@ -27,9 +27,9 @@ EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
 MOTIONS = ("left", "right", "up", "still")
 #: "right" must end further right than "left", and "up" higher than where it started, by this
-#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.99
-#: for bird, 1.12 for cat; up 0.46 and 0.64; at 50 steps half the prompts had not yet left the
-#: still sketch)
+#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.81
+#: for bird, 0.54 for cat; up 0.51 and 0.43; the second-stage prior: 0.99, 1.12, 0.46, 0.64; at 50
+#: steps half the prompts had not yet left the still sketch)
 SHIFT_MARGIN = 0.10
 
 
@@ -85,7 +85,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, and still stays still.
 
     The shipped toy prior carries translation and stillness through score distillation reliably
-    (64 of 80 and 19 of 20 on the paper's 20 sketches); scale follows on few sketches (5 of 40) and
+    (73 of 80 and 19 of 20 on the paper's 20 sketches); scale follows on about half (21 of 40) and
     rotation not at all (README, "The toy prior"), so this check uses the first two. At the
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the

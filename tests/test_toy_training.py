@@ -1,4 +1,4 @@
-"""The toy prior's training script: the anchored target, and a tiny two-stage run through the CLI.
+"""The toy prior's training script: the anchored target, a tiny two-stage run, and which stage ``--init`` applies.
 
 The shipped weights take an hour to train; these checks run the same code at a few steps so that
 the script that reproduces the checkpoint cannot rot: it writes the TextToVideoSD layout that
@@ -14,7 +14,7 @@ import torch
 
 from livesketch.cli import main
 from livesketch.prior import load_prior
-from livesketch.prior.toy.train import TrainConfig, _anchor, train_toy
+from livesketch.prior.toy.train import SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
 from livesketch.prior.toy.world import WorldConfig
 
 
@@ -57,11 +57,17 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
     curves = json.loads((second / "loss.json").read_text())
     assert len(curves["unet"]) == 2  # stage one's curve, then stage two's (25 steps a point)
     assert load_prior(str(second), device="cpu", num_frames=4).resolution == (32, 32)
+    assert next_stage(first) == SECOND and next_stage(second) == THIRD  # what --init applies to each
 
 
 def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
     assert "not a folder written by" in capsys.readouterr().err
+    last = tmp_path / "third"
+    last.mkdir()
+    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}))
+    assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
+    assert "already the shipped prior's last stage (3)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
         train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
                                              motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)

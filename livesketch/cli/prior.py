@@ -26,13 +26,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     toy.add_argument("directory", help="folder to write the checkpoint, its settings, times and loss curve into")
     toy.add_argument("--steps", type=int, default=None, help="UNet training steps (default: the shipped prior's)")
-    toy.add_argument("--seed", type=int, default=None, help="seed of the world and the training (default 0; 1 with --init)")
+    toy.add_argument("--seed", type=int, default=None, help="seed of the world and the training (default 0; with --init, the next stage's)")
     toy.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's; 1 is faster on a busy machine)")
     toy.add_argument(
         "--init",
         default=None,
         metavar="FOLDER",
-        help="continue from a folder written by train-toy with the shipped prior's second-stage settings (train.CONTINUE)",
+        help="continue from a folder written by train-toy with the settings of the shipped prior's next stage (train.STAGES)",
     )
     toy.set_defaults(func=_train_toy)
 
@@ -58,12 +58,12 @@ def _make_tiny(args: argparse.Namespace) -> int:
 def _train_toy(args: argparse.Namespace) -> int:
     import torch
 
-    from livesketch.prior.toy.train import CONTINUE, TrainConfig, train_toy
+    from livesketch.prior.toy.train import TrainConfig, next_stage, train_toy
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     given = {k: v for k, v in (("seed", args.seed), ("steps", args.steps)) if v is not None}
-    config = TrainConfig(**(CONTINUE | given | {"init": args.init})) if args.init else TrainConfig(**given)
+    config = TrainConfig(**(next_stage(args.init) | given | {"init": args.init})) if args.init else TrainConfig(**given)
     folder = train_toy(args.directory, config)
     print(folder)
     return 0

@@ -21,8 +21,8 @@ Four stages, each with a progress bar, all seeded:
    clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
-The shipped prior is two runs: ``train-toy STAGE1`` with the defaults (plain diffusion training as
-above), then ``train-toy DIR --init STAGE1`` (``CONTINUE``), which loads STAGE1 (its VAE kept),
+The shipped prior is three runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
+as above); then ``train-toy STAGE2 --init STAGE1`` (``SECOND``), which loads STAGE1 (its VAE kept),
 draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
 the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
 caption of the opposite direction changed its loss by 0.03 % or less and its prediction for a still
@@ -46,6 +46,14 @@ centroid from the first to the last frame, fraction of the side; README, "The to
 minus "left" was 0.30 with both additions after 400 steps of stage two, 0.01 with the anchored
 share at a quarter, 0.008 with the probe alone (800 steps) and 0.000 with anchored clips alone
 (1,000 steps).
+
+The second stage showed translations three times as often as scale, and scale weakened ("growing"
+and "shrinking" were followed on 2 and 2 of the paper's first 10 sketches). ``train-toy DIR --init
+STAGE2`` (``THIRD``) rebalances on a fresh world at half the learning rate: scale and rotations
+three times as often as stillness, translations twice. On the same 10 sketches x growing,
+shrinking, still, right: 30 of 40 against the second stage's 22 (growing 4, shrinking 7, still 10,
+right 9 of 10); on all 20 x the nine motions 113 of 180 against 88 (scale 21 of 40 against 5,
+translations 73 of 80 against 64). Rotation is still not learnt (0 of 40 either way).
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
@@ -88,10 +96,9 @@ RECOMMENDED = {
 }
 
 
-#: the second stage of the shipped prior, ``train-toy DIR --init STAGE1`` (what ``--init`` applies,
-#: under ``--steps`` / ``--seed`` given explicitly): a fresh world (seed 1), anchored clips and the
-#: text probe, translations and rotations three times as often as scale and stillness.
-CONTINUE = {
+#: the second stage of the shipped prior: a fresh world (seed 1), anchored clips and the text
+#: probe, translations and rotations three times as often as scale and stillness.
+SECOND = {
     "steps": 2500,
     "seed": 1,
     "clips": 6000,
@@ -102,6 +109,21 @@ CONTINUE = {
     "text_probe_weight": 0.1,
     "motion_weights": {m: 3.0 for m in ("left", "right", "up", "down", "clockwise", "counterclockwise")},
 }
+
+#: the third: a fresh world (seed 3) at half the learning rate, scale and rotations three times as
+#: often as stillness, translations twice (the second stage had let scale fade).
+THIRD = SECOND | {
+    "steps": 2000,
+    "seed": 3,
+    "lr": 5e-4,
+    "save_every": 500,
+    "motion_weights": {**{m: 2.0 for m in ("left", "right", "up", "down")},
+                       **{m: 3.0 for m in ("clockwise", "counterclockwise", "growing", "shrinking")}, "still": 1.0},
+}
+
+#: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
+#: settings of the stage after FOLDER's (``next_stage``), under ``--steps`` / ``--seed`` given explicitly
+STAGES = (SECOND, THIRD)
 
 
 @dataclass
@@ -265,8 +287,28 @@ def _smooth(values: list[float], every: int) -> list[float]:
     return [round(float(np.mean(values[i : i + every])), 6) for i in range(0, len(values), every)]
 
 
-def _load_init(folder: Path, directory: Path):
-    """The components, tokenizer (copied into ``directory``) and records of a ``train-toy`` folder."""
+def _record(folder: Path) -> dict:
+    """The ``training.json`` of a folder written by ``train-toy``."""
+    path = Path(folder) / "training.json"
+    if not path.is_file():
+        raise PriorError(f"{folder} is not a folder written by `livesketch prior train-toy` (no training.json); pass one to --init")
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def next_stage(folder: str | Path) -> dict:
+    """The ``TrainConfig`` settings of the shipped prior's stage after the one ``folder`` holds (a
+    first stage's record has no ``init``; each stage after it nests the one it continued)."""
+    record, stage = _record(Path(folder)), 1
+    while "init" in record:
+        record, stage = record["init"], stage + 1
+    if stage > len(STAGES):
+        raise PriorError(f"{folder} is already the shipped prior's last stage ({stage}); pass an earlier stage to --init")
+    return STAGES[stage - 1]
+
+
+def _load_init(folder: Path, directory: Path, record: dict):
+    """The components, tokenizer (copied into ``directory``) and records (its ``record`` and loss
+    curves) of a ``train-toy`` folder."""
     import shutil
 
     from transformers import CLIPTokenizer
@@ -276,7 +318,6 @@ def _load_init(folder: Path, directory: Path):
     if folder.resolve() != directory.resolve():
         shutil.copytree(folder / "tokenizer", directory / "tokenizer", dirs_exist_ok=True)
     parts = Components.from_folder(folder)
-    record = json.loads((folder / "training.json").read_text(encoding="utf-8"))
     curves = json.loads((folder / "loss.json").read_text(encoding="utf-8"))
     previous = {"record": record, "vae": curves["vae"], "unet": curves["unet"]}
     return parts, CLIPTokenizer.from_pretrained(directory / "tokenizer"), previous
@@ -296,8 +337,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     cfg = config
-    if cfg.init and not (Path(cfg.init) / "training.json").is_file():
-        raise PriorError(f"{cfg.init} is not a folder written by `livesketch prior train-toy` (no training.json); pass one to --init")
+    init_record = _record(Path(cfg.init)) if cfg.init else None  # before the world is drawn: fail fast
     unknown = set(cfg.motion_weights) - set(MOTIONS)
     if unknown:
         raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(MOTIONS)}")
@@ -311,7 +351,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     times["world_s"] = time.perf_counter() - t0
 
     if cfg.init:
-        parts, tokenizer, previous = _load_init(Path(cfg.init), directory)
+        parts, tokenizer, previous = _load_init(Path(cfg.init), directory, init_record)
         vae_curve, unet_before = previous["vae"], previous["unet"]
         vae_final = previous["record"]["final_loss"]["vae"]
     else:
