@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import threading
 import time
@@ -63,6 +64,27 @@ def outputs(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in [folder / "animation.svg", *sorted((folder / "frames").glob("*.svg"))]}
 
 
+_NUMBER = re.compile(rb"-?\d+\.\d+")
+
+
+def same_up_to_rounding(a: dict[str, bytes], b: dict[str, bytes], tol: float = 0.02) -> bool:
+    """The same files with the same markup, every written coordinate within ``tol`` px.
+
+    Not byte equality: a Ray worker is another process, and the same float arithmetic there can
+    differ in its last bits (library kernels take paths that depend on memory alignment); a few of
+    the 2-decimal coordinates then round the other way (0.01 apart, in a CI run).
+    """
+    if a.keys() != b.keys():
+        return False
+    for name in a:
+        if _NUMBER.split(a[name]) != _NUMBER.split(b[name]):
+            return False
+        x, y = _NUMBER.findall(a[name]), _NUMBER.findall(b[name])
+        if any(abs(float(u) - float(v)) > tol for u, v in zip(x, y)):
+            return False
+    return True
+
+
 def test_a_ray_batch_equals_the_sequential_one_and_a_rerun_skips_everything(cluster, tiny, tmp_path):
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", four_jobs(tiny)))
     sequential = run_batch(jobs, tmp_path / "seq")
@@ -71,7 +93,7 @@ def test_a_ray_batch_equals_the_sequential_one_and_a_rerun_skips_everything(clus
     assert [r["status"] for r in sequential] == [r["status"] for r in on_ray] == ["done"] * 4
     assert sorted(r["job"] for r in heard) == [0, 1, 2, 3]
     for i in range(4):
-        assert outputs(tmp_path / "ray" / str(i)) == outputs(tmp_path / "seq" / str(i)), i
+        assert same_up_to_rounding(outputs(tmp_path / "ray" / str(i)), outputs(tmp_path / "seq" / str(i))), i
         assert len(outputs(tmp_path / "ray" / str(i))) == 1 + 4
     assert on_ray[3]["prior"] is None and on_ray[0]["prior"] == str(tiny)
     assert {"0/animation.svg", "0/animation.gif", "0/animation.mp4", "0/run.json", "0/frames"} <= set(on_ray[0]["outputs"])
