@@ -399,6 +399,9 @@ def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, t
         assert page.locator("#prior input[value=tiny]").count() == 0  # the random prior is for tests only
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
+        page.locator("#motion-settings .label-wrap").click()
+        expect(page.locator("#translation input[type=number]")).to_have_value("5", timeout=WAIT)  # its translation weight too
+        page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         set_steps(page, 4)
         draw_strokes(page, 1)
         page.locator("#prompt textarea").fill("A line moving to the left.")
@@ -419,6 +422,9 @@ def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows
         assert "/" not in banner.inner_text().replace(hub, "")  # one line, no server path
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
+        page.locator("#motion-settings .label-wrap").click()
+        expect(page.locator("#translation input[type=number]")).to_have_value("5", timeout=WAIT)  # its translation weight too
+        page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         expect(page.locator("#steps input[type=number]")).to_have_value("100", timeout=WAIT)
         # measured by the warm-up: the page says how long before anyone has run
         expect(page.locator("#expected-time")).to_contain_text("Expected time on this server: about", timeout=WAIT)

@@ -240,11 +240,13 @@ def test_unavailable_prior_is_explained_and_the_page_keeps_working(tmp_path):
     # choosing the toy prior shows its vocabulary and applies its recommended settings
     from livesketch.prior.recommended import recommended
 
-    shown, steps, frames, _ = prior_settings(services, TOY)
+    shown, steps, frames, _, translation, rotation, scale, shear = prior_settings(services, TOY)
     assert shown["visible"] is True
-    assert (steps, frames) == (recommended(TOY)["animate"]["steps"], recommended(TOY)["animate"]["frames"])
-    shown, steps, frames, _ = prior_settings(services, DEFAULT_CHOICE)
+    own = recommended(TOY)["animate"]
+    assert (steps, frames, translation) == (own["steps"], own["frames"], own["translation"])
+    shown, steps, frames, _, *weights = prior_settings(services, DEFAULT_CHOICE)
     assert shown["visible"] is False and (steps, frames) == (services.config.steps, services.config.frames)
+    assert weights == [1.0, 0.01, 0.05, 0.1]  # the paper's weights come back when the toy prior is left
     assert services.runner.busy() == 0
     services.runner.shutdown()
 

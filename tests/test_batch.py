@@ -80,6 +80,13 @@ def test_fields_reach_the_config_and_a_reference_makes_a_fit(tmp_path, tiny):
     write_jobs(jobs, [{"sketch": str(copy), "prompt": "A fish.", "prior": str(tiny), "steps": 7, "loop": True, "betas": [0.8, 0.9]}])
     assert load_jobs(jobs)[0].fingerprint() != animate_job.fingerprint()
 
+    # a toy-prior job starts from the toy prior's recommended settings; the job's own fields win
+    from livesketch.prior.recommended import recommended
+
+    write_jobs(jobs, [{"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish moving up.", "prior": "toy", "steps": 7}])
+    config, own = load_jobs(jobs)[0].config, recommended("toy")["animate"]
+    assert config.steps == 7 and all(getattr(config, k) == v for k, v in own.items() if k != "steps")
+
 
 def test_an_interrupted_job_resumes_from_its_checkpoint_and_a_finished_one_is_never_rewritten(tmp_path, tiny, monkeypatch):
     torch.set_num_threads(1)

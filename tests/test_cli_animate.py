@@ -125,6 +125,15 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
     assert (c.translation, c.rotation, c.scale, c.shear, c.checkpoint_every) == (0.5, 0.02, 0.1, 0.2, 50)
     assert seen["prior"] == "p" and seen["resume"] is False
 
+    # with the toy prior and no flags, its recommended settings are the run's (the translation weight included)
+    from livesketch.prior.recommended import recommended
+
+    assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy"), "--prior", "toy"]) == 0
+    own, c = recommended("toy")["animate"], seen["config"]
+    assert own and all(getattr(c, k) == v for k, v in own.items()), {k: getattr(c, k) for k in own}
+    assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy2"), "--prior", "toy", "--translation", "2"]) == 0
+    assert seen["config"].translation == 2.0  # a flag given explicitly still wins
+
 
 def test_ctrl_c_saves_the_run_and_exits_130(tiny, sketch_path, tmp_path, monkeypatch, capsys):
     original = cli_animate._Bar.__call__

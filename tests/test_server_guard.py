@@ -338,6 +338,6 @@ def test_choosing_fit_keeps_the_frames_a_reference_set(tmp_path):
     from livesketch.webapp.runs import FIT
 
     services = _services(tmp_path / "results")
-    _, _, frames, _ = handlers.prior_settings(services, FIT)
+    _, _, frames, *_ = handlers.prior_settings(services, FIT)
     assert frames == gr.skip()  # the slider keeps the reference's count
     services.runner.shutdown()

@@ -130,10 +130,6 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
         if key not in known:
             raise JobsFileError(f"unknown field {key!r}; use sketch, prompt, prior, reference or a field of {cls.__name__} ({', '.join(known)})")
         settings[key] = _setting(key, value, getattr(defaults, key))
-    config = cls(**settings)
-    if reference is not None:
-        config = config.for_reference(reference)
-    config.validate()
     prior = None
     if reference is None:
         prior = spec.get("prior") or default_prior()
@@ -141,6 +137,10 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
             raise JobsFileError("\"prior\" must be a hub id or a folder path")
         local = base / prior
         prior = str(local.resolve()) if not Path(prior).is_absolute() and local.exists() else prior
+        config = AnimateConfig.for_prior(prior, **settings)  # the prior's own settings (the toy prior's) under the job's
+    else:
+        config = cls(**settings).for_reference(reference)
+    config.validate()
     return BatchJob(index=index, sketch=sketch, prompt=prompt, prior=prior, reference=reference, config=config)
 
 

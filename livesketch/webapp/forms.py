@@ -80,7 +80,7 @@ def number_fields(config: AppConfig) -> dict[str, NumberField]:
     device = capacity.limits(config)
     return {
         "motion": NumberField("Motion vs fidelity", 0, 1),
-        "translation": NumberField("Translation weight", 0, 2),
+        "translation": NumberField("Translation weight", 0, 10),
         "rotation": NumberField("Rotation weight", 0, 0.2),
         "scale": NumberField("Scale weight", 0, 0.5),
         "shear": NumberField("Shear weight", 0, 0.5),

@@ -112,21 +112,29 @@ def page_state(services: Services) -> tuple:
     return prior_banner(services), choice
 
 
+#: the global transform's weights, in the order of the page's sliders
+GLOBAL_WEIGHTS = ("translation", "rotation", "scale", "shear")
+
+
 def prior_settings(services: Services, choice: str) -> tuple:
-    """(vocabulary visibility, steps, frames, motion) for a prior choice: the toy prior's recommended
-    settings and its vocabulary when it is chosen, the page's defaults for the others; fit leaves
-    Frames alone (an uploaded reference sets it to its own count, :func:`reference_frames`)."""
+    """(vocabulary visibility, steps, frames, motion, translation, rotation, scale, shear) for a prior
+    choice: the toy prior's recommended settings and its vocabulary when it is chosen, the page's
+    defaults for the others; fit leaves Frames alone (an uploaded reference sets it to its own
+    count, :func:`reference_frames`)."""
+    from livesketch.animator import AnimateConfig
     from livesketch.prior.recommended import recommended
 
     config = services.config
     name = choice_prior(config, choice)
     base = recommended(name)["animate"] if name != FIT else {}
+    weights = AnimateConfig(**{k: v for k, v in base.items() if k in GLOBAL_WEIGHTS})
     device = capacity.limits(config)
     return (
         gr.update(visible=name == TOY),
         min(base.get("steps", config.steps), device.steps),
         min(base.get("frames", config.frames), device.frames) if name != FIT else gr.skip(),
         base.get("motion", 0.5),
+        *(getattr(weights, k) for k in GLOBAL_WEIGHTS),
     )
 
 

@@ -192,7 +192,7 @@ def build_page(services: Services) -> gr.Blocks:
         # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
         prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(
-            lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion],
+            lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion, translation, rotation, scale, shear],
             show_progress="hidden", api_visibility="private",
         )
         page.load(lambda: handlers.page_state(services), None, [banner, prior_choice], show_progress="hidden", api_visibility="private")
