@@ -102,6 +102,8 @@ class RunSettings:
         net: False optimises every frame's points directly (the "no network" ablation).
         loop: make the motion loop seamlessly (periodic frame encoding; SDS also sees the seam).
         mean_free: with both paths, local offsets keep each frame's centroid (translation is global).
+        uniform_scale: one global scale factor for x and y (with ``shear`` 0 the global path is
+            a similarity: it moves, turns and scales the drawing but cannot squash or slant it).
         split_encoding: frame and point codes on distinct channels of the field's token encoding.
         preview_every: call the progress callback every this many steps (and at the end); its
             ``animation`` is built only when the callback reads it.
@@ -127,6 +129,7 @@ class RunSettings:
     net: bool = True
     loop: bool = False
     mean_free: bool = True
+    uniform_scale: bool = False
     split_encoding: bool = True
     preview_every: int = 10
     checkpoint_every: int = 100
@@ -298,6 +301,7 @@ def build_field(sketch: "Sketch", settings: RunSettings) -> torch.nn.Module:
             weights=settings.weights(),
             loop=settings.loop,
             mean_free=settings.mean_free,
+            uniform_scale=settings.uniform_scale,
             split_encoding=settings.split_encoding,
         )
 

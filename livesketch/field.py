@@ -23,6 +23,10 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   head, unlike the reference's bug): scale (2), shear (2), rotation (1), translation (2), each
   multiplied by its user weight (defaults 0.05, 0.1, 0.01 rad, 1.0 px). The frame's transform
   ``M = R(theta) Sh(shear) S(1 + scale)`` acts about the sketch's centre, plus the translation.
+  With ``uniform_scale`` (one factor, the mean of the scale head's two) and a shear weight of 0,
+  M is a similarity: the global path can move, turn and scale the drawing but not squash or slant
+  it. The toy prior recommends that: with the full affine its score distorted the drawing the
+  same way in every frame (7.9 % of the side from the input, README "Keeping the look").
 * When both paths exist the local offsets are made mean-free per frame (``mean_free``): the sketch's centroid
   moves only by the global translation. Otherwise "local +d, global -d" is a null direction of the
   loss along which Adam (which normalises tiny gradients up) lets the two paths drift apart by tens
@@ -165,6 +169,8 @@ class DisplacementField(_FieldBase):
         weights: the global transform's per-part weights.
         loop: periodic frame encoding, so the last frame leads back into the first.
         mean_free: with both paths, remove each frame's mean local offset (translation is global).
+        uniform_scale: one scale factor for x and y (the mean of the scale head's two outputs), so
+            the global path is a similarity when the shear weight is 0.
         split_encoding: frame and point codes on distinct channels (see :func:`token_encoding`).
         width: feature width d (a multiple of 4).
     """
@@ -181,6 +187,7 @@ class DisplacementField(_FieldBase):
         weights: GlobalWeights = GlobalWeights(),
         loop: bool = False,
         mean_free: bool = True,
+        uniform_scale: bool = False,
         split_encoding: bool = True,
         width: int = FIELD_WIDTH,
     ) -> None:
@@ -192,6 +199,7 @@ class DisplacementField(_FieldBase):
         self.weights = weights
         self.loop = loop
         self.mean_free = mean_free
+        self.uniform_scale = uniform_scale
         self.px = self.canvas / _REFERENCE_CANVAS
         n = self.num_points
         self.register_buffer("coords", (self.base - self.centre) / (self.canvas / 2.0), persistent=False)
@@ -229,7 +237,10 @@ class DisplacementField(_FieldBase):
         f = self.features() if features is None else features
         g = self.global_mlp(f.mean(dim=1))
         w = self.weights
-        scale = 1.0 + w.scale * self.heads["scale"](g)
+        raw_scale = self.heads["scale"](g)
+        if self.uniform_scale:
+            raw_scale = raw_scale.mean(dim=-1, keepdim=True).expand(-1, 2)
+        scale = 1.0 + w.scale * raw_scale
         shear = w.shear * self.heads["shear"](g)
         theta = w.rotation * self.heads["rotation"](g)[:, 0]
         translation = w.translation * self.px * self.heads["translation"](g)

@@ -27,9 +27,9 @@ EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
 MOTIONS = ("left", "right", "up", "still")
 #: "right" must end further right than "left", and "up" higher than where it started, by this
-#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.81
-#: for bird, 0.54 for cat; up 0.51 and 0.43; the second-stage prior: 0.99, 1.12, 0.46, 0.64; at 50
-#: steps half the prompts had not yet left the still sketch)
+#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.72
+#: for bird, 0.88 for cat; up 0.46 and 0.48; before the similarity global path 0.81, 0.54, 0.51,
+#: 0.43; at 50 steps half the prompts had not yet left the still sketch)
 SHIFT_MARGIN = 0.10
 
 
@@ -89,7 +89,10 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     rotation not at all (README, "The toy prior"), so this check uses the first two. At the
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the
-    margin, still classified still. Injected bugs it catches
+    margin, still classified still; and the drawing keeps its look: the similarity-fit residual
+    from the input sketch to each frame is below 3 % of the side on average (measured 0.97 %; with
+    the paper's affine global path and a local rate of 5e-3, 7.7 %: squashed, slanted or
+    stretched in every frame, which the residual from frame 0 cannot see). Injected bugs it catches
     (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
     frames and channels mixed up before the UNet, the text embedding dropped.
     """
@@ -99,7 +102,10 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     for name in SKETCHES:
         for motion in MOTIONS:
             animation = animate(EXAMPLES / name, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
-            got[name, motion] = measure(np.asarray(animation.frames), float(animation.sketch.canvas))
+            drawn = livesketch.load_svg(EXAMPLES / name).points
+            got[name, motion] = measure(np.asarray(animation.frames), float(animation.sketch.canvas), drawn)
+    look = float(np.mean([m.input_residual_pct for m in got.values()]))
+    assert look < 3.0, {k: round(m.input_residual_pct, 2) for k, m in got.items()}
     for name in SKETCHES:
         shift = got[name, "right"].translation_pct[0] - got[name, "left"].translation_pct[0]
         assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"

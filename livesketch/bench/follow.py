@@ -17,6 +17,12 @@ anything else is ``unclear``. Printed as one JSON line: accuracy, the confusion 
 (prompted -> measured -> count), mean time per animation, what the still prompt did, the mean
 similarity-fit residual (local distortion) as % of the canvas side, and the jitter (mean squared
 second difference of the point tracks, px^2 on the 256 canvas).
+
+The residual from frame 0 does not see a sketch distorted the same way in every frame (squashed
+flat, sheared, stretched: a global affine that does not change over the clip is no motion). So
+the *look* is measured against the input too: ``input_residual_pct``, the mean over frames of the
+similarity-fit residual from the input sketch's control points to the frame's, % of the side. A
+sketch that only moves, turns and scales uniformly keeps it near 0.
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ class Measured:
     scale: float
     residual_pct: float
     jitter: float
+    input_residual_pct: float | None = None
 
 
 def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float) -> str:
@@ -66,11 +73,16 @@ def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float
     return "still" if ratios[kind] < 1.0 / 3.0 else "unclear"
 
 
-def measure(frames: np.ndarray, canvas: float) -> Measured:
-    """Classify (F, N, 2) control points and measure their distortion and jitter."""
+def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None = None) -> Measured:
+    """Classify (F, N, 2) control points and measure their distortion and jitter (and, given the
+    input sketch's (N, 2) points, the distortion from the input: ``input_residual_pct``)."""
     from livesketch.metrics import similarity_to_first
 
     sim = similarity_to_first(frames)
+    from_input = None
+    if input_points is not None:
+        fit = similarity_to_first(np.concatenate([np.asarray(input_points, dtype=np.float64)[None], frames]))
+        from_input = float(np.mean(fit.residual_px[1:])) / canvas * 100.0
     dx, dy = sim.translation[-1]
     second = frames[2:] - 2 * frames[1:-1] + frames[:-2] if len(frames) > 2 else np.zeros((1, 1, 2))
     jitter = float(np.mean(np.sum(second**2, axis=-1))) * (256.0 / canvas) ** 2
@@ -81,15 +93,17 @@ def measure(frames: np.ndarray, canvas: float) -> Measured:
         scale=round(float(sim.scale[-1]), 4),
         residual_pct=float(np.mean(sim.residual_px)) / canvas * 100.0,
         jitter=jitter,
+        input_residual_pct=from_input,
     )
 
 
-def measure_svg(path: Path) -> Measured:
-    """Measure an animated SVG written by ``animate`` (its keyframes, nothing else)."""
+def measure_svg(path: Path, input_points: np.ndarray | None = None) -> Measured:
+    """Measure an animated SVG written by ``animate`` (its keyframes; the input sketch's points
+    for ``input_residual_pct``)."""
     from livesketch.animation import load_animation
 
     animation = load_animation(path)
-    return measure(np.asarray(animation.frames), float(animation.sketch.canvas))
+    return measure(np.asarray(animation.frames), float(animation.sketch.canvas), input_points)
 
 
 def subject(path: Path) -> str:
@@ -128,7 +142,7 @@ def follow(
     loaded = load_prior(prior, device=config.device, num_frames=config.frames)
     names = [*phrases, "unclear"]
     confusion = {m: {n: 0 for n in names} for m in motions}
-    times, residuals, jitters, results = [], [], [], []
+    times, residuals, looks, jitters, results = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(out_dir) if out_dir is not None else Path(tmp)
         pairs = [(s, m) for s in sketches for m in motions]
@@ -139,12 +153,14 @@ def follow(
             animation = animate(sketch, prompt, prior=loaded, config=config)
             times.append(time.perf_counter() - start)
             svg = animation.write_svg(root / path.stem / motion / "animation.svg")
-            got = measure_svg(svg)
+            got = measure_svg(svg, sketch.points)
             confusion[motion][got.motion] += 1
             residuals.append(got.residual_pct)
+            looks.append(got.input_residual_pct)
             jitters.append(got.jitter)
             results.append({"sketch": path.name, "prompt": motion, "measured": got.motion, "translation_pct": got.translation_pct,
-                            "rotation_deg": got.rotation_deg, "scale": got.scale, "residual_pct": round(got.residual_pct, 3)})
+                            "rotation_deg": got.rotation_deg, "scale": got.scale, "residual_pct": round(got.residual_pct, 3),
+                            "input_residual_pct": round(got.input_residual_pct, 3)})
     correct = sum(confusion[m][m] for m in motions)
     still = confusion.get("still")
     return {
@@ -159,8 +175,9 @@ def follow(
         "still": {n: c for n, c in still.items() if c} if still is not None else None,
         "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
+        "input_residual_pct": round(float(np.mean(looks)), 3) if looks else None,
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding")}
+        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding", "translation", "rotation", "scale", "shear", "uniform_scale")}
         | {"lr_local": config.local_lr()},
         "results": results,
     }
@@ -184,6 +201,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
     p.add_argument("--no-mean-free", action="store_true", help="let local offsets move each frame's centroid (ablation)")
     p.add_argument("--symmetric-encoding", action="store_true", help="frame and point codes on the same channels (ablation)")
+    p.add_argument("--affine-global", action="store_true",
+                   help="the paper's global path: shear (weight 0.1) and separate x / y scales (ablation; the toy prior's is a similarity)")
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.set_defaults(func=run)
@@ -205,6 +224,8 @@ def run(args: argparse.Namespace) -> int:
     overrides = {k: v for k, v in (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local), ("lr_global", args.lr_global)) if v is not None}
     overrides.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net,
                      mean_free=not args.no_mean_free, split_encoding=not args.symmetric_encoding)
+    if args.affine_global:
+        overrides.update(shear=0.1, uniform_scale=False)
     report = follow(sketches, motions, prior=args.prior, overrides=overrides, out_dir=args.out, progress=True)
     if not args.results:
         report.pop("results")

@@ -77,10 +77,14 @@ from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig
 
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
 #: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
-#: (high noise, where the text matters), learning rates raised for a 100-step run, and the global
+#: (high noise, where the text matters), the global rate raised for a 100-step run, the global
 #: translation's weight at 5 px per unit (with the field's default 1, no translation prompt on bird
-#: and cat was classified right; 10 cost the shrinking prompts). Measured by ``bench follow``
-#: (README, "The toy prior").
+#: and cat was classified right; 10 cost the shrinking prompts), and a global path that can only
+#: move, turn and scale (no shear, one scale for x and y) with a local rate of 2e-3: the world's
+#: motions are rigid, and with shear and two scales (and 5e-3) the score squashed, slanted or
+#: stretched the drawing in every frame (bird and cat x the nine motions: 7.9 % of the side from
+#: the input on average, "staying still" 10 % and 24 %; now 1.1 %, the same 14 of 18 followed).
+#: Measured by ``bench follow`` (README, "The toy prior").
 RECOMMENDED = {
     "animate": {
         "steps": 100,
@@ -88,9 +92,11 @@ RECOMMENDED = {
         "size": 64,
         "guidance_local": 30.0,
         "guidance_global": 40.0,
-        "lr_local": 5e-3,
+        "lr_local": 2e-3,
         "lr_global": 1e-2,
         "translation": 5.0,
+        "shear": 0.0,
+        "uniform_scale": True,
     },
     "sds": {"t_min": 400, "t_max": 950},
 }
@@ -179,6 +185,7 @@ class TrainConfig:
     save_every: int = 500
     text_probe_weight: float = 0.0
     anchor_share: float = 0.0
+    anchor_frame: str = "random"
     motion_weights: dict[str, float] = field(default_factory=dict)
     init: str | None = None
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -245,7 +252,7 @@ def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> 
     return shape(means), shape(stds)
 
 
-def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator):
+def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator, first: bool = False):
     """Anchored clips (see ``TrainConfig.anchor_share``): (start, target) for latents ``z`` (B, C, F, h, w).
 
     For a share of the clips, ``start`` repeats one random frame of ``z`` over all frames; the noisy
@@ -255,6 +262,8 @@ def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share
     b, f = z.shape[0], z.shape[2]
     anchored = torch.rand(b, generator=gen) < share
     frame = torch.randint(0, f, (b,), generator=gen)
+    if first:
+        frame = torch.zeros_like(frame)
     still = z[torch.arange(b), :, frame][:, :, None].expand_as(z)
     start = torch.where(anchored[:, None, None, None, None], still, z)
     ratio = (alpha_bar / (1.0 - alpha_bar)).sqrt()[:, None, None, None, None]
@@ -338,6 +347,8 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     directory.mkdir(parents=True, exist_ok=True)
     cfg = config
     init_record = _record(Path(cfg.init)) if cfg.init else None  # before the world is drawn: fail fast
+    if cfg.anchor_frame not in ("random", "first"):
+        raise ValueError(f"unknown anchor_frame {cfg.anchor_frame!r}; choose random or first")
     unknown = set(cfg.motion_weights) - set(MOTIONS)
     if unknown:
         raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(MOTIONS)}")
@@ -421,7 +432,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             noise = torch.randn(z.shape, generator=gen)
             start, target = z, noise
             if cfg.anchor_share:
-                start, target = _anchor(z, noise, alphas[timesteps], cfg.anchor_share, gen)
+                start, target = _anchor(z, noise, alphas[timesteps], cfg.anchor_share, gen, cfg.anchor_frame == "first")
             noisy = parts.scheduler.add_noise(start, noise, timesteps)
             empty, prompts = [], []
             for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
