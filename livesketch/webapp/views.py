@@ -95,7 +95,7 @@ def toy_vocabulary() -> str:
     return (
         '<div class="ls-message ls-info" data-kind="info">The toy prior knows nine motions of the whole sketch: '
         f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q> "
-        "It follows the moves and staying still best; growing and shrinking work on about half of the sketches, and it "
+        "It follows the moves, staying still, growing and shrinking, and keeps the drawing's shape; it "
         "has not learnt rotation yet: the rotating prompts leave the sketch unturned.</div>"
     )
 
