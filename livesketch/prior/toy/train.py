@@ -255,7 +255,9 @@ def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> 
 def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator, first: bool = False):
     """Anchored clips (see ``TrainConfig.anchor_share``): (start, target) for latents ``z`` (B, C, F, h, w).
 
-    For a share of the clips, ``start`` repeats one random frame of ``z`` over all frames; the noisy
+    For a share of the clips, ``start`` repeats one frame of ``z`` over all frames (a random one, or
+    frame 0 with ``first``; the random draw is made either way, so the generator's stream, and with
+    it a stage's reproduction, does not depend on the choice); the noisy
     input is then ``sqrt(ab) start + sqrt(1 - ab) noise`` and the epsilon whose x0 is the moving
     clip ``z`` is ``noise + sqrt(ab / (1 - ab)) (start - z)``. The others keep ``(z, noise)``.
     """
