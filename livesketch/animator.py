@@ -69,7 +69,7 @@ from livesketch.augment import augment as augment_frames
 from livesketch.devices import resolve_device
 from livesketch.errors import AnimationError
 from livesketch.limits import LIMITS
-from livesketch.field import DIRECT_LR_SCALE, DirectField, DisplacementField, GlobalWeights, count_parameters
+from livesketch.field import ANCHORS, DIRECT_LR_SCALE, DirectField, DisplacementField, GlobalWeights, count_parameters
 from livesketch.pictures import write_pictures
 from livesketch.recipes import get_recipe
 from livesketch.schedule import lr_multiplier
@@ -104,6 +104,9 @@ class RunSettings:
         mean_free: with both paths, local offsets keep each frame's centroid (translation is global).
         uniform_scale: one global scale factor for x and y (with ``shear`` 0 the global path is
             a similarity: it moves, turns and scales the drawing but cannot squash or slant it).
+        anchor: where the clip keeps the drawing as drawn: ``none`` (nowhere: every frame may
+            drift, the paper's field), ``first`` (frame 0 is the drawing) or ``mean`` (the clip's
+            mean pose and mean local offsets are the drawing's; see :mod:`livesketch.field`).
         split_encoding: frame and point codes on distinct channels of the field's token encoding.
         preview_every: call the progress callback every this many steps (and at the end); its
             ``animation`` is built only when the callback reads it.
@@ -130,6 +133,7 @@ class RunSettings:
     loop: bool = False
     mean_free: bool = True
     uniform_scale: bool = False
+    anchor: str = "none"
     split_encoding: bool = True
     preview_every: int = 10
     checkpoint_every: int = 100
@@ -156,6 +160,8 @@ class RunSettings:
             raise AnimationError("--no-net replaces both paths; do not combine it with --no-local or --no-global")
         if not (self.local or self.global_path):
             raise AnimationError("--no-local and --no-global together leave nothing to optimise; drop one of them")
+        if self.anchor not in ANCHORS:
+            raise AnimationError(f"unknown anchor {self.anchor!r}; choose one of {', '.join(ANCHORS)}")
         for name in ("translation", "rotation", "scale", "shear", "lr_global"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
@@ -302,6 +308,7 @@ def build_field(sketch: "Sketch", settings: RunSettings) -> torch.nn.Module:
             loop=settings.loop,
             mean_free=settings.mean_free,
             uniform_scale=settings.uniform_scale,
+            anchor=settings.anchor,
             split_encoding=settings.split_encoding,
         )
 

@@ -32,6 +32,15 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   loss along which Adam (which normalises tiny gradients up) lets the two paths drift apart by tens
   of pixels while cancelling out; it also makes a translation weight of 0 mean "no translation".
   With the global path off (ablation) the local path moves freely.
+* Anchor (``anchor``): SDS scores motion, but nothing in it ties the clip to the drawing as drawn:
+  a transform shared by every frame changes no frame-to-frame motion, and Adam (which normalises
+  a weak but steady gradient up to a full step) lets such a common part run. With the toy prior
+  and no anchor, "staying still" stayed still and yet left the bird's first frame 94 % and the
+  cat's 68 % off the drawing's size (README "Keeping the size and place"). ``first`` subtracts
+  frame 0's raw head outputs and local offsets from every frame's (frame 0 is the drawing;
+  motion starts there), ``mean`` subtracts their mean over frames (the clip's mean pose is the
+  drawing's, as the mean-free local offsets keep each frame's centroid). ``none`` is the
+  paper's field. The direct field (no network) has no anchor.
 * Output: ``initial + local + global`` with ``global = M p - p + t`` for the centre-relative initial
   point ``p`` (the transform acts on the still sketch, as in the paper's formulation).
 * Initialisation: the last layer of the local path and every global head are zero, so step 0 is
@@ -51,6 +60,8 @@ import numpy as np
 import torch
 from torch import nn
 
+#: where a clip keeps the drawing as drawn (``DisplacementField(anchor=...)``)
+ANCHORS = ("none", "first", "mean")
 #: feature width of every layer of the field
 FIELD_WIDTH = 128
 #: offsets are produced in pixels of a 256 canvas, then scaled to the working canvas
@@ -188,6 +199,7 @@ class DisplacementField(_FieldBase):
         loop: bool = False,
         mean_free: bool = True,
         uniform_scale: bool = False,
+        anchor: str = "none",
         split_encoding: bool = True,
         width: int = FIELD_WIDTH,
     ) -> None:
@@ -200,6 +212,9 @@ class DisplacementField(_FieldBase):
         self.loop = loop
         self.mean_free = mean_free
         self.uniform_scale = uniform_scale
+        if anchor not in ANCHORS:
+            raise ValueError(f"unknown anchor {anchor!r}; choose one of {', '.join(ANCHORS)}")
+        self.anchor = anchor
         self.px = self.canvas / _REFERENCE_CANVAS
         n = self.num_points
         self.register_buffer("coords", (self.base - self.centre) / (self.canvas / 2.0), persistent=False)
@@ -237,19 +252,29 @@ class DisplacementField(_FieldBase):
         f = self.features() if features is None else features
         g = self.global_mlp(f.mean(dim=1))
         w = self.weights
-        raw_scale = self.heads["scale"](g)
+        raw = {name: head(g) for name, head in self.heads.items()}
+        raw = {name: self._anchored(r) for name, r in raw.items()}
+        raw_scale = raw["scale"]
         if self.uniform_scale:
             raw_scale = raw_scale.mean(dim=-1, keepdim=True).expand(-1, 2)
         scale = 1.0 + w.scale * raw_scale
-        shear = w.shear * self.heads["shear"](g)
-        theta = w.rotation * self.heads["rotation"](g)[:, 0]
-        translation = w.translation * self.px * self.heads["translation"](g)
+        shear = w.shear * raw["shear"]
+        theta = w.rotation * raw["rotation"][:, 0]
+        translation = w.translation * self.px * raw["translation"]
         cos, sin = theta.cos(), theta.sin()
         rot = torch.stack([torch.stack([cos, -sin], -1), torch.stack([sin, cos], -1)], -2)
         one = torch.ones_like(theta)
         sh = torch.stack([torch.stack([one, shear[:, 0]], -1), torch.stack([shear[:, 1], one], -1)], -2)
         matrix = rot @ sh @ torch.diag_embed(scale)
         return {"scale": scale, "shear": shear, "rotation": theta, "translation": translation, "matrix": matrix}
+
+    def _anchored(self, per_frame: torch.Tensor) -> torch.Tensor:
+        """``per_frame`` (F, ...) less frame 0's value (``first``) or the mean over frames (``mean``)."""
+        if self.anchor == "first":
+            return per_frame - per_frame[:1]
+        if self.anchor == "mean":
+            return per_frame - per_frame.mean(dim=0, keepdim=True)
+        return per_frame
 
     def parts(self) -> dict[str, torch.Tensor]:
         """Local and global offsets (F, N, 2) in canvas pixels."""
@@ -262,6 +287,7 @@ class DisplacementField(_FieldBase):
                 # Translation belongs to the global path: otherwise the two paths share a null
                 # direction (local +d, global -d) along which Adam drifts without bound.
                 local = local - local.mean(dim=1, keepdim=True)
+            local = self._anchored(local)
         else:
             local = zeros
         if self.global_mlp is not None:

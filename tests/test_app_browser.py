@@ -400,7 +400,7 @@ def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, t
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
-        expect(page.locator("#translation input[type=number]")).to_have_value("5", timeout=WAIT)  # its translation weight too
+        expect(page.locator("#translation input[type=number]")).to_have_value("3", timeout=WAIT)  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         set_steps(page, 4)
         draw_strokes(page, 1)
@@ -423,7 +423,7 @@ def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
-        expect(page.locator("#translation input[type=number]")).to_have_value("5", timeout=WAIT)  # its translation weight too
+        expect(page.locator("#translation input[type=number]")).to_have_value("3", timeout=WAIT)  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         expect(page.locator("#steps input[type=number]")).to_have_value("100", timeout=WAIT)
         # measured by the warm-up: the page says how long before anyone has run

@@ -107,6 +107,33 @@ def test_a_uniform_scale_and_no_shear_make_the_global_path_a_similarity():
     assert float(fit.residual_px.max()) < 1e-3 and abs(float(fit.scale[1]) - 0.95) < 1e-5  # moved, turned, scaled: not distorted
 
 
+def _randomised(anchor: str) -> DisplacementField:
+    sketch = random_sketch(8, seed=7)
+    field = DisplacementField(sketch.points, sketch.centre(), 256, 5, anchor=anchor, uniform_scale=True)
+    with torch.no_grad():
+        field.local_mlp[-1].weight.normal_()
+        for head in field.heads.values():
+            head.weight.normal_()
+            head.bias.normal_()
+    return field
+
+
+def test_anchor_first_keeps_frame_0_the_drawing_and_mean_keeps_the_mean_pose():
+    free, first, mean = (_randomised(a) for a in ("none", "first", "mean"))
+    base = torch.as_tensor(random_sketch(8, seed=7).points, dtype=torch.float32)
+    assert (free()[0] - base).abs().max() > 1.0  # without an anchor every frame drifts, frame 0 too
+    torch.testing.assert_close(first()[0], base)
+    assert (first()[1:] - base).abs().max() > 1.0  # the other frames still move
+    t, local = mean.transforms(), mean.parts()["local"]
+    torch.testing.assert_close(t["translation"].mean(dim=0), torch.zeros(2), atol=1e-5, rtol=0)
+    torch.testing.assert_close(t["rotation"].mean(), torch.tensor(0.0), atol=1e-6, rtol=0)
+    torch.testing.assert_close(t["scale"].mean(dim=0), torch.ones(2))
+    torch.testing.assert_close(local.mean(dim=0), torch.zeros_like(local[0]), atol=1e-5, rtol=0)
+    assert t["translation"].std(dim=0).min() > 0.1
+    with pytest.raises(ValueError, match="unknown anchor"):
+        DisplacementField(base.numpy(), base.mean(0).numpy(), 256, 2, anchor="last")
+
+
 def test_scale_has_its_own_head_and_zero_weight_disables_a_part():
     sketch = random_sketch(6, seed=4)
     field = DisplacementField(sketch.points, sketch.centre(), 256, 2, local=False)

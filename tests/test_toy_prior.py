@@ -27,9 +27,10 @@ EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
 MOTIONS = ("left", "right", "up", "still")
 #: "right" must end further right than "left", and "up" higher than where it started, by this
-#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 0.72
-#: for bird, 0.88 for cat; up 0.46 and 0.48; before the similarity global path 0.81, 0.54, 0.51,
-#: 0.43; at 50 steps half the prompts had not yet left the still sketch)
+#: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 1.08
+#: for bird, 0.86 for cat; up 0.43 and 0.47; before the mean-pose anchor 0.72, 0.88, 0.46, 0.48;
+#: before the similarity global path 0.81, 0.54, 0.51, 0.43; at 50 steps half the prompts had not
+#: yet left the still sketch)
 SHIFT_MARGIN = 0.10
 
 
@@ -40,6 +41,24 @@ def test_the_worlds_motions_are_classified_as_themselves(motion, tmp_path):
     svg = livesketch.Animation(sketch, frames).write_svg(tmp_path / "animation.svg")
     assert measure_svg(svg).motion == motion
     assert measure(frames, CANVAS).residual_pct < 1e-6  # rigid motions leave no residual
+
+
+def test_the_first_frames_pose_is_measured_against_the_input():
+    """A clip that moves right but starts from the drawing shrunk to 60 %, turned 20 degrees and
+    shifted: no motion measure from frame 0 sees that, the start measures do."""
+    sketch = livesketch.load_svg(EXAMPLES / "fish.svg")
+    centre = sketch.points.mean(axis=0)
+    a = np.radians(20.0)
+    turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    start = centre + 0.6 * (sketch.points - centre) @ turn.T + [0.05 * CANVAS, 0.0]
+    frames = motion_points(start, "right", 8, np.random.default_rng(0))
+    got = measure(frames, CANVAS, sketch.points)
+    assert got.motion == "right" and got.input_residual_pct < 1e-6  # a similarity: no distortion
+    assert got.start_size_pct == pytest.approx(40.0, abs=1e-6)
+    assert got.start_turn_deg == pytest.approx(20.0, abs=1e-6)
+    assert got.start_shift_pct == pytest.approx(5.0, abs=1e-6)
+    kept = measure(motion_points(sketch.points, "right", 8, np.random.default_rng(0)), CANVAS, sketch.points)
+    assert max(kept.start_size_pct, kept.start_turn_deg, kept.start_shift_pct) < 1e-6
 
 
 def test_classification_thresholds():
@@ -91,9 +110,13 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the
     margin, still classified still; and the drawing keeps its look: the similarity-fit residual
-    from the input sketch to each frame is below 3 % of the side on average (measured 0.97 %; with
-    the paper's affine global path and a local rate of 5e-3, 7.7 %: squashed, slanted or
-    stretched in every frame, which the residual from frame 0 cannot see). Injected bugs it catches
+    from the input sketch to each frame is below 3 % of the side on average (measured 0.06 %;
+    0.97 % before the clip was anchored at its mean pose; with the paper's affine global path and
+    a local rate of 5e-3, 7.7 %: squashed, slanted or stretched in every frame, which the
+    residual from frame 0 cannot see); and "staying still"
+    keeps the drawing's size and place (its first frame within 10 % of the input's size and 5 % of
+    the side of its place; measured 0.27 % and 1.9 %, 0.02 % and 0.39 %; with no anchor 94 % and
+    68 % off the size, still classified still). Injected bugs it catches
     (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
     frames and channels mixed up before the UNet, the text embedding dropped.
     """
@@ -112,6 +135,8 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
         assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"
         assert got[name, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{name} under 'moving up': {got[name, 'up']}"
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
+        kept = got[name, "still"]
+        assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, f"{name} under 'staying still' left the drawing's size or place: {kept}"
 
 
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
@@ -140,3 +165,13 @@ def test_the_score_at_a_still_sketch_points_the_prompted_way():
     got = sds_directions(TOY, draws=8, motions=("left", "right", "up"))
     assert got["left"][0] < 0 < got["right"][0], got
     assert got["up"][1] < 0, got
+
+
+def test_bench_follow_flags_reach_the_settings():
+    from livesketch.bench.follow import overrides
+    from livesketch.cli import build_parser
+
+    args = build_parser().parse_args(["bench", "follow", "--anchor", "none", "--affine-global", "--lr-global", "0.005"])
+    got = overrides(args)
+    assert got["anchor"] == "none" and got["lr_global"] == 0.005 and got["shear"] == 0.1 and got["uniform_scale"] is False
+    assert "anchor" not in overrides(build_parser().parse_args(["bench", "follow"]))  # the prior's recommended

@@ -23,6 +23,12 @@ flat, sheared, stretched: a global affine that does not change over the clip is 
 the *look* is measured against the input too: ``input_residual_pct``, the mean over frames of the
 similarity-fit residual from the input sketch's control points to the frame's, % of the side. A
 sketch that only moves, turns and scales uniformly keeps it near 0.
+
+Nor does it see the drawing shrunk, grown or turned as a whole in every frame: that is a
+similarity, and no motion either. So the first frame's pose is measured against the input too:
+``start_size_pct`` (how far frame 0's size is from the input's, mean over animations of
+``|scale - 1|`` in %), ``start_turn_deg`` and ``start_shift_pct`` (its turn and centroid move, % of
+the side). An animation that starts from the drawing as drawn keeps all three near 0.
 """
 
 from __future__ import annotations
@@ -53,6 +59,9 @@ class Measured:
     residual_pct: float
     jitter: float
     input_residual_pct: float | None = None
+    start_size_pct: float | None = None
+    start_turn_deg: float | None = None
+    start_shift_pct: float | None = None
 
 
 def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float) -> str:
@@ -79,10 +88,15 @@ def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None =
     from livesketch.metrics import similarity_to_first
 
     sim = similarity_to_first(frames)
-    from_input = None
+    start = {}
     if input_points is not None:
         fit = similarity_to_first(np.concatenate([np.asarray(input_points, dtype=np.float64)[None], frames]))
-        from_input = float(np.mean(fit.residual_px[1:])) / canvas * 100.0
+        start = {
+            "input_residual_pct": float(np.mean(fit.residual_px[1:])) / canvas * 100.0,
+            "start_size_pct": abs(float(fit.scale[1]) - 1.0) * 100.0,
+            "start_turn_deg": abs(float(fit.rotation_deg[1])),
+            "start_shift_pct": float(np.hypot(*fit.translation[1])) / canvas * 100.0,
+        }
     dx, dy = sim.translation[-1]
     second = frames[2:] - 2 * frames[1:-1] + frames[:-2] if len(frames) > 2 else np.zeros((1, 1, 2))
     jitter = float(np.mean(np.sum(second**2, axis=-1))) * (256.0 / canvas) ** 2
@@ -93,7 +107,7 @@ def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None =
         scale=round(float(sim.scale[-1]), 4),
         residual_pct=float(np.mean(sim.residual_px)) / canvas * 100.0,
         jitter=jitter,
-        input_residual_pct=from_input,
+        **start,
     )
 
 
@@ -143,6 +157,7 @@ def follow(
     names = [*phrases, "unclear"]
     confusion = {m: {n: 0 for n in names} for m in motions}
     times, residuals, looks, jitters, results = [], [], [], [], []
+    starts = {"start_size_pct": [], "start_turn_deg": [], "start_shift_pct": []}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(out_dir) if out_dir is not None else Path(tmp)
         pairs = [(s, m) for s in sketches for m in motions]
@@ -157,10 +172,13 @@ def follow(
             confusion[motion][got.motion] += 1
             residuals.append(got.residual_pct)
             looks.append(got.input_residual_pct)
+            for key, values in starts.items():
+                values.append(getattr(got, key))
             jitters.append(got.jitter)
             results.append({"sketch": path.name, "prompt": motion, "measured": got.motion, "translation_pct": got.translation_pct,
                             "rotation_deg": got.rotation_deg, "scale": got.scale, "residual_pct": round(got.residual_pct, 3),
-                            "input_residual_pct": round(got.input_residual_pct, 3)})
+                            "input_residual_pct": round(got.input_residual_pct, 3),
+                            **{key: round(getattr(got, key), 2) for key in starts}})
     correct = sum(confusion[m][m] for m in motions)
     still = confusion.get("still")
     return {
@@ -177,7 +195,8 @@ def follow(
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
         "input_residual_pct": round(float(np.mean(looks)), 3) if looks else None,
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding", "translation", "rotation", "scale", "shear", "uniform_scale")}
+        **{key: round(float(np.mean(values)), 2) if values else None for key, values in starts.items()},
+        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding", "translation", "rotation", "scale", "shear", "uniform_scale", "anchor")}
         | {"lr_local": config.local_lr()},
         "results": results,
     }
@@ -203,9 +222,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--symmetric-encoding", action="store_true", help="frame and point codes on the same channels (ablation)")
     p.add_argument("--affine-global", action="store_true",
                    help="the paper's global path: shear (weight 0.1) and separate x / y scales (ablation; the toy prior's is a similarity)")
+    p.add_argument("--anchor", choices=("none", "first", "mean"), default=None,
+                   help="where the clip keeps the drawing as drawn: nowhere (the paper's field), frame 0, or the clip's mean pose (default: the prior's recommended)")
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.set_defaults(func=run)
+
+
+def overrides(args: argparse.Namespace) -> dict:
+    """The ``AnimateConfig`` fields the flags set (the rest stay the prior's recommended)."""
+    given = (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local),
+             ("lr_global", args.lr_global), ("anchor", args.anchor))
+    out = {k: v for k, v in given if v is not None}
+    out.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net,
+               mean_free=not args.no_mean_free, split_encoding=not args.symmetric_encoding)
+    if args.affine_global:
+        out.update(shear=0.1, uniform_scale=False)
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -221,12 +254,7 @@ def run(args: argparse.Namespace) -> int:
     unknown = [m for m in motions if m not in vocabulary()]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
-    overrides = {k: v for k, v in (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local), ("lr_global", args.lr_global)) if v is not None}
-    overrides.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net,
-                     mean_free=not args.no_mean_free, split_encoding=not args.symmetric_encoding)
-    if args.affine_global:
-        overrides.update(shear=0.1, uniform_scale=False)
-    report = follow(sketches, motions, prior=args.prior, overrides=overrides, out_dir=args.out, progress=True)
+    report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
     if not args.results:
         report.pop("results")
     print(json.dumps(report))

@@ -78,13 +78,17 @@ from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
 #: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
 #: (high noise, where the text matters), the global rate raised for a 100-step run, the global
-#: translation's weight at 5 px per unit (with the field's default 1, no translation prompt on bird
-#: and cat was classified right; 10 cost the shrinking prompts), and a global path that can only
-#: move, turn and scale (no shear, one scale for x and y) with a local rate of 2e-3: the world's
-#: motions are rigid, and with shear and two scales (and 5e-3) the score squashed, slanted or
-#: stretched the drawing in every frame (bird and cat x the nine motions: 7.9 % of the side from
-#: the input on average, "staying still" 10 % and 24 %; now 1.1 %, the same 14 of 18 followed).
-#: Measured by ``bench follow`` (README, "The toy prior").
+#: translation's weight at 3 px per unit (with the field's default 1, no translation prompt on bird
+#: and cat was classified right; without an anchor 5 was best, with it 3 overshoots less), a global
+#: path that can only move, turn and scale (no shear, one scale for x and y) with a local rate of
+#: 2e-3: the world's motions are rigid, and with shear and two scales (and 5e-3) the score
+#: squashed, slanted or stretched the drawing in every frame (bird and cat x the nine motions: 7.9 %
+#: of the side from the input on average, "staying still" 10 % and 24 %; then 1.1 %, the same 14 of
+#: 18 followed), and the clip anchored at its mean pose: without it the drawing's size and place
+#: drifted in every frame, a common part no frame-to-frame measure sees ("staying still" left the
+#: bird 94 % off its size). The mean, not frame 0, because this prior's anchored clips hold a
+#: random frame still, so the drawing it was taught sits anywhere in the motion, in the middle on
+#: average. Measured by ``bench follow`` (README, "The toy prior").
 RECOMMENDED = {
     "animate": {
         "steps": 100,
@@ -94,9 +98,10 @@ RECOMMENDED = {
         "guidance_global": 40.0,
         "lr_local": 2e-3,
         "lr_global": 1e-2,
-        "translation": 5.0,
+        "translation": 3.0,
         "shear": 0.0,
         "uniform_scale": True,
+        "anchor": "mean",
     },
     "sds": {"t_min": 400, "t_max": 950},
 }
