@@ -115,12 +115,12 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
     monkeypatch.setattr("torch.cuda.is_available", lambda: True)
     monkeypatch.setattr("torch.cuda.device_count", lambda: 2)
     args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path), "--prior", "p", "--recipe", "fast", "--no-net",
-            "--loop", "--no-augment", "--seed", "7", "--fps", "12", "--motion", "1", "--translation", "0.5",
+            "--loop", "--anchor", "first", "--no-augment", "--seed", "7", "--fps", "12", "--motion", "1", "--translation", "0.5",
             "--rotation", "0.02", "--scale", "0.1", "--shear", "0.2", "--checkpoint-every", "50",
             "--encoder", "taesd", "--checkpointing", "on", "--dtype", "bfloat16", "--device", "cuda:1"]
     assert main(args) == 0
     c = seen["config"]
-    assert (c.steps, c.net, c.loop, c.augment, c.seed, c.fps, c.motion) == (400, False, True, False, 7, 12.0, 1.0)
+    assert (c.steps, c.net, c.loop, c.augment, c.seed, c.fps, c.motion, c.anchor) == (400, False, True, False, 7, 12.0, 1.0, "first")
     assert (c.recipe, c.encoder, c.checkpointing, c.dtype, c.device, c.profile) == ("fast", "taesd", "on", "bfloat16", "cuda:1", False)
     assert (c.translation, c.rotation, c.scale, c.shear, c.checkpoint_every) == (0.5, 0.02, 0.1, 0.2, 50)
     assert seen["prior"] == "p" and seen["resume"] is False
@@ -133,6 +133,8 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
     assert own and all(getattr(c, k) == v for k, v in own.items()), {k: getattr(c, k) for k in own}
     assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy2"), "--prior", "toy", "--translation", "2"]) == 0
     assert seen["config"].translation == 2.0  # a flag given explicitly still wins
+    assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy3"), "--prior", "toy", "--anchor", "none"]) == 0
+    assert seen["config"].anchor == "none"
 
 
 def test_ctrl_c_saves_the_run_and_exits_130(tiny, sketch_path, tmp_path, monkeypatch, capsys):

@@ -103,10 +103,9 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
 def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, and still stays still.
 
-    The shipped toy prior carries translation and stillness through score distillation reliably
-    (73 of 80 and 19 of 20 on the paper's 20 sketches); scale follows less surely (10 of 10 on the
-    paper's first five with the shipped settings, 21 of 40 on all 20 with the earlier ones) and
-    rotation not at all (README, "The toy prior"), so this check uses the first two. At the
+    The shipped toy prior carries translation, stillness and scale through score distillation
+    (78 of 80, 17 of 20 and 39 of 40 on the paper's 20 sketches with its shipped settings) and
+    rotation not at all (README, "The toy prior"); this check uses the first two. At the
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the
     margin, still classified still; and the drawing keeps its look: the similarity-fit residual

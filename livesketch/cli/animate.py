@@ -26,7 +26,7 @@ def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_def
     p.add_argument("--fps", type=float, default=8.0, help="playback frames per second (default 8)")
     p.add_argument("--size", type=int, default=None, help=f"render size in pixels the loss sees, 8 to {LIMITS.size} (default 256; the toy prior's 64)")
     p.add_argument("--seed", type=int, default=1000, help=f"random seed, a whole number from 0 to {LIMITS.seed} (default 1000)")
-    p.add_argument("--translation", type=float, default=None, help="weight of the global translation (default 1.0; the toy prior's 5)")
+    p.add_argument("--translation", type=float, default=None, help="weight of the global translation (default 1.0; the toy prior's 3)")
     p.add_argument("--rotation", type=float, default=None, help="weight of the global rotation (default 0.01)")
     p.add_argument("--scale", type=float, default=None, help="weight of the global scaling (default 0.05)")
     p.add_argument("--shear", type=float, default=None, help="weight of the global shear (default 0.1)")
@@ -35,6 +35,9 @@ def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_def
     ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")
     ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
     p.add_argument("--loop", action="store_true", help="make the last frame lead seamlessly back into the first")
+    p.add_argument("--anchor", choices=("none", "first", "mean"), default=None,
+                   help="where the clip keeps the drawing as drawn: none (the paper's), first (frame 0 is the drawing) "
+                        "or mean (the clip's mean pose; the toy prior's default)")
     p.add_argument("--device", default="auto", help="where to run: auto, cpu, cuda or cuda:N (default auto)")
     p.add_argument("--profile", action="store_true", help="time every part of every step into run.json (synchronises the GPU)")
     p.add_argument("--resume", action="store_true", help="continue from OUT_DIR/checkpoint.pt when it exists")
@@ -85,6 +88,7 @@ def _settings(args: argparse.Namespace) -> dict:
         global_path=not args.no_global,
         net=not args.no_net,
         loop=args.loop,
+        anchor=args.anchor,
         device=args.device,
         profile=args.profile,
         checkpoint_every=args.checkpoint_every,
