@@ -252,8 +252,7 @@ class DisplacementField(_FieldBase):
         f = self.features() if features is None else features
         g = self.global_mlp(f.mean(dim=1))
         w = self.weights
-        raw = {name: head(g) for name, head in self.heads.items()}
-        raw = {name: self._anchored(r) for name, r in raw.items()}
+        raw = {name: self._anchored(head(g)) for name, head in self.heads.items()}
         raw_scale = raw["scale"]
         if self.uniform_scale:
             raw_scale = raw_scale.mean(dim=-1, keepdim=True).expand(-1, 2)

@@ -26,9 +26,10 @@ sketch that only moves, turns and scales uniformly keeps it near 0.
 
 Nor does it see the drawing shrunk, grown or turned as a whole in every frame: that is a
 similarity, and no motion either. So the first frame's pose is measured against the input too:
-``start_size_pct`` (how far frame 0's size is from the input's, mean over animations of
-``|scale - 1|`` in %), ``start_turn_deg`` and ``start_shift_pct`` (its turn and centroid move, % of
-the side). An animation that starts from the drawing as drawn keeps all three near 0.
+``start_size_pct`` (how far frame 0's size is from the input's, ``|scale - 1|`` in %),
+``start_turn_deg`` and ``start_shift_pct`` (its turn and centroid move, % of the side), each
+reported as the mean over animations. An animation that starts from the drawing as drawn keeps
+all three near 0.
 """
 
 from __future__ import annotations
