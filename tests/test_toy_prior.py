@@ -123,10 +123,10 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     config = AnimateConfig.for_prior(TOY)
     got = {}
     for name in SKETCHES:
+        sketch = livesketch.load_svg(EXAMPLES / name)
         for motion in MOTIONS:
-            animation = animate(EXAMPLES / name, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
-            drawn = livesketch.load_svg(EXAMPLES / name).points
-            got[name, motion] = measure(np.asarray(animation.frames), float(animation.sketch.canvas), drawn)
+            animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
+            got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points)
     look = float(np.mean([m.input_residual_pct for m in got.values()]))
     assert look < 3.0, {k: round(m.input_residual_pct, 2) for k, m in got.items()}
     for name in SKETCHES:

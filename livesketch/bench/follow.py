@@ -47,6 +47,8 @@ import numpy as np
 #: thresholds of the classification: centroid move (fraction of the canvas side), degrees, scale
 TRANSLATION, ROTATION_DEG, SCALE = 0.10, 15.0, 0.15
 SHARED_SKETCHES = Path("../shared/sketches/livesketch")
+#: the measures taken against the input sketch (``Measured`` fields) -> decimals they are reported to
+FROM_INPUT = {"input_residual_pct": 3, "start_size_pct": 2, "start_turn_deg": 2, "start_shift_pct": 2}
 
 
 @dataclass(frozen=True)
@@ -85,7 +87,8 @@ def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float
 
 def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None = None) -> Measured:
     """Classify (F, N, 2) control points and measure their distortion and jitter (and, given the
-    input sketch's (N, 2) points, the distortion from the input: ``input_residual_pct``)."""
+    input sketch's (N, 2) points, the ``FROM_INPUT`` measures: the distortion from the input and
+    the first frame's size, turn and shift against it)."""
     from livesketch.metrics import similarity_to_first
 
     sim = similarity_to_first(frames)
@@ -114,7 +117,7 @@ def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None =
 
 def measure_svg(path: Path, input_points: np.ndarray | None = None) -> Measured:
     """Measure an animated SVG written by ``animate`` (its keyframes; the input sketch's points
-    for ``input_residual_pct``)."""
+    for the ``FROM_INPUT`` measures)."""
     from livesketch.animation import load_animation
 
     animation = load_animation(path)
@@ -157,8 +160,8 @@ def follow(
     loaded = load_prior(prior, device=config.device, num_frames=config.frames)
     names = [*phrases, "unclear"]
     confusion = {m: {n: 0 for n in names} for m in motions}
-    times, residuals, looks, jitters, results = [], [], [], [], []
-    starts = {"start_size_pct": [], "start_turn_deg": [], "start_shift_pct": []}
+    times, residuals, jitters, results = [], [], [], []
+    from_input = {key: [] for key in FROM_INPUT}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(out_dir) if out_dir is not None else Path(tmp)
         pairs = [(s, m) for s in sketches for m in motions]
@@ -172,14 +175,12 @@ def follow(
             got = measure_svg(svg, sketch.points)
             confusion[motion][got.motion] += 1
             residuals.append(got.residual_pct)
-            looks.append(got.input_residual_pct)
-            for key, values in starts.items():
+            for key, values in from_input.items():
                 values.append(getattr(got, key))
             jitters.append(got.jitter)
             results.append({"sketch": path.name, "prompt": motion, "measured": got.motion, "translation_pct": got.translation_pct,
                             "rotation_deg": got.rotation_deg, "scale": got.scale, "residual_pct": round(got.residual_pct, 3),
-                            "input_residual_pct": round(got.input_residual_pct, 3),
-                            **{key: round(getattr(got, key), 2) for key in starts}})
+                            **{key: round(getattr(got, key), places) for key, places in FROM_INPUT.items()}})
     correct = sum(confusion[m][m] for m in motions)
     still = confusion.get("still")
     return {
@@ -194,9 +195,8 @@ def follow(
         "still": {n: c for n, c in still.items() if c} if still is not None else None,
         "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
-        "input_residual_pct": round(float(np.mean(looks)), 3) if looks else None,
+        **{key: round(float(np.mean(values)), FROM_INPUT[key]) if values else None for key, values in from_input.items()},
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        **{key: round(float(np.mean(values)), 2) if values else None for key, values in starts.items()},
         "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding", "translation", "rotation", "scale", "shear", "uniform_scale", "anchor")}
         | {"lr_local": config.local_lr()},
         "results": results,
