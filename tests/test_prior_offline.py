@@ -105,6 +105,16 @@ def test_local_folder_errors(tmp_path, tiny_dir):
     assert checkpoint.folder == tiny_dir and checkpoint.variants == {"unet": None, "vae": None, "text_encoder": None}
 
 
+def test_a_folder_of_links_to_component_folders_is_a_checkpoint(tmp_path, tiny_dir):
+    """A model folder put together from links (to a download or a cache snapshot) loads as a copy does."""
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    for part in tiny_dir.iterdir():
+        (linked / part.name).symlink_to(part, target_is_directory=part.is_dir())
+    checkpoint = resolve_checkpoint(linked, prefer_fp16=False)
+    assert checkpoint.folder == linked and set(checkpoint.variants) == {"unet", "vae", "text_encoder"}
+
+
 # What the ModelScope repo holds (weights in four forms, plus original checkpoints it never needs).
 MODELSCOPE_FILES = [
     "model_index.json", "VQGAN_autoencoder.pth", "text2video_pytorch_model.pth",

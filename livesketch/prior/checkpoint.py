@@ -116,7 +116,15 @@ def _missing(files: set[str]) -> list[str]:
 
 
 def _list_folder(folder: Path) -> list[str]:
-    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    """Every file under ``folder``, relative, following links: a model folder assembled from links to
+    its component folders (``unet -> .../snapshots/<commit>/unet``) is as complete as a copy
+    (``Path.rglob`` before Python 3.13 does not descend into a linked folder)."""
+    return sorted(
+        (Path(root) / name).relative_to(folder).as_posix()
+        for root, _, names in os.walk(folder, followlinks=True)
+        for name in names
+        if (Path(root) / name).is_file()
+    )
 
 
 def _from_folder(name: str, folder: Path, prefer_fp16: bool) -> Checkpoint | None:
