@@ -33,9 +33,13 @@ def test_an_anchored_target_is_the_epsilon_of_the_moving_clip():
     assert bool((still | moving).all()) and 16 < int(still.sum()) < 48  # about half are anchored
     held = [any(torch.equal(start[i, :, 0], z[i, :, k]) for k in range(8)) for i in range(64) if still[i]]
     assert all(held)  # the held frame is one of the clip's own
-    start, _ = _anchor(z, noise, alpha_bar, 0.5, gen, first=True)
+    start, _ = _anchor(z, noise, alpha_bar, 0.5, gen, held="first")
     still = (start == start[:, :, :1]).flatten(1).all(1)
     assert 16 < int(still.sum()) < 48 and all(torch.equal(start[i], z[i, :, :1].expand_as(z[i])) for i in range(64) if still[i])  # frame 0 held
+    start, _ = _anchor(z, noise, alpha_bar, 0.5, gen, held="middle")
+    still = [i for i in range(64) if (start[i] == start[i, :, :1]).all() and not torch.equal(start[i], z[i])]
+    held = [next(k for k in range(8) if torch.equal(start[i, :, 0], z[i, :, k])) for i in still]
+    assert set(held) == {3, 4}  # one of the two middle frames of eight, both drawn
 
 
 def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):

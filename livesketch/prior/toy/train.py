@@ -137,6 +137,10 @@ THIRD = SECOND | {
 STAGES = (SECOND, THIRD)
 
 
+#: the frame an anchored clip holds (``TrainConfig.anchor_frame``)
+ANCHOR_FRAMES = ("random", "first", "middle")
+
+
 @dataclass
 class TrainConfig:
     """Everything that determines the trained toy prior.
@@ -165,6 +169,11 @@ class TrainConfig:
             (a random frame, repeated) while the target stays the moving clip: the model is asked
             for the motion of a still drawing, the question score distillation asks of a still
             sketch (module docstring, "Anchored clips"). 0 turns it off.
+        anchor_frame: the frame an anchored clip holds (``ANCHOR_FRAMES``): ``random``; ``first``, so
+            the target is the motion away from the drawing (matches the field's ``anchor="first"``);
+            or ``middle``, the motion through it (matches ``anchor="mean"``, whose mean pose is the
+            middle of a steady motion). A random frame leaves the model to guess where in the
+            motion the drawing sits, which for a turn blurs the target over the whole range.
         motion_weights: relative frequency of each motion in the UNet batches (motion name ->
             weight; a motion not named keeps weight 1). Empty: all equally often.
         init: a folder written by ``train-toy`` to continue from: its tokenizer, text encoder, UNet
@@ -257,20 +266,24 @@ def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> 
     return shape(means), shape(stds)
 
 
-def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator, first: bool = False):
+def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator, held: str = "random"):
     """Anchored clips (see ``TrainConfig.anchor_share``): (start, target) for latents ``z`` (B, C, F, h, w).
 
-    For a share of the clips, ``start`` repeats one frame of ``z`` over all frames (a random one, or
-    frame 0 with ``first``; the random draw is made either way, so the generator's stream, and with
-    it a stage's reproduction, does not depend on the choice); the noisy
+    For a share of the clips, ``start`` repeats one frame of ``z`` over all frames: the frame
+    ``held`` names (``TrainConfig.anchor_frame``: a random one, frame 0, or a middle one, of the two
+    middle frames of an even count the one the random draw's parity picks). The random draw is made
+    either way, so the generator's stream, and with it a stage's reproduction, does not depend on
+    the choice. The noisy
     input is then ``sqrt(ab) start + sqrt(1 - ab) noise`` and the epsilon whose x0 is the moving
     clip ``z`` is ``noise + sqrt(ab / (1 - ab)) (start - z)``. The others keep ``(z, noise)``.
     """
     b, f = z.shape[0], z.shape[2]
     anchored = torch.rand(b, generator=gen) < share
     frame = torch.randint(0, f, (b,), generator=gen)
-    if first:
+    if held == "first":
         frame = torch.zeros_like(frame)
+    elif held == "middle":
+        frame = (f - 1) // 2 + (frame % 2) * (1 - f % 2)
     still = z[torch.arange(b), :, frame][:, :, None].expand_as(z)
     start = torch.where(anchored[:, None, None, None, None], still, z)
     ratio = (alpha_bar / (1.0 - alpha_bar)).sqrt()[:, None, None, None, None]
@@ -354,8 +367,8 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     directory.mkdir(parents=True, exist_ok=True)
     cfg = config
     init_record = _record(Path(cfg.init)) if cfg.init else None  # before the world is drawn: fail fast
-    if cfg.anchor_frame not in ("random", "first"):
-        raise ValueError(f"unknown anchor_frame {cfg.anchor_frame!r}; choose random or first")
+    if cfg.anchor_frame not in ANCHOR_FRAMES:
+        raise ValueError(f"unknown anchor_frame {cfg.anchor_frame!r}; choose one of {', '.join(ANCHOR_FRAMES)}")
     unknown = set(cfg.motion_weights) - set(MOTIONS)
     if unknown:
         raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(MOTIONS)}")
@@ -439,7 +452,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             noise = torch.randn(z.shape, generator=gen)
             start, target = z, noise
             if cfg.anchor_share:
-                start, target = _anchor(z, noise, alphas[timesteps], cfg.anchor_share, gen, cfg.anchor_frame == "first")
+                start, target = _anchor(z, noise, alphas[timesteps], cfg.anchor_share, gen, cfg.anchor_frame)
             noisy = parts.scheduler.add_noise(start, noise, timesteps)
             empty, prompts = [], []
             for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
