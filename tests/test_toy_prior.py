@@ -5,7 +5,8 @@
 * The toy prior loads by name with its recommended settings, and those become the defaults.
 * End to end (text -> text encoder -> UNet3D -> guidance -> SDS -> VAE encoder -> rasterizer ->
   field): two example sketches animated with the toy prior under "moving to the left / right",
-  "moving up" and "staying still", measured from the animation's control points.
+  "moving up" and "staying still", and one of them under the two rotations, measured from the
+  animation's control points.
 """
 
 from __future__ import annotations
@@ -32,6 +33,10 @@ MOTIONS = ("left", "right", "up", "still")
 #: before the similarity global path 0.81, 0.54, 0.51, 0.43; at 50 steps half the prompts had not
 #: yet left the still sketch)
 SHIFT_MARGIN = 0.10
+#: the sketch also turned both ways (one, to keep the suite's time), and by how many degrees the
+#: clockwise turn must exceed the counterclockwise one (measured, first to last frame: +45 and -40;
+#: the prior before the fourth stage left it unturned, under 2 degrees)
+TURNED, TURNS, TURN_MARGIN = "bird.svg", ("clockwise", "counterclockwise"), 30.0
 
 
 @pytest.mark.parametrize("motion", list(vocabulary()))
@@ -101,11 +106,10 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
 
 @pytest.mark.timeout(900)  # eight 100-step animations: ~2.5 min idle on 2 cores, more on a loaded box
 def test_the_prompt_drives_the_motion_end_to_end(prior):
-    """Left goes left and right goes right, up goes up, and still stays still.
+    """Left goes left and right goes right, up goes up, still stays still, clockwise turns clockwise.
 
-    The shipped toy prior carries translation, stillness and scale through score distillation
-    (78 of 80, 17 of 20 and 39 of 40 on the paper's 20 sketches with its shipped settings) and
-    rotation not at all (README, "The toy prior"); this check uses the first two. At the
+    The shipped toy prior carries translation, rotation, stillness and scale through score
+    distillation (README, "The toy prior"); this check uses the first three. At the
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the
     margin, still classified still; and the drawing keeps its look: the similarity-fit residual
@@ -117,14 +121,15 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     the side of its place; measured 0.27 % and 1.9 %, 0.02 % and 0.39 %; with no anchor 94 % and
     68 % off the size, still classified still). Injected bugs it catches
     (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
-    frames and channels mixed up before the UNet, the text embedding dropped.
+    frames and channels mixed up before the UNet, the text embedding dropped. The bird's clockwise
+    turn, first to last frame, exceeds its counterclockwise one by ``TURN_MARGIN`` degrees.
     """
     phrases = vocabulary()
     config = AnimateConfig.for_prior(TOY)
     got = {}
     for name in SKETCHES:
         sketch = livesketch.load_svg(EXAMPLES / name)
-        for motion in MOTIONS:
+        for motion in MOTIONS + (TURNS if name == TURNED else ()):
             animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
             got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points)
     look = float(np.mean([m.input_residual_pct for m in got.values()]))
@@ -136,6 +141,8 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
         kept = got[name, "still"]
         assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, f"{name} under 'staying still' left the drawing's size or place: {kept}"
+    turn = got[TURNED, "clockwise"].rotation_deg - got[TURNED, "counterclockwise"].rotation_deg
+    assert turn > TURN_MARGIN, f"{TURNED}: clockwise {got[TURNED, 'clockwise']}, counterclockwise {got[TURNED, 'counterclockwise']}"
 
 
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
@@ -157,13 +164,16 @@ def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
 
 def test_the_score_at_a_still_sketch_points_the_prompted_way():
     """The SDS descent direction at the still bird (``bench vocabulary``'s SDS probe): "left" shifts
-    it left, "right" right, "up" up (y points down). The first-stage prior gave left and right the
-    same value; this is the prior-level twin of the end-to-end test, seconds instead of minutes."""
+    it left, "right" right, "up" up (y points down), "clockwise" turns it clockwise and
+    "counterclockwise" the other way. The first-stage prior gave left and right the same value, the
+    third both rotations the same sign; this is the prior-level twin of the end-to-end test,
+    seconds instead of minutes."""
     from livesketch.bench.vocabulary import sds_directions
 
-    got = sds_directions(TOY, draws=8, motions=("left", "right", "up"))
+    got = sds_directions(TOY, draws=8, motions=("left", "right", "up", "clockwise", "counterclockwise"))
     assert got["left"][0] < 0 < got["right"][0], got
     assert got["up"][1] < 0, got
+    assert got["counterclockwise"][3] < 0 < got["clockwise"][3], got
 
 
 def test_bench_follow_flags_reach_the_settings():

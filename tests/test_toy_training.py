@@ -14,7 +14,7 @@ import torch
 
 from livesketch.cli import main
 from livesketch.prior import load_prior
-from livesketch.prior.toy.train import SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
+from livesketch.prior.toy.train import FOURTH, SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
 from livesketch.prior.toy.world import WorldConfig
 
 
@@ -70,11 +70,15 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
 def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
     assert "not a folder written by" in capsys.readouterr().err
-    last = tmp_path / "third"
+    third = tmp_path / "third"
+    third.mkdir()
+    (third / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}))
+    assert next_stage(third) == FOURTH  # the shipped prior's last stage continues the third
+    last = tmp_path / "fourth"
     last.mkdir()
-    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}))
+    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": json.loads((third / "training.json").read_text())}))
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
-    assert "already the shipped prior's last stage (3)" in capsys.readouterr().err
+    assert "already the shipped prior's last stage (4)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
         train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
                                              motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)

@@ -21,7 +21,7 @@ Four stages, each with a progress bar, all seeded:
    clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
-The shipped prior is three runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
+The shipped prior is four runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
 as above); then ``train-toy STAGE2 --init STAGE1`` (``SECOND``), which loads STAGE1 (its VAE kept),
 draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
 the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
@@ -54,6 +54,15 @@ three times as often as stillness, translations twice. On the same 10 sketches x
 shrinking, still, right: 30 of 40 against the second stage's 22 (growing 4, shrinking 7, still 10,
 right 9 of 10); on all 20 x the nine motions 113 of 180 against 88 (scale 21 of 40 against 5,
 translations 73 of 80 against 64). Rotation is still not learnt (0 of 40 either way).
+
+Why rotation was not: an anchored clip held a *random* frame, so the model was asked where a
+still drawing would be at some unknown moment of a turn; the answers for the drawing at the start,
+middle and end of the turn cancel on average. ``train-toy DIR --init STAGE3`` (``FOURTH``) holds
+a *middle* frame (``anchor_frame="middle"``): the target is the turn through the drawing, the clip
+the field builds around its mean pose (``anchor="mean"``). From the third stage, 1,500 steps with
+rotations six times as often as stillness: the SDS descent on the angle at the still bird went
+from +9.5 / +6.5 (clockwise / counterclockwise) to +5,758 / -4,809, and bird and cat turned the
+prompted way on 4 of 4 rotation prompts (33-45 degrees; 0 of 4 before).
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
@@ -132,9 +141,19 @@ THIRD = SECOND | {
                        **{m: 3.0 for m in ("clockwise", "counterclockwise", "growing", "shrinking")}, "still": 1.0},
 }
 
+#: the fourth: a fresh world (seed 4), the anchored clips holding a middle frame (the turn through
+#: the drawing, which a random frame averaged away), rotations six times as often as stillness
+FOURTH = THIRD | {
+    "steps": 1500,
+    "seed": 4,
+    "anchor_frame": "middle",
+    "motion_weights": {**{m: 2.0 for m in ("left", "right", "up", "down")}, "clockwise": 6.0, "counterclockwise": 6.0,
+                       "growing": 3.0, "shrinking": 3.0, "still": 1.0},
+}
+
 #: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
 #: settings of the stage after FOLDER's (``next_stage``), under ``--steps`` / ``--seed`` given explicitly
-STAGES = (SECOND, THIRD)
+STAGES = (SECOND, THIRD, FOURTH)
 
 
 #: the frame an anchored clip holds (``TrainConfig.anchor_frame``)
