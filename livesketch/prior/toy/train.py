@@ -61,7 +61,7 @@ middle and end of the turn cancel on average. ``train-toy DIR --init STAGE3`` (`
 a *middle* frame (``anchor_frame="middle"``): the target is the turn through the drawing, the clip
 the field builds around its mean pose (``anchor="mean"``). From the third stage, 1,500 steps with
 rotations six times as often as stillness: the SDS descent on the angle at the still bird went
-from +9.5 / +6.5 (clockwise / counterclockwise) to +5,758 / -4,809, and bird and cat turned the
+from +9.5 / +6.5 (clockwise / counterclockwise) to +6,140 / -5,417, and bird and cat turned the
 prompted way on 4 of 4 rotation prompts (33-45 degrees; 0 of 4 before).
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
