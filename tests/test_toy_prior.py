@@ -35,7 +35,7 @@ MOTIONS = ("left", "right", "up", "still")
 SHIFT_MARGIN = 0.10
 #: the sketch also turned both ways (one, to keep the suite's time), and by how many degrees the
 #: clockwise turn must exceed the counterclockwise one (measured, first to last frame: +45 and -40;
-#: the prior before the fourth stage left it unturned, under 2 degrees)
+#: the prior before the fourth stage followed none of the paper's 20 sketches' 40 rotations)
 TURNED, TURNS, TURN_MARGIN = "bird.svg", ("clockwise", "counterclockwise"), 30.0
 
 

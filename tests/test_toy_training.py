@@ -70,13 +70,13 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
 def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
     assert "not a folder written by" in capsys.readouterr().err
-    third = tmp_path / "third"
+    third, record = tmp_path / "third", {"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}
     third.mkdir()
-    (third / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}))
+    (third / "training.json").write_text(json.dumps(record))
     assert next_stage(third) == FOURTH  # the shipped prior's last stage continues the third
     last = tmp_path / "fourth"
     last.mkdir()
-    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": json.loads((third / "training.json").read_text())}))
+    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": record}))
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
     assert "already the shipped prior's last stage (4)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):

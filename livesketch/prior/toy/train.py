@@ -147,8 +147,7 @@ FOURTH = THIRD | {
     "steps": 1500,
     "seed": 4,
     "anchor_frame": "middle",
-    "motion_weights": {**{m: 2.0 for m in ("left", "right", "up", "down")}, "clockwise": 6.0, "counterclockwise": 6.0,
-                       "growing": 3.0, "shrinking": 3.0, "still": 1.0},
+    "motion_weights": THIRD["motion_weights"] | {"clockwise": 6.0, "counterclockwise": 6.0},
 }
 
 #: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
