@@ -176,6 +176,28 @@ def test_the_score_at_a_still_sketch_points_the_prompted_way():
     assert got["counterclockwise"][3] < 0 < got["clockwise"][3], got
 
 
+def test_the_still_prompt_pulls_a_drifting_sketch_back():
+    """``bench stillness`` at the bird: grown 10 % first to last frame, "staying still" shrinks it
+    back (a negative log scale); moved 10 % of the side to the left, it moves it right. Measured
+    with 24 draws: -766 (spread 476) and +17,028 (spread 10,646); the runner of the paper's 20,
+    whose still prompt drifts, gets -47 (spread 195) for the growth."""
+    from livesketch.bench.stillness import stillness
+
+    got = stillness(TOY, [EXAMPLES / "bird.svg"], draws=8)["bird.svg"]
+    assert got["grown"]["mean"][2] < 0, got
+    assert got["moved"]["mean"][0] > 0, got
+
+
+def test_bench_stillness_names_a_missing_sketch_and_exits_2(tmp_path, capsys):
+    from livesketch.cli import main
+
+    assert main(["bench", "stillness", "--sketches", str(tmp_path)]) == 2
+    assert "no .svg sketches" in capsys.readouterr().err
+    assert main(["bench", "stillness", "--sketches", str(EXAMPLES), "--only", "nothing.svg"]) == 2
+    err = capsys.readouterr().err
+    assert "no sketch 'nothing.svg'" in err and len(err.strip().splitlines()) == 1
+
+
 def test_bench_follow_flags_reach_the_settings():
     from livesketch.bench.follow import overrides
     from livesketch.cli import build_parser

@@ -179,6 +179,7 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     import torch
 
     import livesketch
+    from livesketch.bench.stillness import moved_points
     from livesketch.prior import load_prior
     from livesketch.prior.recommended import recommended
     from livesketch.prior.toy.world import MOTIONS, WorldConfig
@@ -188,21 +189,16 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     model = load_prior(prior, device="cpu", num_frames=frames)
     sketch = livesketch.load_svg(str(resources.files("livesketch").joinpath("examples", "bird.svg")))
     points = torch.as_tensor(sketch.points, dtype=torch.float32)
-    centre, canvas = points.mean(0), float(sketch.canvas)
+    canvas = float(sketch.canvas)
     render = Rasterizer(sketch, size=settings.get("size", 64))
-    u = (torch.arange(frames, dtype=torch.float32) / (frames - 1) - 0.5)[:, None]
     out = {}
     for motion in motions or tuple(MOTIONS):
         prompt = model.encode_prompt(f"A bird {MOTIONS[motion]}.")
         gen = torch.Generator().manual_seed(seed)
         total = torch.zeros(4)
         for _ in range(draws):
-            motion_params = torch.zeros(4, requires_grad=True)  # x, y, log scale, angle per unit of u
-            angle = motion_params[3] * u
-            q = points[None] - centre
-            turned = torch.stack([torch.cos(angle) * q[..., 0] - torch.sin(angle) * q[..., 1],
-                                  torch.sin(angle) * q[..., 0] + torch.cos(angle) * q[..., 1]], -1)
-            moved = centre + turned * torch.exp(motion_params[2] * u)[..., None] + torch.cat([motion_params[0] * u, motion_params[1] * u], -1)[:, None] * canvas
+            motion_params = torch.zeros(4, requires_grad=True)  # x, y, log scale, angle
+            moved = moved_points(points, motion_params, frames, canvas)
             model.sds_loss(render(moved), prompt, settings.get("guidance_local", 30.0), gen).backward()
             total -= motion_params.grad
         out[motion] = [round(float(v), 1) for v in total / draws]
