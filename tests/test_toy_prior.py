@@ -22,7 +22,7 @@ from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.prior import load_prior
 from livesketch.prior.recommended import recommended
 from livesketch.prior.toy import TOY, vocabulary
-from livesketch.prior.toy.world import CANVAS, motion_points
+from livesketch.prior.toy.world import CANVAS, POSED_AT, WorldConfig, motion_points
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
@@ -39,13 +39,28 @@ SHIFT_MARGIN = 0.10
 TURNED, TURNS, TURN_MARGIN = "bird.svg", ("clockwise", "counterclockwise"), 30.0
 
 
+@pytest.mark.parametrize("posed_at", POSED_AT)
 @pytest.mark.parametrize("motion", list(vocabulary()))
-def test_the_worlds_motions_are_classified_as_themselves(motion, tmp_path):
+def test_the_worlds_motions_are_classified_as_themselves(motion, posed_at, tmp_path):
     sketch = livesketch.load_svg(EXAMPLES / "fish.svg")
-    frames = motion_points(sketch.points, motion, 8, np.random.default_rng(0))
+    frames = motion_points(sketch.points, motion, 8, np.random.default_rng(0), WorldConfig(posed_at=posed_at))
     svg = livesketch.Animation(sketch, frames).write_svg(tmp_path / "animation.svg")
     assert measure_svg(svg).motion == motion
     assert measure(frames, CANVAS).residual_pct < 1e-6  # rigid motions leave no residual
+
+
+@pytest.mark.parametrize("motion", ["left", "up", "clockwise", "growing", "shrinking"])
+def test_a_clip_posed_in_the_middle_passes_the_drawing_halfway(motion):
+    """``posed_at="middle"``: the middle frame of 9 is the drawing and the first is not;
+    ``first`` keeps frame 0 on it."""
+    sketch = livesketch.load_svg(EXAMPLES / "fish.svg")
+    middle = motion_points(sketch.points, motion, 9, np.random.default_rng(0), WorldConfig(posed_at="middle"))
+    first = motion_points(sketch.points, motion, 9, np.random.default_rng(0))
+    np.testing.assert_allclose(middle[4], sketch.points, atol=1e-9)
+    np.testing.assert_allclose(first[0], sketch.points, atol=1e-9)
+    assert np.abs(middle[0] - sketch.points).max() > 0.05 * CANVAS
+    with pytest.raises(ValueError, match="posed_at"):
+        motion_points(sketch.points, motion, 8, np.random.default_rng(0), WorldConfig(posed_at="last"))
 
 
 def test_the_first_frames_pose_is_measured_against_the_input():
@@ -179,8 +194,8 @@ def test_the_score_at_a_still_sketch_points_the_prompted_way():
 def test_the_still_prompt_pulls_a_drifting_sketch_back():
     """``bench stillness`` at the bird: grown 10 % first to last frame, "staying still" shrinks it
     back (a negative log scale); moved 10 % of the side to the left, it moves it right. Measured
-    with 24 draws: -766 (spread 476) and +17,028 (spread 10,646); the runner of the paper's 20,
-    whose still prompt drifts, gets -47 (spread 195) for the growth."""
+    with 24 draws: -1,033 (spread 635) and +18,935 (spread 12,150); with the fourth-stage prior
+    the runner of the paper's 20, whose still prompt drifted, got -47 (spread 195) for the growth."""
     from livesketch.bench.stillness import stillness
 
     got = stillness(TOY, [EXAMPLES / "bird.svg"], draws=8)["bird.svg"]

@@ -14,7 +14,7 @@ import torch
 
 from livesketch.cli import main
 from livesketch.prior import load_prior
-from livesketch.prior.toy.train import FOURTH, SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
+from livesketch.prior.toy.train import FIFTH, FOURTH, SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
 from livesketch.prior.toy.world import WorldConfig
 
 
@@ -73,12 +73,16 @@ def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_pa
     third, record = tmp_path / "third", {"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}
     third.mkdir()
     (third / "training.json").write_text(json.dumps(record))
-    assert next_stage(third) == FOURTH  # the shipped prior's last stage continues the third
-    last = tmp_path / "fourth"
+    assert next_stage(third) == FOURTH
+    fourth = tmp_path / "fourth"
+    fourth.mkdir()
+    (fourth / "training.json").write_text(json.dumps({"steps_done": 1, "init": record}))
+    assert next_stage(fourth) == FIFTH and FIFTH["world"].posed_at == "middle"
+    last = tmp_path / "fifth"
     last.mkdir()
-    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": record}))
+    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": record}}))
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
-    assert "already the shipped prior's last stage (4)" in capsys.readouterr().err
+    assert "already the shipped prior's last stage (5)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
         train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
                                              motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)

@@ -21,7 +21,7 @@ Four stages, each with a progress bar, all seeded:
    clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
-The shipped prior is four runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
+The shipped prior is five runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
 as above); then ``train-toy STAGE2 --init STAGE1`` (``SECOND``), which loads STAGE1 (its VAE kept),
 draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
 the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
@@ -63,6 +63,15 @@ the field builds around its mean pose (``anchor="mean"``). From the third stage,
 rotations six times as often as stillness: the SDS descent on the angle at the still bird went
 from +9.5 / +6.5 (clockwise / counterclockwise) to +6,140 / -5,417, and bird and cat turned the
 prompted way on 4 of 4 rotation prompts (33-45 degrees; 0 of 4 before).
+
+Why "staying still" still drifted on some sketches: every clip started at the drawn pose, so a
+middle frame right of the centre was more often halfway through "moving right" than "left", and a
+small one through "shrinking". The unconditional score learnt that, and classifier-free guidance
+subtracts it: "staying still" pushed an off-centre sketch toward the centre and a small one to grow
+(``bench stillness``: the still spaceship of the paper's 20 pushed left at -6,287, its growth
+hardly pulled back). ``train-toy DIR --init STAGE4`` (``FIFTH``) draws its world with the clips
+passing the drawn pose halfway (``WorldConfig(posed_at="middle")``), 1,000 steps: the spaceship's
+push went to +1,815 (spread 3,022) and its pull back from a 10 % growth from -142 to -546.
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
@@ -150,9 +159,13 @@ FOURTH = THIRD | {
     "motion_weights": THIRD["motion_weights"] | {"clockwise": 6.0, "counterclockwise": 6.0},
 }
 
+#: the fifth: a fresh world (seed 5) whose clips pass the drawn pose halfway (``WorldConfig.posed_at``),
+#: so a middle frame's place and size no longer tell the motion
+FIFTH = FOURTH | {"steps": 1000, "seed": 5, "world": WorldConfig(posed_at="middle")}
+
 #: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
 #: settings of the stage after FOLDER's (``next_stage``), under ``--steps`` / ``--seed`` given explicitly
-STAGES = (SECOND, THIRD, FOURTH)
+STAGES = (SECOND, THIRD, FOURTH, FIFTH)
 
 
 #: the frame an anchored clip holds (``TrainConfig.anchor_frame``)

@@ -57,6 +57,10 @@ SUBJECTS = (
 TEMPLATES = ("A {subject} {phrase}.", "The {subject} is {phrase}.", "A {subject} is {phrase}.", "{subject} {phrase}")
 
 
+#: where a clip's subject has its drawn pose (``WorldConfig.posed_at``)
+POSED_AT = ("first", "middle")
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Ranges of the procedural world.
@@ -68,6 +72,13 @@ class WorldConfig:
         extent: range of the subject's larger side as a fraction of the canvas.
         translate, rotate_deg, grow, shrink: motion magnitude ranges over the whole clip.
         example_share: share of subjects taken from the project's example sketches.
+        posed_at: the frame at which a clip's subject has the drawn place and size: ``first`` (the
+            clip starts there) or ``middle`` (it passes there halfway). With ``first`` the place
+            and size of a middle frame tell the motion: a subject right of the centre is more
+            often halfway through "moving right" than "left", a small one through "shrinking".
+            Classifier-free guidance subtracts the unconditional score, so "staying still" then
+            pushes such a subject toward the centre and makes a small one grow (``bench
+            stillness``). With ``middle`` the middle frame is placed alike for every motion.
     """
 
     frames: int = 8
@@ -79,6 +90,7 @@ class WorldConfig:
     grow: tuple[float, float] = (1.4, 1.6)
     shrink: tuple[float, float] = (0.6, 0.7)
     example_share: float = 0.1
+    posed_at: str = "first"
 
 
 def caption(motion: str, rng: np.random.Generator) -> str:
@@ -198,8 +210,11 @@ class SubjectMaker:
 
 
 def motion_points(points: np.ndarray, motion: str, frames: int, rng: np.random.Generator, config: WorldConfig = WorldConfig()) -> np.ndarray:
-    """(frames, N, 2) control points of ``points`` (N, 2) moving by ``motion`` linearly in time."""
-    u = np.linspace(0.0, 1.0, frames)[:, None, None]
+    """(frames, N, 2) control points of ``points`` (N, 2) moving by ``motion`` linearly in time,
+    ``points`` at the first frame or halfway (``config.posed_at``)."""
+    if config.posed_at not in POSED_AT:
+        raise ValueError(f"unknown posed_at {config.posed_at!r}; choose one of {', '.join(POSED_AT)}")
+    u = np.linspace(0.0, 1.0, frames)[:, None, None] - (0.5 if config.posed_at == "middle" else 0.0)
     centre = points.mean(axis=0)
     p = points - centre
     if motion in ("left", "right", "up", "down"):
