@@ -71,7 +71,8 @@ subtracts it: "staying still" pushed an off-centre sketch toward the centre and 
 (``bench stillness``: the still spaceship of the paper's 20 pushed left at -6,287, its growth
 hardly pulled back). ``train-toy DIR --init STAGE4`` (``FIFTH``) draws its world with the clips
 passing the drawn pose halfway (``WorldConfig(posed_at="middle")``), 1,000 steps: the spaceship's
-push went to +1,815 (spread 3,022) and its pull back from a 10 % growth from -142 to -546.
+push went to +1,815 (spread 3,022) and its pull back from a 10 % growth from -142 to -546, and
+runner1's still clip stopped growing; the spaceship's own clips still drift (README).
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
