@@ -46,6 +46,21 @@ def moved_points(points, params, frames: int, canvas: float):
     return centre + turned * torch.exp(params[2] * u)[..., None] + shift
 
 
+def descents(model, render, points, frames: int, canvas: float, prompt, start, guidance: float, draws: int, seed: int):
+    """(draws, 4) descent directions of the SDS loss (``draws`` draws of timestep and noise from
+    ``seed``) with respect to the clip's motion [x, y, log scale, angle] (``moved_points``) at
+    ``start``."""
+    import torch
+
+    gen = torch.Generator().manual_seed(seed)
+    out = []
+    for _ in range(draws):
+        params = torch.tensor(start, dtype=torch.float32, requires_grad=True)
+        model.sds_loss(render(moved_points(points, params, frames, canvas)), prompt, guidance, gen).backward()
+        out.append(-params.grad)
+    return torch.stack(out)
+
+
 def stillness(prior: str, sketches: list[Path], draws: int = 24, seed: int = 0) -> dict:
     """Per sketch (file name) and pose: the mean and spread of the still prompt's SDS descent."""
     import torch
@@ -67,14 +82,7 @@ def stillness(prior: str, sketches: list[Path], draws: int = 24, seed: int = 0) 
         prompt = model.encode_prompt(f"A {subject(path)} {MOTIONS['still']}.")
         row = {}
         for pose, start in POSES.items():
-            gen = torch.Generator().manual_seed(seed)
-            descents = []
-            for _ in range(draws):
-                params = torch.tensor(start, requires_grad=True)
-                frames_points = moved_points(points, params, frames, float(sketch.canvas))
-                model.sds_loss(render(frames_points), prompt, settings.get("guidance_global", 40.0), gen).backward()
-                descents.append(-params.grad)
-            d = torch.stack(descents)
+            d = descents(model, render, points, frames, float(sketch.canvas), prompt, start, settings.get("guidance_global", 40.0), draws, seed)
             row[pose] = {"mean": [round(float(v), 1) for v in d.mean(0)], "sd": [round(float(v), 1) for v in d.std(0)]}
         out[path.name] = row
     return out

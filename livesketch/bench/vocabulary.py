@@ -179,7 +179,7 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     import torch
 
     import livesketch
-    from livesketch.bench.stillness import moved_points
+    from livesketch.bench.stillness import descents
     from livesketch.prior import load_prior
     from livesketch.prior.recommended import recommended
     from livesketch.prior.toy.world import MOTIONS, WorldConfig
@@ -194,14 +194,8 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     out = {}
     for motion in motions or tuple(MOTIONS):
         prompt = model.encode_prompt(f"A bird {MOTIONS[motion]}.")
-        gen = torch.Generator().manual_seed(seed)
-        total = torch.zeros(4)
-        for _ in range(draws):
-            motion_params = torch.zeros(4, requires_grad=True)  # x, y, log scale, angle
-            moved = moved_points(points, motion_params, frames, canvas)
-            model.sds_loss(render(moved), prompt, settings.get("guidance_local", 30.0), gen).backward()
-            total -= motion_params.grad
-        out[motion] = [round(float(v), 1) for v in total / draws]
+        d = descents(model, render, points, frames, canvas, prompt, (0.0,) * 4, settings.get("guidance_local", 30.0), draws, seed)
+        out[motion] = [round(float(v), 1) for v in d.mean(0)]
     return out
 
 

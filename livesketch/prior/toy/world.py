@@ -92,6 +92,10 @@ class WorldConfig:
     example_share: float = 0.1
     posed_at: str = "first"
 
+    def __post_init__(self):
+        if self.posed_at not in POSED_AT:
+            raise ValueError(f"unknown posed_at {self.posed_at!r}; choose one of {', '.join(POSED_AT)}")
+
 
 def caption(motion: str, rng: np.random.Generator) -> str:
     """A prompt for ``motion`` with a random subject word and template."""
@@ -212,8 +216,6 @@ class SubjectMaker:
 def motion_points(points: np.ndarray, motion: str, frames: int, rng: np.random.Generator, config: WorldConfig = WorldConfig()) -> np.ndarray:
     """(frames, N, 2) control points of ``points`` (N, 2) moving by ``motion`` linearly in time,
     ``points`` at the first frame or halfway (``config.posed_at``)."""
-    if config.posed_at not in POSED_AT:
-        raise ValueError(f"unknown posed_at {config.posed_at!r}; choose one of {', '.join(POSED_AT)}")
     u = np.linspace(0.0, 1.0, frames)[:, None, None] - (0.5 if config.posed_at == "middle" else 0.0)
     centre = points.mean(axis=0)
     p = points - centre
