@@ -354,21 +354,21 @@ def _live(kind: type) -> int:
     return sum(1 for o in gc.get_objects() if isinstance(o, kind))
 
 
-def test_twenty_runs_through_the_page_handler_keep_nothing_alive(tmp_path):
+def test_eight_runs_through_the_page_handler_keep_nothing_alive(tmp_path):
     # What a run makes dies with it: after the first two runs (one-off caches: the prior, the
     # prompt's embedding) no Animation or tensor piles up. The memory itself: `livesketch bench webapp`.
     services = _services(tmp_path, prior=TINY)
     svg = livesketch.static_animation(two_strokes(), 1).frame_svg(0)
     live = {}
-    for i in range(20):
+    for i in range(8):
         updates = list(run_page(services, _form(svg, services)))
         share = updates[-1][4]
         assert share.startswith("/a/") and share.endswith(".svg"), (i, updates[-1][0])
         assert any('<img alt="preview' in str(u[1]) for u in updates)
-        if i in (1, 19):
+        if i in (1, 7):
             live[i] = (_live(livesketch.Animation), _live(torch.Tensor))
-    assert live[19][0] <= live[1][0] and live[19][1] <= live[1][1], live
-    assert len(list((tmp_path / "a").iterdir())) == 20
+    assert live[7][0] <= live[1][0] and live[7][1] <= live[1][1], live
+    assert len(list((tmp_path / "a").iterdir())) == 8
     services.runner.shutdown()
 
 

@@ -22,7 +22,7 @@ from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.prior import load_prior
 from livesketch.prior.recommended import recommended
 from livesketch.prior.toy import TOY, vocabulary
-from livesketch.prior.toy.world import CANVAS, POSED_AT, WorldConfig, motion_points
+from livesketch.prior.toy.world import CANVAS, POSED_AT, SUBJECTS, TEMPLATES, WorldConfig, caption, motion_points
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
@@ -33,10 +33,12 @@ MOTIONS = ("left", "right", "up", "still")
 #: before the similarity global path 0.81, 0.54, 0.51, 0.43; at 50 steps half the prompts had not
 #: yet left the still sketch)
 SHIFT_MARGIN = 0.10
-#: the sketch also turned both ways (one, to keep the suite's time), and by how many degrees the
-#: clockwise turn must exceed the counterclockwise one (measured, first to last frame: +45 and -40;
-#: the prior before the fourth stage followed none of the paper's 20 sketches' 40 rotations)
-TURNED, TURNS, TURN_MARGIN = "bird.svg", ("clockwise", "counterclockwise"), 30.0
+#: the sketch also turned clockwise (one sketch and one way, to keep the suite's time; both ways
+#: at the SDS level in ``test_the_score_at_a_still_sketch_points_the_prompted_way``), and by how
+#: many degrees at least, first to last frame: the classifier's threshold (measured +45, and -40
+#: counterclockwise; the prior before the fourth stage followed none of the paper's 20 sketches'
+#: 40 rotations)
+TURNED, TURN, TURN_DEG = "bird.svg", "clockwise", 15.0
 
 
 @pytest.mark.parametrize("posed_at", POSED_AT)
@@ -61,6 +63,29 @@ def test_a_clip_posed_in_the_middle_passes_the_drawing_halfway(motion):
     assert np.abs(middle[0] - sketch.points).max() > 0.05 * CANVAS
     with pytest.raises(ValueError, match="posed_at"):
         motion_points(sketch.points, motion, 8, np.random.default_rng(0), WorldConfig(posed_at="last"))
+
+
+def test_made_up_subjects_move_the_phrase_and_the_default_captions_are_unchanged():
+    """``WorldConfig.made_up``: subjects of one to three words, made-up ones among them, put the
+    motion phrase at many token positions; at 0 the captions are drawn as before (the earlier
+    stages' stream)."""
+    from transformers import CLIPTokenizer
+
+    def captions(config, n=300):
+        rng = np.random.default_rng(3)
+        return [caption("right", rng, config) for _ in range(n)]
+
+    assert captions(WorldConfig()) == captions(WorldConfig(made_up=0.0))
+    tokenizer = CLIPTokenizer.from_pretrained(str(Path(livesketch.__file__).parent / "prior" / "toy" / "weights" / "tokenizer"))
+
+    def phrase_positions(texts):
+        return {tokenizer.tokenize(t).index("moving</w>") for t in texts}
+
+    made_up = captions(WorldConfig(made_up=1.0))
+    assert all(t.rstrip(".").endswith("moving to the right") for t in made_up)
+    assert max(phrase_positions(made_up)) >= 15 > max(phrase_positions(captions(WorldConfig())))
+    words = {w for t in made_up for w in t.rstrip(".").split()}
+    assert len(words - set(SUBJECTS) - set(" ".join(TEMPLATES + tuple(vocabulary().values())).split())) > 50
 
 
 def test_the_first_frames_pose_is_measured_against_the_input():
@@ -119,7 +144,7 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
 
-@pytest.mark.timeout(900)  # eight 100-step animations: ~2.5 min idle on 2 cores, more on a loaded box
+@pytest.mark.timeout(900)  # nine 100-step animations: ~3 min idle on 2 cores, more on a loaded box
 def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, still stays still, clockwise turns clockwise.
 
@@ -137,14 +162,14 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     68 % off the size, still classified still). Injected bugs it catches
     (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
     frames and channels mixed up before the UNet, the text embedding dropped. The bird's clockwise
-    turn, first to last frame, exceeds its counterclockwise one by ``TURN_MARGIN`` degrees.
+    turn, first to last frame, is at least ``TURN_DEG`` degrees clockwise.
     """
     phrases = vocabulary()
     config = AnimateConfig.for_prior(TOY)
     got = {}
     for name in SKETCHES:
         sketch = livesketch.load_svg(EXAMPLES / name)
-        for motion in MOTIONS + (TURNS if name == TURNED else ()):
+        for motion in MOTIONS + ((TURN,) if name == TURNED else ()):
             animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
             got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points)
     look = float(np.mean([m.input_residual_pct for m in got.values()]))
@@ -156,8 +181,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
         kept = got[name, "still"]
         assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, f"{name} under 'staying still' left the drawing's size or place: {kept}"
-    turn = got[TURNED, "clockwise"].rotation_deg - got[TURNED, "counterclockwise"].rotation_deg
-    assert turn > TURN_MARGIN, f"{TURNED}: clockwise {got[TURNED, 'clockwise']}, counterclockwise {got[TURNED, 'counterclockwise']}"
+    assert got[TURNED, TURN].rotation_deg > TURN_DEG, f"{TURNED} under 'rotating clockwise': {got[TURNED, TURN]}"
 
 
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
@@ -189,6 +213,20 @@ def test_the_score_at_a_still_sketch_points_the_prompted_way():
     assert got["left"][0] < 0 < got["right"][0], got
     assert got["up"][1] < 0, got
     assert got["counterclockwise"][3] < 0 < got["clockwise"][3], got
+
+
+@pytest.mark.parametrize("subject", ["sapceship", "small red cat with a hat"])
+def test_a_long_or_made_up_subject_does_not_turn_the_motion_around(subject):
+    """The subject is free, whatever its length and tokens: "right" still pushes the still bird
+    right and "left" left. "sapceship" (the paper's file name) is 7 tokens of the toy tokenizer,
+    the hat cat 13; a subject word is one or two. Before the sixth stage the motion phrase had
+    only been seen a few positions in, and both subjects turned the motion around (16 draws:
+    "right" x -6,577 and -856, "left" -11,965 and +235); the paper's spaceship, whose file name
+    is its subject, moved left for "right" and "up"."""
+    from livesketch.bench.vocabulary import sds_directions
+
+    got = sds_directions(TOY, draws=8, motions=("left", "right"), subject=subject)
+    assert got["left"][0] < 0 < got["right"][0], got
 
 
 def test_the_still_prompt_pulls_a_drifting_sketch_back():

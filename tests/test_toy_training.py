@@ -14,7 +14,7 @@ import torch
 
 from livesketch.cli import main
 from livesketch.prior import load_prior
-from livesketch.prior.toy.train import FIFTH, FOURTH, SECOND, THIRD, TrainConfig, _anchor, next_stage, train_toy
+from livesketch.prior.toy.train import FIFTH, FOURTH, SECOND, SIXTH, THIRD, TrainConfig, _anchor, next_stage, train_toy
 from livesketch.prior.toy.world import WorldConfig
 
 
@@ -78,11 +78,15 @@ def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_pa
     fourth.mkdir()
     (fourth / "training.json").write_text(json.dumps({"steps_done": 1, "init": record}))
     assert next_stage(fourth) == FIFTH and FIFTH["world"].posed_at == "middle"
-    last = tmp_path / "fifth"
+    fifth = tmp_path / "fifth"
+    fifth.mkdir()
+    (fifth / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": record}}))
+    assert next_stage(fifth) == SIXTH and SIXTH["world"].made_up > 0
+    last = tmp_path / "sixth"
     last.mkdir()
-    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": record}}))
+    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1, "init": record}}}))
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
-    assert "already the shipped prior's last stage (5)" in capsys.readouterr().err
+    assert "already the shipped prior's last stage (6)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
         train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
                                              motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)

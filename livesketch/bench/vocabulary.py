@@ -172,8 +172,9 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
     return report
 
 
-def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[str, ...] | None = None) -> dict:
-    """Per motion (default: all): the mean SDS descent direction at the still bird example (module docstring)."""
+def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[str, ...] | None = None, subject: str = "bird") -> dict:
+    """Per motion (default: all): the mean SDS descent direction at the still bird example (module
+    docstring) under "A {subject} {motion phrase}." """
     from importlib import resources
 
     import torch
@@ -193,7 +194,7 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     render = Rasterizer(sketch, size=settings.get("size", 64))
     out = {}
     for motion in motions or tuple(MOTIONS):
-        prompt = model.encode_prompt(f"A bird {MOTIONS[motion]}.")
+        prompt = model.encode_prompt(f"A {subject} {MOTIONS[motion]}.")
         d = descents(model, render, points, frames, canvas, prompt, (0.0,) * 4, settings.get("guidance_local", 30.0), draws, seed)
         out[motion] = [round(float(v), 1) for v in d.mean(0)]
     return out

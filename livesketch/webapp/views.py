@@ -88,7 +88,7 @@ def notice(text: str, detail: str = "") -> str:
 
 
 def toy_vocabulary() -> str:
-    """What the toy prior understands: a subject word and one of its motion phrases."""
+    """What the toy prior understands: any subject and one of its motion phrases."""
     from livesketch.prior.toy import vocabulary
 
     phrases = ", ".join(f"<q>{html.escape(p)}</q>" for p in vocabulary().values())

@@ -21,7 +21,7 @@ Four stages, each with a progress bar, all seeded:
    clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
-The shipped prior is five runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
+The shipped prior is six runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
 as above); then ``train-toy STAGE2 --init STAGE1`` (``SECOND``), which loads STAGE1 (its VAE kept),
 draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
 the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
@@ -72,7 +72,18 @@ subtracts it: "staying still" pushed an off-centre sketch toward the centre and 
 hardly pulled back). ``train-toy DIR --init STAGE4`` (``FIFTH``) draws its world with the clips
 passing the drawn pose halfway (``WorldConfig(posed_at="middle")``), 1,000 steps: the spaceship's
 push went to +1,815 (spread 3,022) and its pull back from a 10 % growth from -142 to -546, and
-runner1's still clip stopped growing; the spaceship's own clips still drift (README).
+runner1's still clip stopped growing.
+
+Why the spaceship still drifted: its subject is its file name, "sapceship", which the toy
+tokenizer cuts into 7 tokens where a subject word is one or two. The motion phrase had only ever
+stood a few positions in, and further on it was read wrongly: at the still bird "A sapceship moving
+to the right." pushed left (SDS descent on x -6,577, "left" -11,965), and so did "A cat cat cat cat
+cat cat moving to the right."; the spaceship named "spaceship" followed "right" and "up". ``train-toy
+DIR --init STAGE5`` (``SIXTH``) gives half the captions a subject of one to three words, each a
+subject word or 2-10 random letters (``WorldConfig(made_up=0.5)``), 1,000 steps. At the still
+bird the SDS descent is then the same under "bird", "sapceship", "small red cat with a hat" and
+"cat cat cat cat cat cat" to within a few percent (x under "right" +25,945, +25,367, +25,602 and
++25,604, 8 draws), and the spaceship follows all nine of its prompts (README).
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
@@ -164,9 +175,14 @@ FOURTH = THIRD | {
 #: so a middle frame's place and size no longer tell the motion
 FIFTH = FOURTH | {"steps": 1000, "seed": 5, "world": WorldConfig(posed_at="middle")}
 
+#: the sixth: a fresh world (seed 6) whose captions' subjects are one to three words for half the
+#: clips, made-up ones among them (``WorldConfig.made_up``), so a longer subject does not hide the
+#: motion phrase
+SIXTH = FIFTH | {"steps": 1000, "seed": 6, "world": WorldConfig(posed_at="middle", made_up=0.5)}
+
 #: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
 #: settings of the stage after FOLDER's (``next_stage``), under ``--steps`` / ``--seed`` given explicitly
-STAGES = (SECOND, THIRD, FOURTH, FIFTH)
+STAGES = (SECOND, THIRD, FOURTH, FIFTH, SIXTH)
 
 
 #: the frame an anchored clip holds (``TrainConfig.anchor_frame``)
@@ -489,7 +505,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             empty, prompts = [], []
             for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
                 empty.append(rng.uniform() < cfg.uncond_share)
-                prompts.append("" if empty[-1] else caption(names[labels[i]], rng))
+                prompts.append("" if empty[-1] else caption(names[labels[i]], rng, cfg.world))
             tokens = tokenizer(prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt")
             hidden = text(tokens.input_ids)[0]
             pred = unet(noisy, timesteps, encoder_hidden_states=hidden).sample

@@ -15,12 +15,15 @@ Every magnitude is well above the thresholds ``livesketch bench follow`` classif
 the side, 15 degrees, 15 % of scale), so the motions are unambiguous. Frames are drawn by the
 project's own rasterizer at the size ``animate`` renders and brought to the prior's resolution by
 the same ``fit_frames`` the prior applies, so the prior is trained on exactly what it will score.
-Captions name a random subject word (so the model learns to ignore it) and the motion phrase.
+Captions name a random subject word (so the model learns to ignore it) and the motion phrase;
+with ``WorldConfig.made_up`` some name a subject of one to three words, made-up ones among them,
+so the phrase is read wherever it stands and whatever the subject's tokens are.
 """
 
 from __future__ import annotations
 
 import math
+import string
 from dataclasses import dataclass, replace
 from importlib import resources
 
@@ -79,6 +82,12 @@ class WorldConfig:
             Classifier-free guidance subtracts the unconditional score, so "staying still" then
             pushes such a subject toward the centre and makes a small one grow (``bench
             stillness``). With ``middle`` the middle frame is placed alike for every motion.
+        made_up: share of captions whose subject is one to three words, each a subject word or
+            made up (2-10 random letters). A subject word is one or two tokens, so the motion
+            phrase always stood at the same few positions, and a prompt with a longer subject
+            was read wrongly: "A sapceship moving to the right." (the paper's file name; 7
+            tokens) and "A cat cat cat cat cat cat moving to the right." moved a sketch left.
+            ``0`` draws no extra random number, so earlier stages' captions stay as they were.
     """
 
     frames: int = 8
@@ -91,16 +100,29 @@ class WorldConfig:
     shrink: tuple[float, float] = (0.6, 0.7)
     example_share: float = 0.1
     posed_at: str = "first"
+    made_up: float = 0.0
 
     def __post_init__(self):
         if self.posed_at not in POSED_AT:
             raise ValueError(f"unknown posed_at {self.posed_at!r}; choose one of {', '.join(POSED_AT)}")
 
 
-def caption(motion: str, rng: np.random.Generator) -> str:
-    """A prompt for ``motion`` with a random subject word and template."""
+def caption(motion: str, rng: np.random.Generator, config: WorldConfig = WorldConfig()) -> str:
+    """A prompt for ``motion`` with a random template and subject (``config.made_up``)."""
     template = TEMPLATES[rng.integers(len(TEMPLATES))]
-    return template.format(subject=SUBJECTS[rng.integers(len(SUBJECTS))], phrase=MOTIONS[motion])
+    if config.made_up and rng.uniform() < config.made_up:
+        subject = " ".join(_made_up_word(rng) if rng.uniform() < 0.5 else _subject_word(rng) for _ in range(rng.integers(1, 4)))
+    else:
+        subject = _subject_word(rng)
+    return template.format(subject=subject, phrase=MOTIONS[motion])
+
+
+def _subject_word(rng: np.random.Generator) -> str:
+    return SUBJECTS[rng.integers(len(SUBJECTS))]
+
+
+def _made_up_word(rng: np.random.Generator) -> str:
+    return "".join(rng.choice(list(string.ascii_lowercase), int(rng.integers(2, 11))))
 
 
 def _line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
