@@ -21,7 +21,7 @@ from livesketch.animator import AnimateConfig, animate
 from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.prior import load_prior
 from livesketch.prior.recommended import recommended
-from livesketch.prior.toy import TOY, vocabulary
+from livesketch.prior.toy import TOY, toy_folder, vocabulary
 from livesketch.prior.toy.world import CANVAS, POSED_AT, SUBJECTS, TEMPLATES, WorldConfig, caption, motion_points
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
@@ -76,7 +76,7 @@ def test_made_up_subjects_move_the_phrase_and_the_default_captions_are_unchanged
         return [caption("right", rng, config) for _ in range(n)]
 
     assert captions(WorldConfig()) == captions(WorldConfig(made_up=0.0))
-    tokenizer = CLIPTokenizer.from_pretrained(str(Path(livesketch.__file__).parent / "prior" / "toy" / "weights" / "tokenizer"))
+    tokenizer = CLIPTokenizer.from_pretrained(str(toy_folder() / "tokenizer"))
 
     def phrase_positions(texts):
         return {tokenizer.tokenize(t).index("moving</w>") for t in texts}
