@@ -70,21 +70,20 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
 def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
     assert "not a folder written by" in capsys.readouterr().err
-    third, record = tmp_path / "third", {"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1}}}
-    third.mkdir()
-    (third / "training.json").write_text(json.dumps(record))
-    assert next_stage(third) == FOURTH
-    fourth = tmp_path / "fourth"
-    fourth.mkdir()
-    (fourth / "training.json").write_text(json.dumps({"steps_done": 1, "init": record}))
-    assert next_stage(fourth) == FIFTH and FIFTH["world"].posed_at == "middle"
-    fifth = tmp_path / "fifth"
-    fifth.mkdir()
-    (fifth / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": record}}))
-    assert next_stage(fifth) == SIXTH and SIXTH["world"].made_up > 0
-    last = tmp_path / "sixth"
-    last.mkdir()
-    (last / "training.json").write_text(json.dumps({"steps_done": 1, "init": {"steps_done": 1, "init": {"steps_done": 1, "init": record}}}))
+    def stage(n: int):
+        """A folder whose training.json records ``n`` nested stages (a first stage has no init)."""
+        record = {"steps_done": 1}
+        for _ in range(n - 1):
+            record = {"steps_done": 1, "init": record}
+        folder = tmp_path / f"stage{n}"
+        folder.mkdir()
+        (folder / "training.json").write_text(json.dumps(record))
+        return folder
+
+    assert next_stage(stage(3)) == FOURTH
+    assert next_stage(stage(4)) == FIFTH and FIFTH["world"].posed_at == "middle"
+    assert next_stage(stage(5)) == SIXTH and SIXTH["world"].made_up > 0
+    last = stage(6)
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
     assert "already the shipped prior's last stage (6)" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):

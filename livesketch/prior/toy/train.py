@@ -78,7 +78,7 @@ Why the spaceship still drifted: its subject is its file name, "sapceship", whic
 tokenizer cuts into 7 tokens where a subject word is one or two. The motion phrase had only ever
 stood a few positions in, and further on it was read wrongly: at the still bird "A sapceship moving
 to the right." pushed left (SDS descent on x -6,577, "left" -11,965), and so did "A cat cat cat cat
-cat cat moving to the right."; the spaceship named "spaceship" followed "right" and "up". ``train-toy
+cat cat moving to the right."; named "spaceship", the spaceship followed all four translations. ``train-toy
 DIR --init STAGE5`` (``SIXTH``) gives half the captions a subject of one to three words, each a
 subject word or 2-10 random letters (``WorldConfig(made_up=0.5)``), 1,000 steps. At the still
 bird the SDS descent is then the same under "bird", "sapceship", "small red cat with a hat" and
