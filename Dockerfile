@@ -25,6 +25,7 @@ RUN pip install --index-url "${TORCH_INDEX}" torch==2.13.0
 COPY requirements.txt pyproject.toml README.md ./
 # torch==2.13.0 in requirements.txt is already met by the CUDA build above.
 RUN pip install -r requirements.txt
+# livesketch/webapp/static is a relative link to ../../static: COPY keeps it, static/ lands beside it.
 COPY livesketch ./livesketch
 COPY static ./static
 COPY app.py ./

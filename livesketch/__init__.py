@@ -16,12 +16,14 @@ from livesketch.errors import AnimationError, LiveSketchError, PriorError, Sketc
 
 if TYPE_CHECKING:
     from livesketch.animation import Animation, load_animation, static_animation
-    from livesketch.animator import AnimateConfig, Progress, animate
-    from livesketch.fitting import FitConfig, fit
+    from livesketch.optim.animate import animate
+    from livesketch.optim.config import AnimateConfig
+    from livesketch.optim.loop import Progress
+    from livesketch.optim.fit import FitConfig, fit
     from livesketch.prior import Prior, PromptEmbedding, SDSConfig, load_prior
     from livesketch.raster import render
     from livesketch.sketch import Sketch, ViewBox
-    from livesketch.svg_import import load_svg
+    from livesketch.svg.load import load_svg
 
 __version__ = "0.1.0"
 
@@ -29,7 +31,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "Sketch": "livesketch.sketch",
     "ViewBox": "livesketch.sketch",
-    "load_svg": "livesketch.svg_import",
+    "load_svg": "livesketch.svg.load",
     "Animation": "livesketch.animation",
     "load_animation": "livesketch.animation",
     "static_animation": "livesketch.animation",
@@ -38,11 +40,11 @@ _LAZY = {
     "PromptEmbedding": "livesketch.prior",
     "SDSConfig": "livesketch.prior",
     "load_prior": "livesketch.prior",
-    "AnimateConfig": "livesketch.animator",
-    "Progress": "livesketch.animator",
-    "animate": "livesketch.animator",
-    "FitConfig": "livesketch.fitting",
-    "fit": "livesketch.fitting",
+    "AnimateConfig": "livesketch.optim.config",
+    "Progress": "livesketch.optim.loop",
+    "animate": "livesketch.optim.animate",
+    "FitConfig": "livesketch.optim.fit",
+    "fit": "livesketch.optim.fit",
 }
 
 __all__ = ["AnimationError", "LiveSketchError", "PriorError", "SketchError", "__version__", *_LAZY]

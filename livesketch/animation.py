@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from livesketch.export import css, frames as frame_files, lottie, outputs, smil, svg, video
-from livesketch.css_keyframes import keyframes_as_smil
+from livesketch.svg.keyframes import keyframes_as_smil
 from livesketch.errors import AnimationError, SketchError
 from livesketch.sketch import DEFAULT_CANVAS, Sketch
-from livesketch.svg_import import parse_document, read_strokes, sketch_from_strokes
+from livesketch.svg.load import parse_document, read_strokes, sketch_from_strokes
 
 
 @dataclass
@@ -174,7 +174,7 @@ def load_animation(
     max_elements: int = 20_000,
 ) -> Animation:
     """Read an animated SVG (SMIL ``<animate attributeName="d" values=...>`` per path, or the CSS
-    keyframes livesketch writes, see :mod:`livesketch.css_keyframes`) back.
+    keyframes livesketch writes, see :mod:`livesketch.svg.keyframes`) back.
 
     The stroke structure and style come from each path's ``d``; a linear loop's closing repeat of
     the first frame is dropped; paths without keyframes stay still. fps is derived from ``dur``

@@ -26,7 +26,7 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   With ``uniform_scale`` (one factor, the mean of the scale head's two) and a shear weight of 0,
   M is a similarity: the global path can move, turn and scale the drawing but not squash or slant
   it. The toy prior recommends that: with the full affine its score distorted the drawing the
-  same way in every frame (7.9 % of the side from the input, README "Keeping the look").
+  same way in every frame (docs/toy-prior.md).
 * When both paths exist the local offsets are made mean-free per frame (``mean_free``): the sketch's centroid
   moves only by the global translation. Otherwise "local +d, global -d" is a null direction of the
   loss along which Adam (which normalises tiny gradients up) lets the two paths drift apart by tens
@@ -34,9 +34,9 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   With the global path off (ablation) the local path moves freely.
 * Anchor (``anchor``): SDS scores motion, but nothing in it ties the clip to the drawing as drawn:
   a transform shared by every frame changes no frame-to-frame motion, and Adam (which normalises
-  a weak but steady gradient up to a full step) lets such a common part run. With the toy prior
-  and no anchor, "staying still" stayed still and yet left the bird's first frame 94 % and the
-  cat's 68 % off the drawing's size (README "Keeping the size and place"). ``first`` subtracts
+  a weak but steady gradient up to a full step) lets such a common part run: with the toy prior
+  and no anchor, "staying still" stayed still and yet left the drawing far off its size in every
+  frame (docs/toy-prior.md). ``first`` subtracts
   frame 0's raw head outputs and local offsets from every frame's (frame 0 is the drawing;
   motion starts there), ``mean`` subtracts their mean over frames (the clip's mean pose is the
   drawing's, as the mean-free local offsets keep each frame's centroid). ``none`` is the
@@ -54,14 +54,12 @@ Ablations (the paper's): ``local=False`` (global path only), ``global_=False`` (
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 from torch import nn
 
-#: where a clip keeps the drawing as drawn (``DisplacementField(anchor=...)``)
-ANCHORS = ("none", "first", "mean")
+from livesketch.defaults import ANCHORS, GlobalWeights
+
 #: feature width of every layer of the field
 FIELD_WIDTH = 128
 #: offsets are produced in pixels of a 256 canvas, then scaled to the working canvas
@@ -70,20 +68,6 @@ _REFERENCE_CANVAS = 256.0
 #: step, so a layer of fan-in d = 128 with activations of magnitude ~0.5 moves its output by about
 #: 64 * lr pixels; free offsets get the same reach per step
 DIRECT_LR_SCALE = 64.0
-
-
-@dataclass(frozen=True)
-class GlobalWeights:
-    """How strongly each part of the per-frame global transform may act (the paper's lambdas).
-
-    Each head's raw output is multiplied by its weight: rotation in radians, translation in pixels
-    of a 256 canvas, scale and shear as fractions. A weight of 0 switches that part off.
-    """
-
-    translation: float = 1.0
-    rotation: float = 0.01
-    scale: float = 0.05
-    shear: float = 0.1
 
 
 def point_encoding(num_points: int, width: int) -> torch.Tensor:

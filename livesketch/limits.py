@@ -1,4 +1,4 @@
-"""Upper bounds of a run, as data in one place: :meth:`livesketch.animator.RunSettings.validate`
+"""Upper bounds of a run, as data in one place: :meth:`livesketch.optim.config.RunSettings.validate`
 refuses anything beyond them in one line, and the CLI's help and the web app's controls show the
 same numbers. This module imports nothing heavy, so both can read it at start-up.
 """

@@ -13,12 +13,16 @@ import torch
 import torch.nn.functional as F
 
 import livesketch
-from livesketch.animator import CHECKPOINT, AnimateConfig, Pass, Progress, animate, run_passes
+from livesketch.optim.animate import animate
+from livesketch.optim.checkpoint import CHECKPOINT
+from livesketch.optim.config import AnimateConfig
+from livesketch.optim.loop import Progress, run_passes
+from livesketch.optim.passes import Pass
 from livesketch.errors import AnimationError
 from livesketch.field import DirectField, DisplacementField, count_parameters
 from livesketch.prior.base import PromptEmbedding
 from livesketch.raster import Rasterizer
-from livesketch.schedule import lr_multiplier
+from livesketch.optim.schedule import lr_multiplier
 from livesketch.sketch import Sketch
 
 from conftest import FIGURE
@@ -283,7 +287,7 @@ def test_loop_option_wires_periodic_frames_and_shifted_passes(sketch, monkeypatc
         captured.update(field=field, passes=passes)
         return "ran"
 
-    monkeypatch.setattr("livesketch.animator.run_passes", capture)
+    monkeypatch.setattr("livesketch.optim.animate.run_passes", capture)
     target = translated_target(sketch, SHIFTS)
     assert animate(sketch, "m", prior=PointMassPrior(target), config=short(loop=True)) == "ran"
     assert captured["field"].loop and all(p.roll for p in captured["passes"])

@@ -32,7 +32,7 @@ from livesketch.webapp.results import ResultStore
 from livesketch.webapp.share import share_router
 from livesketch.webapp.sketches import editor_payload, read_upload
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
-from livesketch.svg_import import parse_preserve_aspect_ratio
+from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 from livesketch.webapp.share import STEM
 from livesketch.webapp.handlers import cancel_run, page_state, prior_banner, prior_settings, run_page, watch_run
 from livesketch.webapp.services import Services

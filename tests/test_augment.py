@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-from livesketch.augment import AugmentConfig, apply_warp, augment, homography, sample_warp
+from livesketch.optim.augment import AugmentConfig, apply_warp, augment, homography, sample_warp
 
 
 def _frames(n: int = 3, size: int = 32, seed: int = 0) -> torch.Tensor:

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from livesketch.animator import _Run
+from livesketch.optim.loop import Run
 from livesketch.batch import JobsFileError, load_jobs, run_batch
 from livesketch.cli import main
 from livesketch.prior import make_tiny
@@ -93,18 +93,18 @@ def test_an_interrupted_job_resumes_from_its_checkpoint_and_a_finished_one_is_ne
     line = {"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish.", "prior": str(tiny), "steps": 4, "checkpoint_every": 2, **TINY_SETTINGS}
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", [line]))
     out = tmp_path / "out"
-    step = _Run.step
+    step = Run.step
 
     def crash_at_step_3(self, i):
         if i == 3:
             raise KeyboardInterrupt  # Ctrl-C, or a killed process: after the checkpoint at step 2
         return step(self, i)
 
-    monkeypatch.setattr(_Run, "step", crash_at_step_3)
+    monkeypatch.setattr(Run, "step", crash_at_step_3)
     with pytest.raises(KeyboardInterrupt):
         run_batch(jobs, out)
     assert not (out / "0").exists() and (out / ".partial" / "0" / "checkpoint.pt").is_file()
-    monkeypatch.setattr(_Run, "step", step)
+    monkeypatch.setattr(Run, "step", step)
     (record,) = run_batch(jobs, out)
     assert record["status"] == "done" and record["error"] is None and "0/animation.svg" in record["outputs"]
     run = json.loads((out / "0" / "run.json").read_text())

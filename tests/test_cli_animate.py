@@ -110,7 +110,7 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
         anim.info.update(cancelled=False, steps_done=0, wall_s=0.0, timings_ms={"mean_per_step": {}})
         return anim
 
-    monkeypatch.setattr("livesketch.animator.animate", fake_animate)
+    monkeypatch.setattr("livesketch.optim.animate.animate", fake_animate)
     # the settings are checked before the run starts, cuda:1 included: pretend to be a 2-GPU machine
     monkeypatch.setattr("torch.cuda.is_available", lambda: True)
     monkeypatch.setattr("torch.cuda.device_count", lambda: 2)

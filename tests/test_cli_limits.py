@@ -107,7 +107,7 @@ def test_a_full_disk_while_saving_is_one_line_and_leaves_no_partial_checkpoint(f
 
 
 def test_limits_are_what_the_settings_accept():
-    from livesketch.animator import AnimateConfig
+    from livesketch.optim.config import AnimateConfig
     from livesketch.errors import AnimationError
 
     AnimateConfig(steps=LIMITS.steps, frames=LIMITS.frames, size=LIMITS.size, seed=LIMITS.seed, device="cpu").validate()

@@ -12,7 +12,7 @@ from lxml import etree
 import livesketch
 from livesketch.cli import main
 from livesketch.metrics.suite import Suite, paper_animate, paper_sketches
-from livesketch.pictures import motion_chart_svg, onion_svg
+from livesketch.metrics.pictures import motion_chart_svg, onion_svg
 
 FISH = "livesketch/examples/fish.svg"
 

@@ -14,9 +14,9 @@ from PIL import Image
 
 import livesketch
 from livesketch.errors import AnimationError
-from livesketch.fitting import FitConfig, fit, pyramid_loss
+from livesketch.optim.fit import FitConfig, fit, pyramid_loss
 from livesketch.limits import LIMITS
-from livesketch.reference import frame_count, load_reference, sample_times
+from livesketch.optim.reference import frame_count, load_reference, sample_times
 
 from conftest import FIGURE
 

@@ -15,9 +15,10 @@ import pytest
 import torch
 
 import livesketch
-from livesketch.animator import AnimateConfig, animate
+from livesketch.optim.animate import animate
+from livesketch.optim.config import AnimateConfig
 from livesketch.cli import main
-from livesketch.fitting import FitConfig, fit
+from livesketch.optim.fit import FitConfig, fit
 from livesketch.prior.base import PromptEmbedding
 from livesketch.raster import Rasterizer
 
@@ -101,7 +102,7 @@ def test_the_priors_noise_follows_the_seed(sketch):
 def test_fit_decays_the_coarse_levels_to_nothing(sketch, monkeypatch):
     # the module's promise: coarse levels weighted (1 - s / steps) ** 2 at step s, the finest always 1
     weights: list[float] = []
-    module = importlib.import_module("livesketch.fitting")  # the package's ``fit`` attribute is the function
+    module = importlib.import_module("livesketch.optim.fit")  # the package's ``fit`` attribute is the function
     original = module.pyramid_loss
 
     def recording(frames, target, levels, coarse_weight):

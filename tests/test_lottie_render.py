@@ -11,7 +11,7 @@ opacities and fills (closed and open strokes), and one document whose viewBox is
 its preserveAspectRatio. Bounds (the issue's): mean absolute error over the inked pixels (dark in
 either image) <= 0.05 and fewer than 1 % of the frame's pixels off by more than 0.25 (values in
 [0, 1], RGB on white). What remains is anti-aliasing along stroke edges: measured worst frames are
-listed in the README.
+listed in docs/benchmarks.md ("Lottie checks").
 """
 
 from __future__ import annotations

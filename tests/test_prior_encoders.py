@@ -9,7 +9,7 @@ import torch
 from diffusers import AutoencoderTiny
 from safetensors.torch import load_file, save_file
 
-from livesketch.animator import RunSettings
+from livesketch.optim.config import RunSettings
 from livesketch.errors import AnimationError, PriorError
 from livesketch.prior import load_prior, make_tiny
 from livesketch.prior.architecture import build_component

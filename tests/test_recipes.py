@@ -6,11 +6,12 @@ import pytest
 import torch
 
 import livesketch
-from livesketch import animator
-from livesketch.animator import AnimateConfig, animate
+from livesketch.optim import loop, passes
+from livesketch.optim.animate import animate
+from livesketch.optim.config import AnimateConfig
 from livesketch.errors import AnimationError
 from livesketch.prior.base import PromptEmbedding
-from livesketch.recipes import RECIPES
+from livesketch.optim.recipes import RECIPES
 
 
 class CountingPrior:
@@ -56,21 +57,21 @@ def test_a_recipe_sets_the_passes_of_each_step(sketch, recipe, losses, guidance)
 
 def test_fast_steps_the_global_path_too(sketch):
     """The joint pass updates every parameter: the global heads move as well as the local ones."""
-    field_ = animator.build_field(sketch, _config(recipe="fast"))
-    groups = animator.field_groups(field_, 1e-3, 1e-3)["joint"]
+    field_ = passes.build_field(sketch, _config(recipe="fast"))
+    groups = passes.field_groups(field_, 1e-3, 1e-3)["joint"]
     stepped = [id(p) for ps, _ in groups for p in ps]
     assert sorted(stepped) == sorted(id(p) for p in field_.parameters())  # each once, none left out
 
 
 def test_progress_builds_the_animation_only_when_read(sketch, monkeypatch):
     built = []
-    original = animator._Run.animation
+    original = loop.Run.animation
 
     def counting(self, cancelled):
         built.append(cancelled)
         return original(self, cancelled)
 
-    monkeypatch.setattr(animator._Run, "animation", counting)
+    monkeypatch.setattr(loop.Run, "animation", counting)
     seen = []
     animate(sketch, "x", prior=CountingPrior(), config=_config(recipe="fast", steps=4, preview_every=1), callback=lambda p: seen.append(p.step))
     assert seen == [1, 2, 3, 4] and len(built) == 1  # only the final result was built

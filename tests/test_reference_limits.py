@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from PIL import Image, ImageFile
 
-from livesketch import reference
+from livesketch.optim import reference
 from livesketch.bench.io import gif_bomb
 from livesketch.errors import AnimationError
-from livesketch.reference import load_reference
+from livesketch.optim.reference import load_reference
 
 
 @pytest.fixture()

@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from livesketch import load_svg, static_animation
-from livesketch.svg_css import MAX_SELECTORS
+from livesketch.svg.css import MAX_SELECTORS
 
 # The shape of an Illustrator "Presentation attributes: internal CSS" export.
 ILLUSTRATOR = """<?xml version="1.0" encoding="UTF-8"?>

@@ -13,7 +13,7 @@ import pytest
 from lxml import etree
 
 from livesketch import SketchError, load_svg, static_animation
-from livesketch.svg_path import MAX_SEGMENTS, PathBuilder
+from livesketch.svg.path import MAX_SEGMENTS, PathBuilder
 
 SVG_OPEN = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="256" height="256">'
 STROKE = '<path d="M 10 10 C 50 50 90 10 130 60" stroke="black" fill="none"/>'

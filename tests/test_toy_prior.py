@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import livesketch
-from livesketch.animator import AnimateConfig, animate
+from livesketch.optim.animate import animate
+from livesketch.optim.config import AnimateConfig
 from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.prior import load_prior
 from livesketch.prior.recommended import recommended
@@ -149,7 +150,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, still stays still, clockwise turns clockwise.
 
     The shipped toy prior carries translation, rotation, stillness and scale through score
-    distillation (README, "The toy prior"); this check uses the first three. At the
+    distillation (docs/toy-prior.md); this check uses the first three. At the
     recommended settings (100 steps), measured from the animation's control points: right's x
     shift above left's by a margin (not each against the threshold), up's y shift upwards by the
     margin, still classified still; and the drawing keeps its look: the similarity-fit residual
@@ -187,7 +188,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():
     import torch
 
-    from livesketch.bench.vocabulary import ink_motion, shows
+    from research.vocabulary import ink_motion, shows
 
     frames = torch.ones(2, 3, 32, 32)
     frames[0, 0, 10:12, 8:10], frames[0, 2, 10:12, 16:18] = 0.0, 0.0  # a dot moving 8 px right
@@ -207,7 +208,7 @@ def test_the_score_at_a_still_sketch_points_the_prompted_way():
     "counterclockwise" the other way. The first-stage prior gave left and right the same value, the
     third both rotations the same sign; this is the prior-level twin of the end-to-end test,
     seconds instead of minutes."""
-    from livesketch.bench.vocabulary import sds_directions
+    from research.vocabulary import sds_directions
 
     got = sds_directions(TOY, draws=8, motions=("left", "right", "up", "clockwise", "counterclockwise"))
     assert got["left"][0] < 0 < got["right"][0], got
@@ -223,7 +224,7 @@ def test_a_long_or_made_up_subject_does_not_turn_the_motion_around(subject):
     only been seen a few positions in, and both subjects turned the motion around (16 draws:
     "right" x -6,577 and -856, "left" -11,965 and +235); the paper's spaceship, whose file name
     is its subject, moved left for "right" and "up"."""
-    from livesketch.bench.vocabulary import sds_directions
+    from research.vocabulary import sds_directions
 
     got = sds_directions(TOY, draws=8, motions=("left", "right"), subject=subject)
     assert got["left"][0] < 0 < got["right"][0], got
@@ -234,19 +235,19 @@ def test_the_still_prompt_pulls_a_drifting_sketch_back():
     back (a negative log scale); moved 10 % of the side to the left, it moves it right. Measured
     with 24 draws: -1,033 (spread 635) and +18,935 (spread 12,150); with the fourth-stage prior
     the runner of the paper's 20, whose still prompt drifted, got -47 (spread 195) for the growth."""
-    from livesketch.bench.stillness import stillness
+    from research.stillness import stillness
 
     got = stillness(TOY, [EXAMPLES / "bird.svg"], draws=8)["bird.svg"]
     assert got["grown"]["mean"][2] < 0, got
     assert got["moved"]["mean"][0] > 0, got
 
 
-def test_bench_stillness_names_a_missing_sketch_and_exits_2(tmp_path, capsys):
-    from livesketch.cli import main
+def test_the_stillness_study_names_a_missing_sketch_and_exits_2(tmp_path, capsys):
+    from research.stillness import main
 
-    assert main(["bench", "stillness", "--sketches", str(tmp_path)]) == 2
+    assert main(["--sketches", str(tmp_path)]) == 2
     assert "no .svg sketches" in capsys.readouterr().err
-    assert main(["bench", "stillness", "--sketches", str(EXAMPLES), "--only", "nothing.svg"]) == 2
+    assert main(["--sketches", str(EXAMPLES), "--only", "nothing.svg"]) == 2
     err = capsys.readouterr().err
     assert "no sketch 'nothing.svg'" in err and len(err.strip().splitlines()) == 1
 

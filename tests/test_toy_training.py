@@ -1,4 +1,4 @@
-"""The toy prior's training script: the anchored target, a tiny two-stage run, and which stage ``--init`` applies.
+"""The toy prior's training script: the anchored target, a tiny two-stage run, and the stage files that reproduce the shipped prior.
 
 The shipped weights take an hour to train; these checks run the same code at a few steps so that
 the script that reproduces the checkpoint cannot rot: it writes the TextToVideoSD layout that
@@ -8,13 +8,16 @@ the script that reproduces the checkpoint cannot rot: it writes the TextToVideoS
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
+from pathlib import Path
 
 import pytest
 import torch
 
 from livesketch.cli import main
 from livesketch.prior import load_prior
-from livesketch.prior.toy.train import FIFTH, FOURTH, SECOND, SIXTH, THIRD, TrainConfig, _anchor, next_stage, train_toy
+from livesketch.prior.toy import toy_folder
+from livesketch.prior.toy.train import TrainConfig, _anchor, train_toy
 from livesketch.prior.toy.world import WorldConfig
 
 
@@ -64,28 +67,48 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
     curves = json.loads((second / "loss.json").read_text())
     assert len(curves["unet"]) == 2  # stage one's curve, then stage two's (25 steps a point)
     assert load_prior(str(second), device="cpu", num_frames=4).resolution == (32, 32)
-    assert next_stage(first) == SECOND and next_stage(second) == THIRD  # what --init applies to each
 
 
 def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_path, capsys):
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(tmp_path)]) == 2
     assert "not a folder written by" in capsys.readouterr().err
-    def stage(n: int):
-        """A folder whose training.json records ``n`` nested stages (a first stage has no init)."""
-        record = {"steps_done": 1}
-        for _ in range(n - 1):
-            record = {"steps_done": 1, "init": record}
-        folder = tmp_path / f"stage{n}"
-        folder.mkdir()
-        (folder / "training.json").write_text(json.dumps(record))
-        return folder
-
-    assert next_stage(stage(3)) == FOURTH
-    assert next_stage(stage(4)) == FIFTH and FIFTH["world"].posed_at == "middle"
-    assert next_stage(stage(5)) == SIXTH and SIXTH["world"].made_up > 0
-    last = stage(6)
-    assert main(["prior", "train-toy", str(tmp_path / "out"), "--init", str(last)]) == 2
-    assert "already the shipped prior's last stage (6)" in capsys.readouterr().err
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"config": {"stepz": 3}}')
+    assert main(["prior", "train-toy", str(tmp_path / "out"), "--config", str(bad)]) == 2
+    assert "unknown training setting 'stepz'" in capsys.readouterr().err
+    bad.write_text("[1, 2")
+    assert main(["prior", "train-toy", str(tmp_path / "out"), "--config", str(bad)]) == 2
+    assert "cannot read" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
         train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
                                              motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)
+
+
+STAGES = Path(__file__).resolve().parents[1] / "research" / "toy_stages"
+
+
+def test_the_stage_files_are_the_settings_the_shipped_weights_record():
+    """research/toy_stages/stage1..6.json, given to ``train-toy --config`` in turn (each ``--init`` the
+    last), are the settings each stage of the shipped prior recorded in its training.json (a field
+    added after a stage was trained takes its default, which keeps the earlier behaviour)."""
+    record = json.loads((toy_folder() / "training.json").read_text(encoding="utf-8"))
+    chain = []
+    while True:
+        chain.append(record["config"])
+        if "init" not in record:
+            break
+        record = record["init"]
+    chain.reverse()
+    files = sorted(STAGES.glob("stage*.json"))
+    assert [f.name for f in files] == [f"stage{i}.json" for i in range(1, len(chain) + 1)]
+    for recorded, path in zip(chain, files):
+        config = asdict(TrainConfig.from_dict(json.loads(path.read_text(encoding="utf-8"))["config"]))
+        config = json.loads(json.dumps(config))
+        for key, value in recorded.items():
+            if key == "init":
+                continue
+            if key == "world":
+                assert {k: config["world"][k] for k in value} == value, path.name
+            else:
+                assert config[key] == value, (path.name, key)
+

@@ -93,11 +93,11 @@ def _partial_folder(job: BatchJob, out: Path) -> Path:
 def _optimise(job: BatchJob, folder: Path) -> None:
     """``animate`` or ``fit`` into ``folder``, resuming from its checkpoint when there is one."""
     if job.kind == "fit":
-        from livesketch.fitting import fit
+        from livesketch.optim.fit import fit
 
         fit(job.sketch, job.reference, config=job.config, out_dir=folder, resume=True)
         return
-    from livesketch.animator import animate
+    from livesketch.optim.animate import animate
     from livesketch.prior.cache import cached_prior
 
     prior = cached_prior(job.prior, str(job.config.resolved_device()), job.config.frames)

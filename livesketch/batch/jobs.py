@@ -103,8 +103,8 @@ def load_jobs(path: str | Path) -> list[BatchJob]:
 
 
 def _job(index: int, line: str, base: Path) -> BatchJob:
-    from livesketch.animator import AnimateConfig
-    from livesketch.fitting import FitConfig
+    from livesketch.optim.config import AnimateConfig
+    from livesketch.optim.fit import FitConfig
     from livesketch.prior import default_prior
 
     if not line.strip():

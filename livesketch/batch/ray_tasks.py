@@ -34,7 +34,7 @@ MAX_RETRIES = 2
 
 def task_resources(gpus_per_job: float) -> dict:
     """Ray resources of one job: ``gpus_per_job`` GPUs on a cluster that has GPUs, else one CPU."""
-    from livesketch.cluster import gpu_count
+    from livesketch.batch.cluster import gpu_count
 
     if gpu_count() > 0:
         return {"num_gpus": gpus_per_job, "num_cpus": 1}

@@ -56,7 +56,7 @@ def run_batch(
             report(run_job(job, out))
     elif todo:
         from livesketch.batch.ray_tasks import run_on_ray
-        from livesketch.cluster import connect
+        from livesketch.batch.cluster import connect
 
         connect(ray)
         for r in run_on_ray(todo, out, gpus_per_job=gpus_per_job):

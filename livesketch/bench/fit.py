@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
     import livesketch
     from livesketch.bench.raster import default_sketch
-    from livesketch.fitting import FitConfig, fit
+    from livesketch.optim.fit import FitConfig, fit
     from livesketch.raster.reference import cairo_render, sketch_svg
 
     if min(args.steps, args.frames, args.threads) < 1 or args.size < 8:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from livesketch.recipes import RECIPES
+from livesketch.optim.recipes import RECIPES
 
 #: dense fp16/bf16 tensor-core peak of an H100 SXM, FLOP/s
 H100_FLOPS = 989e12
@@ -61,8 +61,10 @@ def count(
     """Count one pass of ``recipe`` and scale it to a step and an animation; the JSON-ready dict."""
     import torch
 
-    from livesketch.animator import AnimateConfig, build_field, field_groups
-    from livesketch.augment import augment as augment_frames
+    from livesketch.optim.config import AnimateConfig
+
+    from livesketch.optim.passes import build_field, field_groups
+    from livesketch.optim.augment import augment as augment_frames
     from livesketch.bench.cost import CostMode, ToMeta, fused_attention, storage_bytes
     from livesketch.bench.random_prior import random_prior
     from livesketch.bench.sds import bench_sketch

@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from livesketch.cli.flags import add_field_flags, field_settings
+
 #: thresholds of the classification: centroid move (fraction of the canvas side), degrees, scale
 TRANSLATION, ROTATION_DEG, SCALE = 0.10, 15.0, 0.15
 SHARED_SKETCHES = Path("../shared/sketches/livesketch")
@@ -150,7 +152,8 @@ def follow(
 ) -> dict:
     """Animate every (sketch, motion) pair with the prior and classify each result; the report."""
     import livesketch
-    from livesketch.animator import AnimateConfig, animate
+    from livesketch.optim.animate import animate
+    from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
     from livesketch.prior.toy import vocabulary
     from tqdm import tqdm
@@ -197,7 +200,7 @@ def follow(
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
         **{key: round(float(np.mean(values)), FROM_INPUT[key]) if values else None for key, values in from_input.items()},
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "mean_free", "split_encoding", "translation", "rotation", "scale", "shear", "uniform_scale", "anchor")}
+        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "translation", "rotation", "scale", "shear", "uniform_scale", "anchor")}
         | {"lr_local": config.local_lr()},
         "results": results,
     }
@@ -215,16 +218,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="seed of every animation (default the animator's)")
     p.add_argument("--lr-local", type=float, default=None, help="local learning rate (default: the prior's recommended)")
     p.add_argument("--lr-global", type=float, default=None, help="global learning rate (default: the prior's recommended)")
-    ablation = p.add_mutually_exclusive_group()
-    ablation.add_argument("--no-local", action="store_true", help="global transforms only (ablation)")
-    ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")
-    ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
-    p.add_argument("--no-mean-free", action="store_true", help="let local offsets move each frame's centroid (ablation)")
-    p.add_argument("--symmetric-encoding", action="store_true", help="frame and point codes on the same channels (ablation)")
+    add_field_flags(p)
     p.add_argument("--affine-global", action="store_true",
                    help="the paper's global path: shear (weight 0.1) and separate x / y scales (ablation; the toy prior's is a similarity)")
-    p.add_argument("--anchor", choices=("none", "first", "mean"), default=None,
-                   help="where the clip keeps the drawing as drawn: nowhere (the paper's field), frame 0, or the clip's mean pose (default: the prior's recommended)")
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.set_defaults(func=run)
@@ -233,10 +229,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def overrides(args: argparse.Namespace) -> dict:
     """The ``AnimateConfig`` fields the flags set (the rest stay the prior's recommended)."""
     given = (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local),
-             ("lr_global", args.lr_global), ("anchor", args.anchor))
-    out = {k: v for k, v in given if v is not None}
-    out.update(local=not args.no_local, global_path=not args.no_global, net=not args.no_net,
-               mean_free=not args.no_mean_free, split_encoding=not args.symmetric_encoding)
+             ("lr_global", args.lr_global))
+    out = {k: v for k, v in given if v is not None} | field_settings(args)
     if args.affine_global:
         out.update(shear=0.1, uniform_scale=False)
     return out

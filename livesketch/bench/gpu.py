@@ -22,7 +22,7 @@ import statistics
 import time
 
 from livesketch.errors import LiveSketchError
-from livesketch.recipes import RECIPES
+from livesketch.optim.recipes import RECIPES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -70,7 +70,9 @@ def animate_steps(recipe: str, steps: int, device) -> dict:
     """``steps`` steps of animate on random-weight ModelScope; ms per step and the extrapolation."""
     import torch
 
-    from livesketch.animator import AnimateConfig, animate
+    from livesketch.optim.animate import animate
+
+    from livesketch.optim.config import AnimateConfig
     from livesketch.bench.random_prior import random_prior
     from livesketch.bench.sds import bench_sketch
 

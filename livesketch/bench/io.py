@@ -56,7 +56,7 @@ def over_the_caps() -> dict[str, str]:
 
 
 def _refusal_ms(text: str, repeats: int) -> float:
-    from livesketch.svg_import import load_svg
+    from livesketch.svg.load import load_svg
 
     def refuse() -> None:
         try:
@@ -100,7 +100,7 @@ def gif_bomb(frames: int = 400, width: int = 4000, height: int = 4000) -> bytes:
 
 def _refuse_gif_bomb_ms() -> float:
     """Milliseconds to refuse :func:`gif_bomb` as a fit reference (24 frames at 256 px)."""
-    from livesketch.reference import load_reference
+    from livesketch.optim.reference import load_reference
 
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "bomb.gif"
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     """Print one JSON line: median load and write times in milliseconds, and every format's size."""
     from livesketch.animation import Animation
     from livesketch.export import lottie
-    from livesketch.svg_import import load_svg
+    from livesketch.svg.load import load_svg
 
     if args.strokes < 1 or args.frames < 1 or args.repeats < 1:
         raise LiveSketchError("--strokes, --frames and --repeats must be at least 1")

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from livesketch.recipes import RECIPES
+from livesketch.optim.recipes import RECIPES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

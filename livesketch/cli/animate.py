@@ -2,7 +2,7 @@
 
 Both write into OUT_DIR: animation.svg, animation.json (Lottie), frames/, animation.mp4,
 animation.gif, run.json, checkpoint.pt and the pictures motion.svg and onion.svg
-(livesketch.pictures), show a progress bar, and stop cleanly on Ctrl-C: the run so far is saved
+(livesketch.metrics.pictures), show a progress bar, and stop cleanly on Ctrl-C: the run so far is saved
 (rerun with ``--resume`` to continue) and the command exits 130.
 """
 
@@ -14,8 +14,10 @@ import sys
 import threading
 from pathlib import Path
 
+from livesketch.cli.flags import add_field_flags, field_settings
 from livesketch.limits import LIMITS
-from livesketch.recipes import RECIPES
+from livesketch.optim.config import RunSettings
+from livesketch.optim.recipes import RECIPES
 
 
 def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_default: str) -> None:
@@ -23,31 +25,22 @@ def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_def
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT_DIR", help="folder for every output")
     p.add_argument("--steps", type=int, default=None, help=f"optimisation steps, at most {LIMITS.steps} (default {steps_default})")
     p.add_argument("--frames", type=int, default=None, help=f"frames of the animation, at most {LIMITS.frames} ({frames_default})")
-    p.add_argument("--fps", type=float, default=8.0, help="playback frames per second (default 8)")
-    p.add_argument("--size", type=int, default=None, help=f"render size in pixels the loss sees, 8 to {LIMITS.size} (default 256; the toy prior's 64)")
-    p.add_argument("--seed", type=int, default=1000, help=f"random seed, a whole number from 0 to {LIMITS.seed} (default 1000)")
-    p.add_argument("--translation", type=float, default=None, help="weight of the global translation (default 1.0; the toy prior's 3)")
-    p.add_argument("--rotation", type=float, default=None, help="weight of the global rotation (default 0.01)")
-    p.add_argument("--scale", type=float, default=None, help="weight of the global scaling (default 0.05)")
-    p.add_argument("--shear", type=float, default=None, help="weight of the global shear (default 0.1)")
-    ablation = p.add_mutually_exclusive_group()
-    ablation.add_argument("--no-local", action="store_true", help="global transforms only (ablation)")
-    ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")
-    ablation.add_argument("--no-net", action="store_true", help="optimise every frame's points directly (ablation)")
+    p.add_argument("--fps", type=float, default=RunSettings.fps, help=f"playback frames per second (default {RunSettings.fps:g})")
+    p.add_argument("--size", type=int, default=None, help=f"render size in pixels the loss sees, 8 to {LIMITS.size} (default {RunSettings.size}, or the prior's recommended)")
+    p.add_argument("--seed", type=int, default=RunSettings.seed, help=f"random seed, a whole number from 0 to {LIMITS.seed} (default {RunSettings.seed})")
+    add_field_flags(p)
     p.add_argument("--loop", action="store_true", help="make the last frame lead seamlessly back into the first")
-    p.add_argument("--anchor", choices=("none", "first", "mean"), default=None,
-                   help="where the clip keeps the drawing as drawn: none (the paper's), first (frame 0 is the drawing) "
-                        "or mean (the clip's mean pose; the toy prior's default)")
     p.add_argument("--device", default="auto", help="where to run: auto, cpu, cuda or cuda:N (default auto)")
     p.add_argument("--profile", action="store_true", help="time every part of every step into run.json (synchronises the GPU)")
     p.add_argument("--resume", action="store_true", help="continue from OUT_DIR/checkpoint.pt when it exists")
-    p.add_argument("--checkpoint-every", type=int, default=100, help="steps between checkpoints (default 100)")
+    p.add_argument("--checkpoint-every", type=int, default=RunSettings.checkpoint_every,
+                   help=f"steps between checkpoints (default {RunSettings.checkpoint_every})")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``animate`` and ``fit``."""
     a = subparsers.add_parser("animate", help="animate a sketch from a text prompt (text-to-video SDS)")
-    _add_common(a, "the recipe's; the toy prior's 100", "default 24; the toy prior's 8")
+    _add_common(a, "the recipe's, or the prior's recommended", f"default {RunSettings.frames}, or the prior's recommended")
     a.add_argument("--prompt", required=True, help="what should happen, e.g. 'The cat is playing.'")
     a.add_argument(
         "--prior",
@@ -80,21 +73,13 @@ def _settings(args: argparse.Namespace) -> dict:
         fps=args.fps,
         size=args.size,
         seed=args.seed,
-        translation=args.translation,
-        rotation=args.rotation,
-        scale=args.scale,
-        shear=args.shear,
-        local=not args.no_local,
-        global_path=not args.no_global,
-        net=not args.no_net,
         loop=args.loop,
-        anchor=args.anchor,
         device=args.device,
         profile=args.profile,
         checkpoint_every=args.checkpoint_every,
         preview_every=1,  # the callback only moves the progress bar here
     )
-    return {k: v for k, v in given.items() if v is not None}
+    return {k: v for k, v in given.items() if v is not None} | field_settings(args)
 
 
 class _Bar:
@@ -143,14 +128,15 @@ def _finish(animation, out: Path) -> int:
 
 def _check(config, out: Path) -> None:
     """Refuse bad settings and an unusable OUT_DIR before the sketch and the prior are loaded."""
-    from livesketch.animator import prepare_out_dir
+    from livesketch.optim.checkpoint import prepare_out_dir
 
     config.validate()
     prepare_out_dir(out)
 
 
 def _animate(args: argparse.Namespace) -> int:
-    from livesketch.animator import AnimateConfig, animate
+    from livesketch.optim.animate import animate
+    from livesketch.optim.config import AnimateConfig
 
     settings = _settings(args)
     settings.update(
@@ -176,7 +162,7 @@ def _animate(args: argparse.Namespace) -> int:
 
 
 def _fit(args: argparse.Namespace) -> int:
-    from livesketch.fitting import FitConfig, fit
+    from livesketch.optim.fit import FitConfig, fit
 
     settings = _settings(args)
     if args.steps is not None:

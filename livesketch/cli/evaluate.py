@@ -21,7 +21,7 @@ SUITES = ("paper",)
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``eval``."""
     from livesketch.metrics.semantic import DEFAULT_CLIP, DEFAULT_XCLIP
-    from livesketch.recipes import RECIPES
+    from livesketch.optim.recipes import RECIPES
 
     p = subparsers.add_parser("eval", help="measure animations: motion metrics, CLIP consistency, X-CLIP alignment")
     p.add_argument("inputs", nargs="*", type=Path, metavar="ANIMATION", help="animated SVGs or animate/fit OUT_DIRs")
@@ -83,7 +83,7 @@ def _bar(total: int, label: str):
 
 def _evaluate_inputs(args: argparse.Namespace, loaded: list, clip, xclip) -> tuple[list[dict], list[str]]:
     from livesketch.metrics import evaluate
-    from livesketch.pictures import write_pictures
+    from livesketch.metrics.pictures import write_pictures
 
     rows = []
     with _bar(len(loaded), "eval") as bar:

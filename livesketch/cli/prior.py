@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,13 +27,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     toy.add_argument("directory", help="folder to write the checkpoint, its settings, times and loss curve into")
     toy.add_argument("--steps", type=int, default=None, help="UNet training steps (default: the shipped prior's)")
-    toy.add_argument("--seed", type=int, default=None, help="seed of the world and the training (default 0; with --init, the next stage's)")
+    toy.add_argument("--seed", type=int, default=None, help="seed of the world and the training (default 0, or the --config file's)")
     toy.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's; 1 is faster on a busy machine)")
     toy.add_argument(
         "--init",
         default=None,
         metavar="FOLDER",
-        help="continue from a folder written by train-toy with the settings of the shipped prior's next stage (train.STAGES)",
+        help="continue from a folder written by train-toy (its VAE kept) on a fresh world",
+    )
+    toy.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="JSON of the training settings (TrainConfig's fields, or a stage file with them under \"config\"; "
+        "the shipped prior's six are research/toy_stages/stage*.json)",
     )
     toy.set_defaults(func=_train_toy)
 
@@ -58,12 +67,22 @@ def _make_tiny(args: argparse.Namespace) -> int:
 def _train_toy(args: argparse.Namespace) -> int:
     import torch
 
-    from livesketch.prior.toy.train import TrainConfig, next_stage, train_toy
+    from livesketch.errors import PriorError
+    from livesketch.prior.toy.train import TrainConfig, train_toy
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)
-    given = {k: v for k, v in (("seed", args.seed), ("steps", args.steps)) if v is not None}
-    config = TrainConfig(**(next_stage(args.init) | given | {"init": args.init})) if args.init else TrainConfig(**given)
+    settings = {}
+    if args.config is not None:
+        try:
+            data = json.loads(args.config.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise PriorError(f"cannot read {args.config} as JSON ({type(exc).__name__}); pass a training settings file") from None
+        settings = data.get("config", data) if isinstance(data, dict) else None
+        if not isinstance(settings, dict):
+            raise PriorError(f"{args.config} holds no JSON object of training settings; pass a TrainConfig file")
+    given = {k: v for k, v in (("seed", args.seed), ("steps", args.steps), ("init", args.init)) if v is not None}
+    config = TrainConfig.from_dict({k: v for k, v in settings.items() if k != "init"} | given)
     folder = train_toy(args.directory, config)
     print(folder)
     return 0

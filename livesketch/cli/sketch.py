@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def inspect_summary(path: Path) -> dict:
     """The JSON-ready summary ``inspect`` prints."""
-    from livesketch.svg_import import load_svg
+    from livesketch.svg.load import load_svg
 
     sketch = load_svg(path)
     return {
@@ -56,7 +56,7 @@ def run_inspect(args: argparse.Namespace) -> int:
 def assemble_frames(paths: list[Path], fps: float) -> Animation:
     """One animation from frame SVGs; the first frame gives the structure and style."""
     from livesketch.animation import Animation
-    from livesketch.svg_import import load_svg
+    from livesketch.svg.load import load_svg
 
     first = load_svg(paths[0])
     frames = [first.points]

@@ -35,7 +35,7 @@ from livesketch.errors import AnimationError
 from livesketch.export.animated import Animated, check_playback, keyframe_indices
 from livesketch.export.svg import decimals
 from livesketch.sketch import Sketch
-from livesketch.svg_import import viewbox_matrix
+from livesketch.svg.viewbox import viewbox_matrix
 
 #: the Bodymovin format version players read (``v``) and the lottie-spec version (``ver``, MMmmpp)
 BODYMOVIN_VERSION = "5.12.0"

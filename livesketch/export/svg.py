@@ -17,7 +17,7 @@ import numpy as np
 
 from livesketch.errors import AnimationError
 from livesketch.sketch import Sketch
-from livesketch.svg_import import parse_preserve_aspect_ratio
+from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 
 FOOTER = "</g>\n</svg>\n"
 _SEP = "\x00"  # splits one formatted frame into its strokes; never appears in numbers

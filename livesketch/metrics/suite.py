@@ -106,7 +106,8 @@ def paper_animate(prior: str | None, steps: int | None, device: str = "auto", **
     """
 
     def run(sketch: Path, prompt: str, folder: Path) -> Any:
-        from livesketch.animator import AnimateConfig, animate
+        from livesketch.optim.animate import animate
+        from livesketch.optim.config import AnimateConfig
 
         config = AnimateConfig(device=device, steps=steps, **settings)
         return animate(sketch, prompt, prior=prior, config=config, out_dir=folder, resume=True)

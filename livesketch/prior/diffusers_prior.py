@@ -10,8 +10,10 @@ convolution algorithms are searched once. ``load_prior`` (loading.py) builds one
 
 from __future__ import annotations
 
+import contextlib
 import gc
-from typing import Callable
+from collections.abc import Iterator
+from typing import Any, Callable
 
 import torch
 from diffusers import AutoencoderKL, AutoencoderTiny, DDIMScheduler, UNet3DConditionModel
@@ -54,6 +56,7 @@ class DiffusersPrior:
         """
         check_config(sds, scheduler.config.num_train_timesteps)
         self.name = name
+        self._clock: Any = None  # a StepClock while clocked() is open
         self.unet = unet.eval().requires_grad_(False)
         self.vae = vae.eval().requires_grad_(False)
         self.scheduler = scheduler
@@ -161,8 +164,19 @@ class DiffusersPrior:
                 f"prior {self.name} was loaded for {self.num_frames} frames but got {frames.shape[0]}; "
                 "load it with num_frames matching the animation"
             )
-        latents = self.encode_frames(frames, generator)
+        with self._clock.part("encode") if self._clock is not None else contextlib.nullcontext():
+            latents = self.encode_frames(frames, generator)
         return score_distillation(latents, self.predict_noise, prompt, guidance_scale, self.scheduler, self.sds, generator)
+
+    @contextlib.contextmanager
+    def clocked(self, clock: Any) -> Iterator[None]:
+        """Time the VAE encode as ``encode`` on ``clock`` (a :class:`livesketch.optim.timing.StepClock`)
+        while the block runs, so a profiled run tells the encoder from the UNet."""
+        self._clock = clock
+        try:
+            yield
+        finally:
+            self._clock = None
 
     def sds_loss(
         self,

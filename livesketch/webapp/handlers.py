@@ -72,7 +72,7 @@ def load_upload(services: Services, path: object) -> tuple:
 
 def reference_frames(services: Services, path: object) -> tuple:
     """(Frames slider, message) for an uploaded reference video: fit makes as many frames as it has."""
-    from livesketch.reference import frame_count
+    from livesketch.optim.reference import frame_count
 
     if not path or not isinstance(path, str):
         return gr.skip(), ""
@@ -121,7 +121,7 @@ def prior_settings(services: Services, choice: str) -> tuple:
     choice: the toy prior's recommended settings and its vocabulary when it is chosen, the page's
     defaults for the others; fit leaves Frames alone (an uploaded reference sets it to its own
     count, :func:`reference_frames`)."""
-    from livesketch.animator import AnimateConfig
+    from livesketch.optim.config import AnimateConfig
     from livesketch.prior.recommended import recommended
 
     config = services.config

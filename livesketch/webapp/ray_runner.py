@@ -139,10 +139,9 @@ class RayJobRunner(JobRunner):
 
     def _create_pool(self) -> None:
         """Connect and start one worker per GPU (or per two CPUs)."""
-        import ray
+        from livesketch.batch.cluster import connect, cpu_count, gpu_count, import_ray
 
-        from livesketch.cluster import connect, cpu_count, gpu_count
-
+        ray = import_ray()  # one line naming the ray extra when it is not installed
         connect(self.app.ray)
         gpus = gpu_count()
         count, resources = (gpus, {"num_gpus": 1}) if gpus else (max(1, cpu_count() // 2), {"num_cpus": 1})

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from livesketch import Animation
-from livesketch.pictures import MOTION_SVG, ONION_SVG, write_pictures
-from livesketch.animator import CHECKPOINT, RUN_JSON
+from livesketch.metrics.pictures import MOTION_SVG, ONION_SVG, write_pictures
+from livesketch.optim.checkpoint import CHECKPOINT, RUN_JSON
 from livesketch.export import dotlottie
 from livesketch.webapp.config import SetupError
 

@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from livesketch import AnimateConfig, FitConfig, animate, fit
-from livesketch.animator import Progress, RunSettings
+from livesketch.defaults import GlobalWeights
+from livesketch.optim.config import RunSettings
+from livesketch.optim.loop import Progress
 from livesketch.prior.recommended import recommended
 from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.sketch import Sketch
@@ -50,10 +52,10 @@ class RunRequest:
     prior: str
     reference: Path | None = None
     motion: float = 0.5
-    translation: float = 1.0
-    rotation: float = 0.01
-    scale: float = 0.05
-    shear: float = 0.1
+    translation: float = GlobalWeights.translation
+    rotation: float = GlobalWeights.rotation
+    scale: float = GlobalWeights.scale
+    shear: float = GlobalWeights.shear
     steps: int = 500
     frames: int = 24
     fps: float = 8.0

@@ -17,7 +17,7 @@ import numpy as np
 import livesketch
 from livesketch.errors import SketchError
 from livesketch.sketch import Sketch
-from livesketch.svg_import import parse_preserve_aspect_ratio
+from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 from livesketch.webapp.share import DEFAULT_STEM, STEM, STEM_CHARS, file_stem
 
 _load_counter = itertools.count(1)

@@ -11,12 +11,14 @@ from pathlib import Path
 
 import gradio as gr
 
+from livesketch.defaults import GlobalWeights
 from livesketch.webapp import handlers, views
 from livesketch.webapp.config import TOY
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices
 from livesketch.webapp.services import Services
 
-STATIC = Path(__file__).resolve().parents[2] / "static"
+#: editor.js, editor.css, numbers.js: package data (in the repository a link to the top-level static/)
+STATIC = Path(__file__).resolve().parent / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
@@ -99,10 +101,10 @@ def build_page(services: Services) -> gr.Blocks:
                 reference_info = gr.HTML(elem_id="reference-info")
                 with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
                     motion = slider("motion", 0.5, 0.05, "Higher moves more; lower keeps closer to your drawing (the local learning rate).")
-                    translation = slider("translation", 1.0, 0.05, "How far the whole sketch may travel.")
-                    rotation = slider("rotation", 0.01, 0.005, "How much the whole sketch may turn.")
-                    scale = slider("scale", 0.05, 0.01, "How much the whole sketch may grow or shrink.")
-                    shear = slider("shear", 0.1, 0.01, "How much the whole sketch may slant.")
+                    translation = slider("translation", GlobalWeights.translation, 0.05, "How far the whole sketch may travel.")
+                    rotation = slider("rotation", GlobalWeights.rotation, 0.005, "How much the whole sketch may turn.")
+                    scale = slider("scale", GlobalWeights.scale, 0.01, "How much the whole sketch may grow or shrink.")
+                    shear = slider("shear", GlobalWeights.shear, 0.01, "How much the whole sketch may slant.")
                 with gr.Accordion("Run settings", open=False, elem_id="run-settings"):
                     steps = slider("steps", config.steps, 1, "Optimisation steps: 1000 in the paper, 500 is fast.")
                     frames = slider("frames", config.frames, 1, "Frames of the animation (24 in the paper).")

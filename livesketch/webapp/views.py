@@ -95,8 +95,8 @@ def toy_vocabulary() -> str:
     return (
         '<div class="ls-message ls-info" data-kind="info">The toy prior knows nine motions of the whole sketch: '
         f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q> "
-        "It follows the moves, staying still, growing and shrinking, and keeps the drawing's shape, size and place; it "
-        "has not learnt rotation yet: the rotating prompts leave the sketch unturned.</div>"
+        "It follows all nine on the sketches it was tested with and keeps the drawing's shape; a moving sketch may "
+        "travel partly off the canvas and change its size on the way.</div>"
     )
 
 

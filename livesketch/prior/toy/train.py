@@ -15,75 +15,28 @@ Four stages, each with a progress bar, all seeded:
    (an error e in epsilon is an error e / sqrt(ab_t) in v). Plain epsilon training all but ignores
    high noise, where an x0 error shows up in epsilon only scaled by sqrt(ab_t / (1 - ab_t)); yet
    that is where the motion is not yet visible in the noisy input and only the text can tell it,
-   and where score distillation of a still sketch gets its signal. Measured after 1000 steps of
-   plain epsilon training: the caption lowered the loss at t = 900 by 0 %. A fresh posterior sample z per step, a fresh caption per clip (random subject
-   word, template and the clip's motion phrase), and the empty prompt for ``uncond_share`` of the
-   clips so classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
+   and where score distillation of a still sketch gets its signal (docs/toy-prior.md). A fresh
+   posterior sample z per step, a fresh caption per clip (random subject word, template and the
+   clip's motion phrase), and the empty prompt for ``uncond_share`` of the clips so
+   classifier-free guidance has its unconditional branch. AdamW with a linear warm-up and a
    cosine decay, gradient norm clipped at 1.
 
-The shipped prior is six runs. ``train-toy STAGE1`` with the defaults (plain diffusion training
-as above); then ``train-toy STAGE2 --init STAGE1`` (``SECOND``), which loads STAGE1 (its VAE kept),
-draws a fresh world and trains the UNet and text encoder on, with two additions. Both answer what
-the first stage measurably lacked: it knew scale and stillness, but for translation and rotation the
-caption of the opposite direction changed its loss by 0.03 % or less and its prediction for a still
-drawing was the same for "left", "right", "up" and "down" to three decimals.
+Two additions answer what plain diffusion training lacks for score distillation, which asks for
+the motion of a *still* sketch where only the caption can say which way:
 
-* *Anchored clips* (``anchor_share``): in training a clip's direction of motion is visible in the
-  noisy clip itself at every noise level where its position is, so the caption's direction word is
-  redundant and the UNet never learns to read it. Score distillation asks something else: the
-  motion of a *still* sketch, where only the caption can say which way. So half of the clips are
-  shown as one of their frames held still (the noisy input built from that frame repeated) while
-  the target stays the moving clip: the epsilon ``eps + sqrt(ab / (1 - ab)) (still - z)`` whose
-  x0 is the clip ``z``. The model learns the world's motion of a still drawing given its caption,
-  which is what its score is asked for.
+* *Anchored clips* (``anchor_share``): a share of the clips is shown as one of their frames held
+  still (the noisy input built from that frame repeated, ``anchor_frame``) while the target stays
+  the moving clip: the epsilon ``eps + sqrt(ab / (1 - ab)) (still - z)`` whose x0 is the clip
+  ``z``. Without them a clip's direction is visible in the noisy clip itself, and the UNet never
+  learns to read the caption's direction word.
 * *Text probe* (``text_probe_weight``): a training-only linear classifier of the caption's motion
-  on the text encoder's output. Jointly trained, the text encoder had left "left" and "right" 0.007
-  apart (mean over the 77 positions the UNet attends to; "growing" and "shrinking": 3.7), a saddle
-  neither network leaves alone. With the probe they are apart from the first steps.
+  on the text encoder's output, so the motion words are told apart from the first steps instead
+  of sitting at the saddle where neither network gains from separating them.
 
-Measured on 32 held-out still drawings (the conditional x0 estimate at t = 500, decoded, ink
-centroid from the first to the last frame, fraction of the side; README, "The toy prior"): "right"
-minus "left" was 0.30 with both additions after 400 steps of stage two, 0.01 with the anchored
-share at a quarter, 0.008 with the probe alone (800 steps) and 0.000 with anchored clips alone
-(1,000 steps).
-
-The second stage showed translations three times as often as scale, and scale weakened ("growing"
-and "shrinking" were followed on 2 and 2 of the paper's first 10 sketches). ``train-toy DIR --init
-STAGE2`` (``THIRD``) rebalances on a fresh world at half the learning rate: scale and rotations
-three times as often as stillness, translations twice. On the same 10 sketches x growing,
-shrinking, still, right: 30 of 40 against the second stage's 22 (growing 4, shrinking 7, still 10,
-right 9 of 10); on all 20 x the nine motions 113 of 180 against 88 (scale 21 of 40 against 5,
-translations 73 of 80 against 64). Rotation is still not learnt (0 of 40 either way).
-
-Why rotation was not: an anchored clip held a *random* frame, so the model was asked where a
-still drawing would be at some unknown moment of a turn; the answers for the drawing at the start,
-middle and end of the turn cancel on average. ``train-toy DIR --init STAGE3`` (``FOURTH``) holds
-a *middle* frame (``anchor_frame="middle"``): the target is the turn through the drawing, the clip
-the field builds around its mean pose (``anchor="mean"``). From the third stage, 1,500 steps with
-rotations six times as often as stillness: the SDS descent on the angle at the still bird went
-from +9.5 / +6.5 (clockwise / counterclockwise) to +6,140 / -5,417, and bird and cat turned the
-prompted way on 4 of 4 rotation prompts (33-45 degrees; 0 of 4 before).
-
-Why "staying still" still drifted on some sketches: every clip started at the drawn pose, so a
-middle frame right of the centre was more often halfway through "moving right" than "left", and a
-small one through "shrinking". The unconditional score learnt that, and classifier-free guidance
-subtracts it: "staying still" pushed an off-centre sketch toward the centre and a small one to grow
-(``bench stillness``: the still spaceship of the paper's 20 pushed left at -6,287, its growth
-hardly pulled back). ``train-toy DIR --init STAGE4`` (``FIFTH``) draws its world with the clips
-passing the drawn pose halfway (``WorldConfig(posed_at="middle")``), 1,000 steps: the spaceship's
-push went to +1,815 (spread 3,022) and its pull back from a 10 % growth from -142 to -546, and
-runner1's still clip stopped growing.
-
-Why the spaceship still drifted: its subject is its file name, "sapceship", which the toy
-tokenizer cuts into 7 tokens where a subject word is one or two. The motion phrase had only ever
-stood a few positions in, and further on it was read wrongly: at the still bird "A sapceship moving
-to the right." pushed left (SDS descent on x -6,577, "left" -11,965), and so did "A cat cat cat cat
-cat cat moving to the right."; named "spaceship", the spaceship followed all four translations. ``train-toy
-DIR --init STAGE5`` (``SIXTH``) gives half the captions a subject of one to three words, each a
-subject word or 2-10 random letters (``WorldConfig(made_up=0.5)``), 1,000 steps. At the still
-bird the SDS descent is then the same under "bird", "sapceship", "small red cat with a hat" and
-"cat cat cat cat cat cat" to within a few percent (x under "right" +25,945, +25,367, +25,602 and
-+25,604, 8 draws), and the spaceship follows all nine of its prompts (README).
+``init`` continues a trained folder (its VAE kept) on a fresh world with other settings. The
+shipped prior is six such stages; their settings are data (``research/toy_stages/stage*.json``,
+each with why it was needed, read with :meth:`TrainConfig.from_dict`), and docs/toy-prior.md
+gives the commands that reproduce it and the measurements behind each stage.
 
 The folder gets the TextToVideoSDPipeline layout (``load_prior`` reads it like ModelScope), the
 recommended animation settings (``livesketch.json``), ``training.json`` (settings, stage times,
@@ -96,7 +49,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -105,20 +58,14 @@ import torch
 from livesketch.errors import PriorError
 from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig, caption, render_clips
 
-#: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights):
-#: 8 frames at its 64 px render size, the paper's guidance, timesteps within the trained range
-#: (high noise, where the text matters), the global rate raised for a 100-step run, the global
-#: translation's weight at 3 px per unit (with the field's default 1, no translation prompt on bird
-#: and cat was classified right; without an anchor 5 was best, with it 3 overshoots less), a global
-#: path that can only move, turn and scale (no shear, one scale for x and y) with a local rate of
-#: 2e-3: the world's motions are rigid, and with shear and two scales (and 5e-3) the score
-#: squashed, slanted or stretched the drawing in every frame (bird and cat x the nine motions: 7.9 %
-#: of the side from the input on average, "staying still" 10 % and 24 %; then 1.1 %, the same 14 of
-#: 18 followed), and the clip anchored at its mean pose: without it the drawing's size and place
-#: drifted in every frame, a common part no frame-to-frame measure sees ("staying still" left the
-#: bird 94 % off its size). The mean, not frame 0, because this prior's anchored clips hold a
-#: random frame still, so the drawing it was taught sits anywhere in the motion, in the middle on
-#: average. Measured by ``bench follow`` (README, "The toy prior").
+#: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights,
+#: where every entry point reads them): 8 frames at its 64 px render size, the paper's guidance,
+#: timesteps within the trained range (high noise, where the text matters), the global rate raised
+#: for a 100-step run, the translation weight at 3 px per unit, a global path that can only move,
+#: turn and scale (no shear, one scale for x and y: the world's motions are rigid, and the full
+#: affine let the score squash or slant the drawing in every frame), and the clip anchored at its
+#: mean pose (its anchored clips hold a middle frame, so the drawing it was taught sits in the
+#: middle of the motion). The measurements behind each value are in docs/toy-prior.md.
 RECOMMENDED = {
     "animate": {
         "steps": 100,
@@ -137,56 +84,8 @@ RECOMMENDED = {
 }
 
 
-#: the second stage of the shipped prior: a fresh world (seed 1), anchored clips and the text
-#: probe, translations and rotations three times as often as scale and stillness.
-SECOND = {
-    "steps": 2500,
-    "seed": 1,
-    "clips": 6000,
-    "lr": 1e-3,
-    "warmup": 50,
-    "save_every": 250,
-    "anchor_share": 0.5,
-    "text_probe_weight": 0.1,
-    "motion_weights": {m: 3.0 for m in ("left", "right", "up", "down", "clockwise", "counterclockwise")},
-}
-
-#: the third: a fresh world (seed 3) at half the learning rate, scale and rotations three times as
-#: often as stillness, translations twice (the second stage had let scale fade).
-THIRD = SECOND | {
-    "steps": 2000,
-    "seed": 3,
-    "lr": 5e-4,
-    "save_every": 500,
-    "motion_weights": {**{m: 2.0 for m in ("left", "right", "up", "down")},
-                       **{m: 3.0 for m in ("clockwise", "counterclockwise", "growing", "shrinking")}, "still": 1.0},
-}
-
-#: the fourth: a fresh world (seed 4), the anchored clips holding a middle frame (the turn through
-#: the drawing, which a random frame averaged away), rotations six times as often as stillness
-FOURTH = THIRD | {
-    "steps": 1500,
-    "seed": 4,
-    "anchor_frame": "middle",
-    "motion_weights": THIRD["motion_weights"] | {"clockwise": 6.0, "counterclockwise": 6.0},
-}
-
-#: the fifth: a fresh world (seed 5) whose clips pass the drawn pose halfway (``WorldConfig.posed_at``),
-#: so a middle frame's place and size no longer tell the motion
-FIFTH = FOURTH | {"steps": 1000, "seed": 5, "world": WorldConfig(posed_at="middle")}
-
-#: the sixth: a fresh world (seed 6) whose captions' subjects are one to three words for half the
-#: clips, made-up ones among them (``WorldConfig.made_up``), so a longer subject does not hide the
-#: motion phrase
-SIXTH = FIFTH | {"steps": 1000, "seed": 6, "world": WorldConfig(posed_at="middle", made_up=0.5)}
-
-#: the stages after the first, in order: ``train-toy DIR --init FOLDER`` continues FOLDER with the
-#: settings of the stage after FOLDER's (``next_stage``), under ``--steps`` / ``--seed`` given explicitly
-STAGES = (SECOND, THIRD, FOURTH, FIFTH, SIXTH)
-
-
 #: the frame an anchored clip holds (``TrainConfig.anchor_frame``)
-ANCHOR_FRAMES = ("random", "first", "middle")
+ANCHOR_FRAMES = ("random", "middle")
 
 
 @dataclass
@@ -210,18 +109,17 @@ class TrainConfig:
             probe is not saved). Jointly trained from scratch, the text encoder and the UNet sit
             at a saddle for words they both ignore: the UNet gains nothing from "left" vs
             "right" while their embeddings are alike, and the text encoder gains nothing from
-            separating them while the UNet ignores them (measured: after 4,500 steps the reversed
-            caption of a translation changed the loss by 0.00 % at t = 500). The probe separates the motion
-            words from the start. 0 turns it off.
+            separating them while the UNet ignores them. The probe separates the motion words
+            from the start. 0 turns it off.
         anchor_share: share of clips whose noisy input is built from one of their frames held still
             (a random frame, repeated) while the target stays the moving clip: the model is asked
             for the motion of a still drawing, the question score distillation asks of a still
             sketch (module docstring, "Anchored clips"). 0 turns it off.
-        anchor_frame: the frame an anchored clip holds (``ANCHOR_FRAMES``): ``random``; ``first``, so
-            the target is the motion away from the drawing (matches the field's ``anchor="first"``);
-            or ``middle``, the motion through it (matches ``anchor="mean"``, whose mean pose is the
-            middle of a steady motion). A random frame leaves the model to guess where in the
-            motion the drawing sits, which for a turn blurs the target over the whole range.
+        anchor_frame: the frame an anchored clip holds (``ANCHOR_FRAMES``): ``random``, or
+            ``middle``, the motion through the drawing (matches the field's ``anchor="mean"``,
+            whose mean pose is the middle of a steady motion). A random frame leaves the model to
+            guess where in the motion the drawing sits, which for a turn blurs the target over
+            the whole range.
         motion_weights: relative frequency of each motion in the UNet batches (motion name ->
             weight; a motion not named keeps weight 1). Empty: all equally often.
         init: a folder written by ``train-toy`` to continue from: its tokenizer, text encoder, UNet
@@ -251,6 +149,21 @@ class TrainConfig:
     motion_weights: dict[str, float] = field(default_factory=dict)
     init: str | None = None
     world: WorldConfig = field(default_factory=WorldConfig)
+
+    @classmethod
+    def from_dict(cls, settings: dict) -> "TrainConfig":
+        """The config a JSON object of these fields describes (``world`` as a dict of WorldConfig's)."""
+        unknown = set(settings) - {f.name for f in fields(cls)}
+        if unknown:
+            raise PriorError(f"unknown training setting {sorted(unknown)[0]!r}; use the fields of TrainConfig")
+        settings = dict(settings)
+        if isinstance(settings.get("world"), dict):
+            world = settings["world"]
+            bad = set(world) - {f.name for f in fields(WorldConfig)}
+            if bad:
+                raise PriorError(f"unknown world setting {sorted(bad)[0]!r}; use the fields of WorldConfig")
+            settings["world"] = WorldConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in world.items()})
+        return cls(**settings)
 
 
 def _bar(total: int, desc: str, progress: bool):
@@ -372,17 +285,6 @@ def _record(folder: Path) -> dict:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
-def next_stage(folder: str | Path) -> dict:
-    """The ``TrainConfig`` settings of the shipped prior's stage after the one ``folder`` holds (a
-    first stage's record has no ``init``; each stage after it nests the one it continued)."""
-    record, stage = _record(Path(folder)), 1
-    while "init" in record:
-        record, stage = record["init"], stage + 1
-    if stage > len(STAGES):
-        raise PriorError(f"{folder} is already the shipped prior's last stage ({stage}); pass an earlier stage to --init")
-    return STAGES[stage - 1]
-
-
 def _load_init(folder: Path, directory: Path, record: dict):
     """The components, tokenizer (copied into ``directory``) and records (its ``record`` and loss
     curves) of a ``train-toy`` folder."""
@@ -408,7 +310,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     from livesketch.prior.logs import quiet_libraries
     from livesketch.prior.tiny import save_components
     from livesketch.prior.tokenizer import write_tiny_tokenizer
-    from livesketch.animator import package_versions
+    from livesketch.optim.provenance import package_versions
 
     quiet_libraries()
     directory = Path(directory)

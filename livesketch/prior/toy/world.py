@@ -267,7 +267,7 @@ def render_clips(
     clips get the SDS augmentation (one random perspective + crop for the whole clip), so the prior
     also knows warped renderings.
     """
-    from livesketch.augment import augment
+    from livesketch.optim.augment import augment
     from livesketch.prior.frames import fit_frames
     from livesketch.raster import Rasterizer
 

@@ -23,7 +23,7 @@ import tinycss2
 from cssselect2.parser import ClassSelector, CompoundSelector, IDSelector, LocalNameSelector, SelectorError, parse
 from lxml import etree
 
-from livesketch.svg_style import PROPERTIES, Declared
+from livesketch.svg.style import PROPERTIES, Declared
 
 SVG_NS = "http://www.w3.org/2000/svg"
 #: selectors kept over all sheets: matching costs (elements x matching selectors)

@@ -21,21 +21,18 @@ import numpy as np
 from lxml import etree
 from svgpathtools.parser import parse_transform
 
-from livesketch import clip
 from livesketch.errors import SketchError
+from livesketch.svg import clip
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
-from livesketch.svg_css import StyleSheet
-from livesketch.svg_path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
-from livesketch.svg_style import Style, cascade, parse_length, parse_numbers
+from livesketch.svg.css import StyleSheet
+from livesketch.svg.path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
+from livesketch.svg.style import Style, cascade, parse_length, parse_numbers
+from livesketch.svg.viewbox import parse_preserve_aspect_ratio, viewbox_matrix
 
 SVG_NS = "http://www.w3.org/2000/svg"
 MAX_COORDINATE = 1e6  # user units after transforms; beyond this a file is broken or hostile
 MIN_EXTENT = 1e-6  # the smallest width, height or viewBox size in user units
 _DOCTYPE = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.I)
-_ALIGNS = {
-    a.lower(): a
-    for a in ("none", "xMinYMin", "xMidYMin", "xMaxYMin", "xMinYMid", "xMidYMid", "xMaxYMid", "xMinYMax", "xMidYMax", "xMaxYMax")
-}
 _SHAPES = frozenset(("path", "line", "polyline", "polygon", "rect", "circle", "ellipse"))
 _GROUPS = frozenset(("g", "a", "switch"))
 # Elements that are skipped, and the (fixed) warning each kind earns; nothing from the file is echoed.
@@ -134,37 +131,6 @@ def _name(element: etree._Element) -> str | None:
     if qname.namespace not in (None, SVG_NS):
         return None
     return qname.localname
-
-
-def parse_preserve_aspect_ratio(text: str | None) -> str:
-    """The normalised preserveAspectRatio value (the default for anything invalid)."""
-    parts = (text or "").split()
-    if parts and parts[0] == "defer":
-        parts = parts[1:]
-    if not parts or parts[0].lower() not in _ALIGNS or len(parts) > 2:
-        return "xMidYMid meet"
-    align = _ALIGNS[parts[0].lower()]
-    if align == "none":
-        return "none"
-    mode = parts[1].lower() if len(parts) == 2 else "meet"
-    return f"{align} {mode if mode in ('meet', 'slice') else 'meet'}"
-
-
-def viewbox_matrix(vb: tuple[float, float, float, float], width: float, height: float, par: str) -> np.ndarray:
-    """The 3x3 matrix mapping viewBox user units onto a ``width`` x ``height`` viewport."""
-    vx, vy, vw, vh = vb
-    sx, sy = width / vw, height / vh
-    if par == "none":
-        tx, ty = -vx * sx, -vy * sy
-    else:
-        align, mode = par.split()
-        s = max(sx, sy) if mode == "slice" else min(sx, sy)
-        sx = sy = s
-        fx = {"Min": 0.0, "Mid": 0.5, "Max": 1.0}[align[1:4]]
-        fy = {"Min": 0.0, "Mid": 0.5, "Max": 1.0}[align[5:8]]
-        tx = -vx * s + (width - vw * s) * fx
-        ty = -vy * s + (height - vh * s) * fy
-    return np.array([[sx, 0.0, tx], [0.0, sy, ty], [0.0, 0.0, 1.0]])
 
 
 def _linear_scales(matrix: np.ndarray) -> tuple[float, float]:
@@ -445,7 +411,7 @@ def visible_box(viewbox: ViewBox, canvas: int) -> clip.Box:
 
 
 def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> list[Stroke]:
-    """The strokes cut to what ``box`` shows (livesketch.clip); warnings count what changed.
+    """The strokes cut to what ``box`` shows (livesketch.svg.clip); warnings count what changed.
 
     A filled and stroked shape across the edge becomes its clipped fill and its outline's runs.
     """
@@ -477,7 +443,7 @@ def read_strokes(
 ) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
     """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes.
 
-    Still sketches are clipped to what the document shows (``clip_edge``; see livesketch.clip);
+    Still sketches are clipped to what the document shows (``clip_edge``; see livesketch.svg.clip);
     an animation's keyframes move its strokes in and out of view, so they never are.
     """
     reader = _Reader(root, canvas, animated)

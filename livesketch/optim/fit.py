@@ -1,7 +1,7 @@
 """Fit the displacement field to a reference video with an image loss: motion made elsewhere (any
 video generator, a hand-drawn flipbook) carried by the sketch's own strokes.
 
-Same field, same loop (:func:`livesketch.animator.run_passes`) and same outputs as ``animate``; the
+Same field, same loop (:func:`livesketch.optim.loop.run_passes`) and same outputs as ``animate``; the
 SDS passes are replaced by ONE pass per step whose loss compares the rendered frames with the
 reference and steps all of the field's parameters (shared + local at ``lr_local``, global at
 ``lr_global``). No augmentation: the reference is pixel-aligned.
@@ -28,20 +28,14 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from livesketch.animator import (
-    Pass,
-    Progress,
-    RunSettings,
-    _fingerprint,
-    _load_sketch,
-    base_info,
-    build_field,
-    field_groups,
-    run_passes,
-)
+from livesketch.optim.animate import load_sketch
+from livesketch.optim.config import RunSettings
+from livesketch.optim.loop import Control, Progress, run_passes
+from livesketch.optim.passes import Pass, build_field, field_groups
+from livesketch.optim.provenance import base_info, fingerprint
 from livesketch.errors import AnimationError
 from livesketch.limits import LIMITS
-from livesketch.reference import frame_count, load_reference
+from livesketch.optim.reference import frame_count, load_reference
 
 if TYPE_CHECKING:
     from livesketch.sketch import Sketch
@@ -117,7 +111,7 @@ def fit(
     """
     config = (config or FitConfig()).for_reference(reference)
     config.validate()
-    sketch = _load_sketch(sketch)
+    sketch = load_sketch(sketch)
     device = config.resolved_device()
     target = load_reference(reference, config.frames, config.size).to(device)
     field_ = build_field(sketch, config)
@@ -130,19 +124,15 @@ def fit(
     digest = _array_digest(target)
     info = base_info("fit", sketch, config, field_)
     info.update(reference={"frames": int(target.shape[0]), "size": int(target.shape[-1]), "digest": digest})
-    fingerprint = _fingerprint("fit", sketch, config, {"reference": digest})
+    run_fingerprint = fingerprint("fit", sketch, config, {"reference": digest})
     return run_passes(
         sketch,
         field_,
         passes,
         config,
-        fingerprint=fingerprint,
+        fingerprint=run_fingerprint,
         info=info,
-        callback=callback,
-        cancel=cancel,
-        out_dir=out_dir,
-        resume=resume,
-        pause_at=pause_at,
+        control=Control(callback, cancel, out_dir, resume, pause_at),
         generators={"augment": torch.Generator().manual_seed(config.seed + 1)},
     )
 

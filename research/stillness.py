@@ -1,4 +1,4 @@
-"""``livesketch bench stillness``: does "staying still" pull a sketch back when it drifts?
+"""``python -m research.stillness``: does "staying still" pull a sketch back when it drifts?
 
 ``bench follow`` counts a still prompt as followed when the clip's first-to-last transform stays
 under a third of every motion threshold. When one drifts, the cause is either the optimisation
@@ -24,9 +24,12 @@ One JSON line: per sketch and pose, ``mean`` and ``sd`` of [x, y, log scale, ang
 from __future__ import annotations
 
 import argparse
+import sys
 import json
 import math
 from pathlib import Path
+
+from research import run_study
 
 #: pose -> the motion of the clip the score is taken at ([x, y, log scale, angle] per unit of time)
 POSES = {"still": (0.0, 0.0, 0.0, 0.0), "grown": (0.0, 0.0, math.log(1.1), 0.0), "moved": (-0.1, 0.0, 0.0, 0.0)}
@@ -89,7 +92,7 @@ def stillness(prior: str, sketches: list[Path], draws: int = 24, seed: int = 0) 
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``bench stillness``."""
+    """Add the ``stillness`` study."""
     p = subparsers.add_parser("stillness", help="does the still prompt's score pull a drifting sketch back (SDS descent per sketch)?")
     p.add_argument("--prior", default="toy", help="toy (default) or a folder written by `livesketch prior train-toy`")
     p.add_argument("--sketches", type=Path, default=None, help="folder of SVG sketches (default: the paper's 20 when present, else the examples)")
@@ -122,3 +125,12 @@ def run(args: argparse.Namespace) -> int:
     print(json.dumps({"bench": "stillness", "prior": args.prior, "draws": args.draws,
                       "order": ["x", "y", "log_scale", "angle"], "poses": list(POSES), "sketches": report}))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m research.stillness [options]``."""
+    return run_study("stillness", register, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

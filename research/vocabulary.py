@@ -1,4 +1,4 @@
-"""``livesketch bench vocabulary``: does a toy-world prior know its motions, before any SDS?
+"""``python -m research.vocabulary``: does a toy-world prior know its motions, before any SDS?
 
 ``bench follow`` judges the whole chain; when it fails, this tells whether the prior itself is the
 cause. Four measurements; the first three on the prior's own components only (tokenizer, text
@@ -37,9 +37,12 @@ directions.
 from __future__ import annotations
 
 import argparse
+import sys
 import json
 
 import numpy as np
+
+from research import run_study
 
 #: held-out clips of the denoising measurement are drawn with this seed (training uses seed 0..)
 HELD_OUT_SEED = 12345
@@ -180,7 +183,7 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     import torch
 
     import livesketch
-    from livesketch.bench.stillness import descents
+    from research.stillness import descents
     from livesketch.prior import load_prior
     from livesketch.prior.recommended import recommended
     from livesketch.prior.toy.world import MOTIONS, WorldConfig
@@ -226,7 +229,7 @@ def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``bench vocabulary``."""
+    """Add the ``vocabulary`` study."""
     p = subparsers.add_parser("vocabulary", help="does a toy-world prior know its motions (DDIM samples, denoising loss by caption)?")
     p.add_argument("--prior", default="toy", help="toy (default) or a folder written by `livesketch prior train-toy`")
     p.add_argument("--samples", type=int, default=6, help="DDIM samples per motion (default 6)")
@@ -243,3 +246,12 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     print(json.dumps(measure(args.prior, samples=args.samples, guidance=args.guidance)))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m research.vocabulary [options]``."""
+    return run_study("vocabulary", register, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

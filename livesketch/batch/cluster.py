@@ -12,8 +12,23 @@ from __future__ import annotations
 from livesketch.errors import LiveSketchError, one_line
 
 
+#: why ``--ray`` cannot work in an install without Ray (an optional extra)
+RAY_MISSING = "Ray is not installed (needed for --ray): pip install livesketch[ray]"
+
+
 class ClusterError(LiveSketchError):
     """The Ray cluster cannot be reached or used."""
+
+
+def import_ray():
+    """The ``ray`` module; ClusterError (one line naming ``pip install livesketch[ray]``) without it."""
+    try:
+        import ray
+    except ModuleNotFoundError as exc:
+        if exc.name != "ray":
+            raise
+        raise ClusterError(RAY_MISSING) from None
+    return ray
 
 
 def connect(address: str) -> None:
@@ -21,8 +36,7 @@ def connect(address: str) -> None:
 
     Nothing happens when this process is connected already (e.g. a test's ``ray.init(num_cpus=2)``).
     """
-    import ray
-
+    ray = import_ray()
     if ray.is_initialized():
         return
     try:

@@ -1,0 +1,130 @@
+"""``animate``: bring a sketch to life from a text prompt by score distillation.
+
+The prompt is encoded once; the field is built from the settings; the recipe's SDS passes score the
+rendered frames with the prior (guidance 30 for the local pass and 40 for the global one in the
+paper's recipe); :func:`livesketch.optim.loop.run_passes` optimises and writes the outputs.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import torch
+
+from livesketch.errors import AnimationError
+from livesketch.optim.config import AnimateConfig, _default_prior
+from livesketch.optim.loop import Control, Progress, run_passes
+from livesketch.optim.passes import LossFn, Pass, build_field, field_groups
+from livesketch.optim.provenance import base_info, fingerprint
+from livesketch.optim.recipes import get_recipe
+from livesketch.optim.timing import StepClock, clocked
+
+if TYPE_CHECKING:
+    from livesketch.prior.base import Prior
+    from livesketch.sketch import Sketch
+
+
+def load_sketch(sketch: "Sketch | str | Path") -> "Sketch":
+    """``sketch`` itself, or the SVG at that path / in that text (:func:`livesketch.load_svg`)."""
+    import livesketch
+
+    if isinstance(sketch, livesketch.Sketch):
+        return sketch
+    return livesketch.load_svg(sketch)
+
+
+def animate(
+    sketch: "Sketch | str | Path",
+    prompt: str,
+    *,
+    prior: "Prior | str | None" = None,
+    config: AnimateConfig | None = None,
+    callback: Callable[[Progress], None] | None = None,
+    cancel: threading.Event | None = None,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    pause_at: int | None = None,
+) -> Any:
+    """Animate a sketch from a text prompt by score distillation; returns a livesketch.Animation.
+
+    Args:
+        sketch: a Sketch, or an SVG path/text for :func:`livesketch.load_svg`.
+        prompt: what should happen.
+        prior: a :class:`~livesketch.prior.base.Prior`, or a model id / local folder for
+            :func:`livesketch.prior.load_prior` (default ``$LIVESKETCH_PRIOR`` or ModelScope 1.7B).
+        config: the settings (default: what the prior recommends, ``AnimateConfig.for_prior``).
+        callback: receives a :class:`Progress` every ``config.preview_every`` steps.
+        cancel: when set, the loop stops at the next step and returns the animation so far
+            (``info["cancelled"] = True``).
+        out_dir: where checkpoint.pt goes during the run and, at the end, animation.svg,
+            animation.json (Lottie), frames/, animation.gif, animation.mp4, run.json, motion.svg
+            and onion.svg.
+        resume: continue from ``out_dir/checkpoint.pt`` when it exists.
+        pause_at: stop once this many steps are done (checkpoint written, no outputs,
+            ``info["paused"]``); a resume then continues exactly where it stopped.
+    """
+    config = config or AnimateConfig.for_prior(prior)
+    config.validate()
+    if not prompt or not prompt.strip():
+        raise AnimationError("the prompt is empty; describe the motion, e.g. --prompt 'The cat is playing.'")
+    sketch = load_sketch(sketch)
+    device = config.resolved_device()
+    recipe = get_recipe(config.recipe)
+    if prior is None or isinstance(prior, (str, Path)):
+        from livesketch.prior import load_prior
+
+        name = str(prior) if prior is not None else _default_prior()
+        prior = load_prior(
+            name,
+            device=str(device),
+            num_frames=config.frames,
+            dtype=config.dtype,
+            chunk_size=recipe.encoder_chunk,
+            encoder=config.encoder,
+            checkpointing=config.checkpointing,
+        )
+    embedding = prior.encode_prompt(prompt)
+    field_ = build_field(sketch, config)
+    # The prior's noise is drawn where the prior computes (a CUDA generator cannot fill CPU
+    # tensors); priors that do not say where they live get the run's device.
+    prior_device = torch.device(getattr(prior, "device", device))
+    generators = {
+        "augment": torch.Generator().manual_seed(config.seed + 1),
+        "prior": torch.Generator(device=prior_device).manual_seed(config.seed + 2),
+    }
+
+    def sds(guidance: float) -> LossFn:
+        return lambda frames, step: prior.sds_loss(frames, embedding, guidance, generator=generators["prior"])
+
+    groups = field_groups(field_, config.local_lr(), config.lr_global)
+    guidance = {"local": config.guidance_local, "global": config.guidance_global}
+    clock = StepClock(device, config.profile)
+    passes = [
+        Pass(plan.name, groups[plan.name], sds(guidance[plan.guidance]), augment=config.augment, roll=config.loop, timing="prior")
+        for plan in recipe.passes
+        if groups[plan.name]
+    ]
+    info = base_info("animate", sketch, config, field_)
+    info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
+    read = getattr(embedding, "read", None)
+    if read is not None and read.cut:  # a prompt past the encoder's 77 tokens runs on what it reads
+        info.update(prompt_used=read.used, prompt_notice=read.notice())
+    # the prior generator's device is part of its saved state: a resume must draw on the same one
+    extra = {"prompt": prompt, "prior": prior.name, "prior_device": str(prior_device)}
+    run_fingerprint = fingerprint("animate", sketch, config, extra)
+    with clocked(prior, clock):
+        return run_passes(
+            sketch,
+            field_,
+            passes,
+            config,
+            fingerprint=run_fingerprint,
+            info=info,
+            control=Control(callback, cancel, out_dir, resume, pause_at),
+            generators=generators,
+            clock=clock,
+        )
+

@@ -1,0 +1,197 @@
+"""What a run is asked to do: the settings shared by ``animate`` and ``fit``, and animate's own.
+
+Settings are data: defaults live here once (the global weights come from
+:class:`livesketch.field.GlobalWeights`, the upper bounds from :mod:`livesketch.limits`), a prior's
+recommended values override them (:meth:`AnimateConfig.for_prior`), and the CLI, the page and batch
+jobs build these classes rather than restating the numbers.
+
+Learning rates (documented choice). The paper's text gives local 1e-4 / global 5e-3, the authors'
+code local 5e-3 / global 1e-4, and the supplement recommends a local rate in [1e-3, 5e-3] as the
+motion-versus-fidelity compromise (higher = more motion, less fidelity). The text's pair looks
+swapped (its local rate is below the supplement's range), so the local rate follows the code and the
+supplement: the ``motion`` knob in [0, 1] maps log-linearly onto exactly that range,
+``lr_local = 1e-3 * 5 ** motion`` (0 -> 1e-3, 0.5 -> 2.2e-3 (default), 1 -> 5e-3 = the code's).
+The global rate is 1e-3: the code's 1e-4 relied on its random initialisation already moving the
+sketch by several pixels, while this field starts at exactly the identity, and the text's 5e-3 lets
+noisy SDS gradients throw the sketch around (docs/benchmarks.md has the measurement). Both rates
+follow :func:`livesketch.optim.schedule.lr_multiplier`. Adam with betas (0.9, 0.9), eps 1e-6.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from typing import TYPE_CHECKING
+
+from livesketch.defaults import ANCHORS, GlobalWeights
+from livesketch.errors import AnimationError
+from livesketch.limits import LIMITS
+from livesketch.optim.recipes import get_recipe
+
+if TYPE_CHECKING:
+    import torch
+
+#: the supplement's recommended range of local learning rates, spanned by motion 0 .. 1
+MOTION_LR_RANGE = (1e-3, 5e-3)
+
+
+@dataclass
+class RunSettings:
+    """Settings shared by ``animate`` and ``fit``.
+
+    Attributes:
+        steps: optimisation steps.
+        frames: frames F of the animation.
+        fps: playback rate of the outputs.
+        size: render size (pixels) the loss sees.
+        seed: seeds the field's initialisation, the augmentations and the prior's noise.
+        lr_local: base learning rate of the shared + local parameters.
+        lr_global: base learning rate of the global parameters.
+        translation, rotation, scale, shear: weights of the global transform's parts.
+        local, global_path: keep the local / global path of the field (ablations).
+        net: False optimises every frame's points directly (the "no network" ablation).
+        loop: make the motion loop seamlessly (periodic frame encoding; SDS also sees the seam).
+        uniform_scale: one global scale factor for x and y (with ``shear`` 0 the global path is
+            a similarity: it moves, turns and scales the drawing but cannot squash or slant it).
+        anchor: where the clip keeps the drawing as drawn: ``none`` (nowhere: every frame may
+            drift, the paper's field), ``first`` (frame 0 is the drawing) or ``mean`` (the clip's
+            mean pose and mean local offsets are the drawing's; see :mod:`livesketch.field`).
+        preview_every: call the progress callback every this many steps (and at the end); its
+            ``animation`` is built only when the callback reads it.
+        checkpoint_every: write ``checkpoint.pt`` every this many steps (needs ``out_dir``).
+        device: ``"auto"`` (CUDA when available), ``"cpu"``, ``"cuda"`` or ``"cuda:N"``.
+        profile: time every part of every step (synchronising the GPU around each part).
+        betas, eps: Adam's.
+    """
+
+    steps: int = 1000
+    frames: int = 24
+    fps: float = 8.0
+    size: int = 256
+    seed: int = 1000
+    lr_local: float | None = None
+    lr_global: float = 1e-3
+    translation: float = GlobalWeights.translation
+    rotation: float = GlobalWeights.rotation
+    scale: float = GlobalWeights.scale
+    shear: float = GlobalWeights.shear
+    local: bool = True
+    global_path: bool = True
+    net: bool = True
+    loop: bool = False
+    uniform_scale: bool = False
+    anchor: str = "none"
+    preview_every: int = 10
+    checkpoint_every: int = 100
+    device: str = "auto"
+    profile: bool = False
+    betas: tuple[float, float] = (0.9, 0.9)
+    eps: float = 1e-6
+
+    def validate(self) -> None:
+        """Raise AnimationError (one line) on settings that cannot run."""
+        if self.steps < 1 or self.frames < 1 or self.size < 8:
+            raise AnimationError("steps and frames must be at least 1 and size at least 8; pass sensible values")
+        for name in ("steps", "frames", "size"):
+            if getattr(self, name) > getattr(LIMITS, name):
+                raise AnimationError(f"{name} must be at most {getattr(LIMITS, name)}, not {getattr(self, name)}; pass a smaller value")
+        if not 0 <= self.seed <= LIMITS.seed:
+            raise AnimationError(f"the seed must be a whole number from 0 to {LIMITS.seed}; pass another seed")
+        if not (math.isfinite(self.fps) and self.fps > 0):
+            raise AnimationError(f"fps must be a positive number, not {self.fps}")
+        if self.preview_every < 1 or self.checkpoint_every < 1:
+            raise AnimationError("preview_every and checkpoint_every must be at least 1")
+        from livesketch.devices import resolve_device
+
+        resolve_device(self.device, AnimationError)
+        if not self.net and not (self.local and self.global_path):
+            raise AnimationError("--no-net replaces both paths; do not combine it with --no-local or --no-global")
+        if not (self.local or self.global_path):
+            raise AnimationError("--no-local and --no-global together leave nothing to optimise; drop one of them")
+        if self.anchor not in ANCHORS:
+            raise AnimationError(f"unknown anchor {self.anchor!r}; choose one of {', '.join(ANCHORS)}")
+        for name in ("translation", "rotation", "scale", "shear", "lr_global"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise AnimationError(f"{name} must be a finite number >= 0, not {value}")
+
+    def resolved_device(self) -> torch.device:
+        """The torch device this run uses."""
+        from livesketch.devices import resolve_device
+
+        return resolve_device(self.device, AnimationError)
+
+    def weights(self) -> GlobalWeights:
+        """The global transform's part weights."""
+        return GlobalWeights(self.translation, self.rotation, self.scale, self.shear)
+
+
+@dataclass
+class AnimateConfig(RunSettings):
+    """Settings of :func:`animate` (text prompt + video prior). See RunSettings for the rest.
+
+    Attributes:
+        steps: optimisation steps; None: the recipe's.
+        recipe: ``paper`` or ``fast`` (:mod:`livesketch.optim.recipes`): passes per step and steps.
+        motion: motion vs fidelity in [0, 1], mapped to ``lr_local = 1e-3 * 5 ** motion`` (the
+            supplement's range; 1.0 is the authors' code's 5e-3). Ignored when ``lr_local`` is set.
+        guidance_local, guidance_global: classifier-free guidance of the local and global passes
+            (``fast``'s joint pass uses ``guidance_local``).
+        augment: score randomly warped renderings (the paper's); off only for tests and studies.
+        encoder: when animate loads the prior: ``vae`` (the checkpoint's), ``taesd`` or the Hub id /
+            folder of a diffusers AutoencoderTiny.
+        checkpointing: when animate loads the prior: recompute the encoder in the backward pass
+            ``on``, ``off`` or ``auto`` (only when its activations would not fit in free memory).
+        dtype: when animate loads the prior: ``auto`` (float16 on CUDA, float32 on CPU),
+            ``float16``, ``bfloat16`` (GPUs that have it) or ``float32``.
+    """
+
+    steps: int | None = None
+    recipe: str = "paper"
+    motion: float = 0.5
+    guidance_local: float = 30.0
+    guidance_global: float = 40.0
+    augment: bool = True
+    encoder: str = "vae"
+    checkpointing: str = "auto"
+    dtype: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.steps is None:
+            self.steps = get_recipe(self.recipe).steps
+
+    @classmethod
+    def for_prior(cls, prior: Any, **overrides: Any) -> "AnimateConfig":
+        """The settings ``prior`` (a name, folder or loaded prior) recommends next to its weights
+        (``livesketch.json``; the toy prior's), under ``overrides``; the class defaults otherwise.
+        """
+        from livesketch.prior.recommended import recommended
+
+        base = recommended(prior if prior is not None else _default_prior())["animate"]
+        return cls(**{**base, **overrides})
+
+    def local_lr(self) -> float:
+        """The base local learning rate: ``lr_local`` if set, else the motion knob's."""
+        if self.lr_local is not None:
+            return float(self.lr_local)
+        lo, hi = MOTION_LR_RANGE
+        return lo * (hi / lo) ** self.motion
+
+    def validate(self) -> None:
+        """Raise AnimationError (one line) on settings that cannot run."""
+        super().validate()
+        get_recipe(self.recipe)
+        if self.checkpointing not in ("auto", "on", "off"):
+            raise AnimationError(f"checkpointing must be auto, on or off, not {self.checkpointing!r}")
+        if not 0.0 <= self.motion <= 1.0:
+            raise AnimationError(f"motion must be between 0 and 1, not {self.motion}")
+        if self.lr_local is not None and not (math.isfinite(self.lr_local) and self.lr_local > 0):
+            raise AnimationError(f"lr_local must be a positive number, not {self.lr_local}")
+
+
+def _default_prior() -> str:
+    from livesketch.prior import default_prior
+
+    return default_prior()
