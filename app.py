@@ -1,4 +1,5 @@
-"""Run the livesketch web app: ``python app.py [--prior ID|PATH|toy] [--host H] [--port P] [--results-dir DIR] [--ray auto|ADDRESS] [--public-url URL]``.
+"""Run the livesketch web app: ``python app.py [--prior ID|PATH|toy] [--host H] [--port P] [--results-dir DIR]
+[--ray auto|ADDRESS] [--public-url URL]``.
 
 The same as ``python -m livesketch.webapp`` (livesketch/webapp/launch.py), plus what a Hugging
 Face Space needs first: on ZeroGPU, ``spaces`` imported before torch touches CUDA.

@@ -18,8 +18,8 @@ if TYPE_CHECKING:
     from livesketch.animation import Animation, load_animation, static_animation
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
-    from livesketch.optim.loop import Progress
     from livesketch.optim.fit import FitConfig, fit
+    from livesketch.optim.loop import Progress
     from livesketch.prior import Prior, PromptEmbedding, SDSConfig, load_prior
     from livesketch.raster import render
     from livesketch.sketch import Sketch, ViewBox

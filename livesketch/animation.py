@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from livesketch.export import css, frames as frame_files, lottie, outputs, smil, svg, video
-from livesketch.svg.keyframes import keyframes_as_smil
 from livesketch.errors import AnimationError, SketchError
+from livesketch.export import css, lottie, outputs, smil, svg, video
+from livesketch.export import frames as frame_files
 from livesketch.sketch import DEFAULT_CANVAS, Sketch
+from livesketch.svg.keyframes import keyframes_as_smil
 from livesketch.svg.load import parse_document, read_strokes, sketch_from_strokes
 
 
@@ -44,9 +45,13 @@ class Animation:
             frames = frames.detach().cpu().numpy()
         frames = np.asarray(frames, dtype=np.float64)
         if frames.ndim != 3 or frames.shape[0] < 1 or frames.shape[1:] != self.sketch.points.shape:
-            raise AnimationError(f"frames must have shape (F, {self.sketch.num_points}, 2) for this sketch; got {frames.shape}")
+            raise AnimationError(
+                f"frames must have shape (F, {self.sketch.num_points}, 2) for this sketch; got {frames.shape}"
+            )
         if not np.all(np.isfinite(frames)):
-            raise AnimationError("frames contain NaN or infinite coordinates; the optimisation diverged, lower the learning rate")
+            raise AnimationError(
+                "frames contain NaN or infinite coordinates; the optimisation diverged, lower the learning rate"
+            )
         if not (isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and self.fps > 0):
             raise AnimationError("fps must be a positive number")
         self.frames = frames
@@ -62,7 +67,7 @@ class Animation:
         """Length of one loop in seconds."""
         return self.num_frames / self.fps
 
-    def resample(self, num_frames: int) -> "Animation":
+    def resample(self, num_frames: int) -> Animation:
         """The same loop with ``num_frames`` frames over the same duration (fps scales).
 
         Control points are interpolated in time with a uniform Catmull-Rom spline that is periodic

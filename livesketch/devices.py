@@ -21,7 +21,12 @@ def resolve_device(device: str | torch.device, error: type[LiveSketchError] = Li
     if device.type not in ("cpu", "cuda"):
         raise error(f"device {device} is not supported; use auto, cpu, cuda or cuda:N")
     if device.type == "cuda" and not torch.cuda.is_available():
-        raise error("CUDA was requested but no CUDA GPU is available; use --device cpu or install a CUDA build of torch")
+        raise error(
+            "CUDA was requested but no CUDA GPU is available; use --device cpu or install a CUDA build of torch"
+        )
     if device.type == "cuda" and device.index is not None and device.index >= torch.cuda.device_count():
-        raise error(f"there is no GPU {device}; this machine has {torch.cuda.device_count()}: use cuda:0 .. cuda:{torch.cuda.device_count() - 1}")
+        raise error(
+            f"there is no GPU {device}; this machine has {torch.cuda.device_count()}: "
+            f"use cuda:0 .. cuda:{torch.cuda.device_count() - 1}"
+        )
     return device

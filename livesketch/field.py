@@ -54,6 +54,7 @@ Ablations (the paper's): ``local=False`` (global path only), ``global_=False`` (
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import torch
 from torch import nn
@@ -78,7 +79,9 @@ def point_encoding(num_points: int, width: int) -> torch.Tensor:
     return torch.stack([angle.sin(), angle.cos()], dim=-1).reshape(num_points, width).float()
 
 
-def frame_encoding(num_frames: int, width: int, *, periodic: bool = False, at: torch.Tensor | None = None) -> torch.Tensor:
+def frame_encoding(
+    num_frames: int, width: int, *, periodic: bool = False, at: torch.Tensor | None = None
+) -> torch.Tensor:
     """(F, width) sinusoidal encoding of the frame index.
 
     Non-periodic: the transformer encoding of the frame index. Periodic (for looping): harmonics
@@ -97,7 +100,9 @@ def frame_encoding(num_frames: int, width: int, *, periodic: bool = False, at: t
     return torch.stack([angle.sin(), angle.cos()], dim=-1).reshape(len(pos), width).float()
 
 
-def token_encoding(num_frames: int, num_points: int, width: int, *, periodic: bool = False, split: bool = True) -> torch.Tensor:
+def token_encoding(
+    num_frames: int, num_points: int, width: int, *, periodic: bool = False, split: bool = True
+) -> torch.Tensor:
     """(F, N, width) fixed encoding of every (frame, point) token.
 
     ``split``: point code in channels [0, width/2), frame code in [width/2, width), so no two
@@ -208,12 +213,17 @@ class DisplacementField(_FieldBase):
         self.project = nn.Linear(2, width)
         self.trunk = nn.Sequential(nn.LayerNorm(width), nn.LeakyReLU(0.2), nn.Linear(width, width))
         self.local_mlp = (
-            nn.Sequential(*_block(2 * width, width), *_block(width, width), _zero(nn.Linear(width, 2))) if local else None
+            nn.Sequential(*_block(2 * width, width), *_block(width, width), _zero(nn.Linear(width, 2)))
+            if local
+            else None
         )
         if global_:
             self.global_mlp = nn.Sequential(*_block(width, width), *_block(width, width))
             self.heads = nn.ModuleDict(
-                {name: _zero(nn.Linear(width, k)) for name, k in (("scale", 2), ("shear", 2), ("rotation", 1), ("translation", 2))}
+                {
+                    name: _zero(nn.Linear(width, k))
+                    for name, k in (("scale", 2), ("shear", 2), ("rotation", 1), ("translation", 2))
+                }
             )
         else:
             self.global_mlp = None

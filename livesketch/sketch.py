@@ -37,7 +37,7 @@ class ViewBox:
     preserve_aspect_ratio: str = "xMidYMid meet"
 
     @classmethod
-    def identity(cls, size: float = DEFAULT_CANVAS) -> "ViewBox":
+    def identity(cls, size: float = DEFAULT_CANVAS) -> ViewBox:
         """A viewBox equal to a ``size`` x ``size`` canvas."""
         return cls(0.0, 0.0, size, size, size, size, 1.0, 0.0, 0.0)
 
@@ -89,7 +89,7 @@ class Sketch:
         color: tuple[float, float, float] = (0.0, 0.0, 0.0),
         opacity: float = 1.0,
         canvas: int = DEFAULT_CANVAS,
-    ) -> "Sketch":
+    ) -> Sketch:
         """Build a sketch from per-stroke control points in canvas pixels, all in one style.
 
         Each array is (3n + 1, 2) for an open stroke or (3n, 2) for a closed one.
@@ -167,7 +167,7 @@ class Sketch:
         """(2,) the mean of all control points, the centre the global transforms act about."""
         return self.points.mean(axis=0)
 
-    def with_points(self, points: np.ndarray) -> "Sketch":
+    def with_points(self, points: np.ndarray) -> Sketch:
         """A copy of this sketch whose control points are ``points`` (N, 2)."""
         points = np.asarray(points, dtype=np.float64)
         if points.shape != self.points.shape:

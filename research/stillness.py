@@ -24,9 +24,9 @@ One JSON line: per sketch and pose, ``mean`` and ``sd`` of [x, y, log scale, ang
 from __future__ import annotations
 
 import argparse
-import sys
 import json
 import math
+import sys
 from pathlib import Path
 
 from research import run_study
@@ -43,8 +43,13 @@ def moved_points(points, params, frames: int, canvas: float):
     u = (torch.arange(frames, dtype=torch.float32) / (frames - 1) - 0.5)[:, None]
     centre = points.mean(0)
     angle, q = params[3] * u, points[None] - centre
-    turned = torch.stack([torch.cos(angle) * q[..., 0] - torch.sin(angle) * q[..., 1],
-                          torch.sin(angle) * q[..., 0] + torch.cos(angle) * q[..., 1]], -1)
+    turned = torch.stack(
+        [
+            torch.cos(angle) * q[..., 0] - torch.sin(angle) * q[..., 1],
+            torch.sin(angle) * q[..., 0] + torch.cos(angle) * q[..., 1],
+        ],
+        -1,
+    )
     shift = torch.cat([params[0] * u, params[1] * u], -1)[:, None] * canvas
     return centre + turned * torch.exp(params[2] * u)[..., None] + shift
 
@@ -85,7 +90,18 @@ def stillness(prior: str, sketches: list[Path], draws: int = 24, seed: int = 0) 
         prompt = model.encode_prompt(f"A {subject(path)} {MOTIONS['still']}.")
         row = {}
         for pose, start in POSES.items():
-            d = descents(model, render, points, frames, float(sketch.canvas), prompt, start, settings.get("guidance_global", 40.0), draws, seed)
+            d = descents(
+                model,
+                render,
+                points,
+                frames,
+                float(sketch.canvas),
+                prompt,
+                start,
+                settings.get("guidance_global", 40.0),
+                draws,
+                seed,
+            )
             row[pose] = {"mean": [round(float(v), 1) for v in d.mean(0)], "sd": [round(float(v), 1) for v in d.std(0)]}
         out[path.name] = row
     return out
@@ -93,9 +109,16 @@ def stillness(prior: str, sketches: list[Path], draws: int = 24, seed: int = 0) 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``stillness`` study."""
-    p = subparsers.add_parser("stillness", help="does the still prompt's score pull a drifting sketch back (SDS descent per sketch)?")
+    p = subparsers.add_parser(
+        "stillness", help="does the still prompt's score pull a drifting sketch back (SDS descent per sketch)?"
+    )
     p.add_argument("--prior", default="toy", help="toy (default) or a folder written by `livesketch prior train-toy`")
-    p.add_argument("--sketches", type=Path, default=None, help="folder of SVG sketches (default: the paper's 20 when present, else the examples)")
+    p.add_argument(
+        "--sketches",
+        type=Path,
+        default=None,
+        help="folder of SVG sketches (default: the paper's 20 when present, else the examples)",
+    )
     p.add_argument("--only", default=None, help="comma-separated file names within the folder (default: all)")
     p.add_argument("--draws", type=int, default=24, help="draws of timestep and noise per pose (default 24)")
     p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's)")
@@ -122,8 +145,18 @@ def run(args: argparse.Namespace) -> int:
 
         torch.set_num_threads(args.threads)
     report = stillness(args.prior, sketches, draws=args.draws)
-    print(json.dumps({"bench": "stillness", "prior": args.prior, "draws": args.draws,
-                      "order": ["x", "y", "log_scale", "angle"], "poses": list(POSES), "sketches": report}))
+    print(
+        json.dumps(
+            {
+                "bench": "stillness",
+                "prior": args.prior,
+                "draws": args.draws,
+                "order": ["x", "y", "log_scale", "angle"],
+                "poses": list(POSES),
+                "sketches": report,
+            }
+        )
+    )
     return 0
 
 

@@ -37,8 +37,8 @@ directions.
 from __future__ import annotations
 
 import argparse
-import sys
 import json
+import sys
 
 import numpy as np
 
@@ -96,16 +96,28 @@ def ink_motion(frames):
 def shows(motion: str, dx: float, dy: float, ratio: float) -> bool | None:
     """Whether one sample shows ``motion`` (None: not scored here)."""
     checks = {
-        "left": dx <= -0.05, "right": dx >= 0.05, "up": dy <= -0.05, "down": dy >= 0.05,
-        "growing": ratio >= 1.1, "shrinking": ratio <= 1 / 1.1,
+        "left": dx <= -0.05,
+        "right": dx >= 0.05,
+        "up": dy <= -0.05,
+        "down": dy >= 0.05,
+        "growing": ratio >= 1.1,
+        "shrinking": ratio <= 1 / 1.1,
         "still": abs(dx) < 0.05 and abs(dy) < 0.05 and 1 / 1.1 < ratio < 1.1,
     }
     return checks.get(motion)
 
 
-def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance: float = 5.0,
-            clips: int = 180, timesteps: tuple[int, ...] = (500, 800), seed: int = 0, still_drawings: int = 32,
-            sds_draws: int = 16) -> dict:
+def measure(
+    prior: str = "toy",
+    samples: int = 6,
+    ddim_steps: int = 50,
+    guidance: float = 5.0,
+    clips: int = 180,
+    timesteps: tuple[int, ...] = (500, 800),
+    seed: int = 0,
+    still_drawings: int = 32,
+    sds_draws: int = 16,
+) -> dict:
     """The four measurements (module docstring) as a dict."""
     import torch
 
@@ -116,12 +128,20 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
     rng = np.random.default_rng(seed)
 
     def embed(prompts: list[str]) -> torch.Tensor:
-        ids = tokenizer(prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt")
+        ids = tokenizer(
+            prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt"
+        )
         return text(ids.input_ids)[0]
 
     world = WorldConfig()
     frames, side = world.frames, unet.config.sample_size
-    report: dict = {"bench": "vocabulary", "prior": prior, "samples": samples, "ddim_steps": ddim_steps, "guidance": guidance}
+    report: dict = {
+        "bench": "vocabulary",
+        "prior": prior,
+        "samples": samples,
+        "ddim_steps": ddim_steps,
+        "guidance": guidance,
+    }
     generation = {}
     gen = torch.Generator().manual_seed(seed)
     with torch.no_grad():
@@ -163,19 +183,33 @@ def measure(prior: str = "toy", samples: int = 6, ddim_steps: int = 50, guidance
             losses = {}
             for kind, texts in prompts.items():
                 err = [
-                    (unet(noisy[i : i + 30], steps[i : i + 30], encoder_hidden_states=embed(texts[i : i + 30])).sample - noise[i : i + 30]).pow(2).mean()
+                    (
+                        unet(
+                            noisy[i : i + 30], steps[i : i + 30], encoder_hidden_states=embed(texts[i : i + 30])
+                        ).sample
+                        - noise[i : i + 30]
+                    )
+                    .pow(2)
+                    .mean()
                     * len(texts[i : i + 30])
                     for i in range(0, n, 30)
                 ]
                 losses[kind] = round(float(sum(err) / n), 6)
             denoising[str(t)] = losses
         report["denoising"] = denoising | {"clips": n}
-        report["still"] = _still_drawings(embed, unet, vae, scheduler, videos[:still_drawings, 0], timesteps, gen) | {"drawings": still_drawings}
-    report["sds"] = sds_directions(prior, draws=sds_draws) | {"draws": sds_draws, "order": ["x", "y", "log_scale", "angle"]}
+        report["still"] = _still_drawings(embed, unet, vae, scheduler, videos[:still_drawings, 0], timesteps, gen) | {
+            "drawings": still_drawings
+        }
+    report["sds"] = sds_directions(prior, draws=sds_draws) | {
+        "draws": sds_draws,
+        "order": ["x", "y", "log_scale", "angle"],
+    }
     return report
 
 
-def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[str, ...] | None = None, subject: str = "bird") -> dict:
+def sds_directions(
+    prior: str, draws: int = 16, seed: int = 0, motions: tuple[str, ...] | None = None, subject: str = "bird"
+) -> dict:
     """Per motion (default: all): the mean SDS descent direction at the still bird example (module
     docstring) under "A {subject} {motion phrase}." """
     from importlib import resources
@@ -183,11 +217,11 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     import torch
 
     import livesketch
-    from research.stillness import descents
     from livesketch.prior import load_prior
     from livesketch.prior.recommended import recommended
     from livesketch.prior.toy.world import MOTIONS, WorldConfig
     from livesketch.raster import Rasterizer
+    from research.stillness import descents
 
     frames, settings = WorldConfig().frames, recommended(prior)["animate"]
     model = load_prior(prior, device="cpu", num_frames=frames)
@@ -198,7 +232,9 @@ def sds_directions(prior: str, draws: int = 16, seed: int = 0, motions: tuple[st
     out = {}
     for motion in motions or tuple(MOTIONS):
         prompt = model.encode_prompt(f"A {subject} {MOTIONS[motion]}.")
-        d = descents(model, render, points, frames, canvas, prompt, (0.0,) * 4, settings.get("guidance_local", 30.0), draws, seed)
+        d = descents(
+            model, render, points, frames, canvas, prompt, (0.0,) * 4, settings.get("guidance_local", 30.0), draws, seed
+        )
         out[motion] = [round(float(v), 1) for v in d.mean(0)]
     return out
 
@@ -230,7 +266,9 @@ def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``vocabulary`` study."""
-    p = subparsers.add_parser("vocabulary", help="does a toy-world prior know its motions (DDIM samples, denoising loss by caption)?")
+    p = subparsers.add_parser(
+        "vocabulary", help="does a toy-world prior know its motions (DDIM samples, denoising loss by caption)?"
+    )
     p.add_argument("--prior", default="toy", help="toy (default) or a folder written by `livesketch prior train-toy`")
     p.add_argument("--samples", type=int, default=6, help="DDIM samples per motion (default 6)")
     p.add_argument("--guidance", type=float, default=5.0, help="classifier-free guidance of the samples (default 5)")

@@ -11,21 +11,20 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from conftest import FIGURE
 
 import livesketch
+from livesketch.errors import AnimationError
+from livesketch.field import DirectField, DisplacementField, count_parameters
 from livesketch.optim.animate import animate
 from livesketch.optim.checkpoint import CHECKPOINT
 from livesketch.optim.config import AnimateConfig
 from livesketch.optim.loop import Progress, run_passes
 from livesketch.optim.passes import Pass
-from livesketch.errors import AnimationError
-from livesketch.field import DirectField, DisplacementField, count_parameters
+from livesketch.optim.schedule import lr_multiplier
 from livesketch.prior.base import PromptEmbedding
 from livesketch.raster import Rasterizer
-from livesketch.optim.schedule import lr_multiplier
 from livesketch.sketch import Sketch
-
-from conftest import FIGURE
 
 SIZE = 64
 FRAMES = 6
@@ -52,7 +51,9 @@ class PointMassPrior:
 
     name = "point-mass"
 
-    def __init__(self, target: torch.Tensor, sigma: float = 2.0, nan_at: int | None = None, grad_nan_at: int | None = None):
+    def __init__(
+        self, target: torch.Tensor, sigma: float = 2.0, nan_at: int | None = None, grad_nan_at: int | None = None
+    ):
         self.target = target
         self.resolution = tuple(target.shape[-2:])
         self.sigma = sigma
@@ -97,7 +98,9 @@ SHIFTS = np.stack([np.linspace(-8.0, 8.0, FRAMES), np.full(FRAMES, 6.0)], axis=1
 
 
 def config(**kw) -> AnimateConfig:
-    base = dict(steps=120, frames=FRAMES, size=SIZE, seed=3, augment=False, device="cpu", lr_global=1e-2, checkpoint_every=1000)
+    base = dict(
+        steps=120, frames=FRAMES, size=SIZE, seed=3, augment=False, device="cpu", lr_global=1e-2, checkpoint_every=1000
+    )
     base.update(kw)
     return AnimateConfig(**base)
 
@@ -163,7 +166,15 @@ def test_resume_after_interruption_equals_an_uninterrupted_run(sketch, tmp_path,
             cancel.set()
 
     cfg_cb = config(steps=10, augment=True, checkpoint_every=3, preview_every=1)
-    part = animate(sketch, "m", prior=PointMassPrior(target), config=cfg_cb, callback=stop_at_5, cancel=cancel, out_dir=tmp_path / "run")
+    part = animate(
+        sketch,
+        "m",
+        prior=PointMassPrior(target),
+        config=cfg_cb,
+        callback=stop_at_5,
+        cancel=cancel,
+        out_dir=tmp_path / "run",
+    )
     assert part.info["cancelled"] is True and part.info["steps_done"] == 5 and seen == [1, 2, 3, 4, 5]
     state = torch.load(tmp_path / "run" / CHECKPOINT, weights_only=True)
     assert state["steps_done"] == 5  # the cancel wrote the state it stopped at
@@ -172,7 +183,9 @@ def test_resume_after_interruption_equals_an_uninterrupted_run(sketch, tmp_path,
     assert np.array_equal(resumed.frames, whole.frames)
     assert resumed.info["loss"] == whole.info["loss"]
     with pytest.raises(AnimationError, match="different settings"):
-        animate(sketch, "other prompt", prior=PointMassPrior(target), config=cfg_cb, out_dir=tmp_path / "run", resume=True)
+        animate(
+            sketch, "other prompt", prior=PointMassPrior(target), config=cfg_cb, out_dir=tmp_path / "run", resume=True
+        )
 
 
 @pytest.mark.parametrize("kind", ["loss", "gradient"])
@@ -199,11 +212,21 @@ def test_cancel_before_start_returns_the_still_sketch(sketch):
 
 def test_progress_callback_every_n_steps(sketch):
     got: list[Progress] = []
-    animate(sketch, "m", prior=PointMassPrior(translated_target(sketch, SHIFTS)), config=short(steps=7, preview_every=3), callback=got.append)
+    animate(
+        sketch,
+        "m",
+        prior=PointMassPrior(translated_target(sketch, SHIFTS)),
+        config=short(steps=7, preview_every=3),
+        callback=got.append,
+    )
     assert [p.step for p in got] == [3, 6, 7]
     assert all(p.total == 7 and math.isfinite(p.loss) and p.eta_s >= 0 for p in got)
     assert got[-1].eta_s == 0
-    assert isinstance(got[0].animation, livesketch.Animation) and got[0].animation.frames.shape == (FRAMES, sketch.num_points, 2)
+    assert isinstance(got[0].animation, livesketch.Animation) and got[0].animation.frames.shape == (
+        FRAMES,
+        sketch.num_points,
+        2,
+    )
 
 
 def test_ablations(sketch):
@@ -228,7 +251,9 @@ def test_a_300_stroke_sketch_animates(sketch):
     target = Rasterizer(big, size=SIZE)(torch.as_tensor(big.points, dtype=torch.float32).expand(4, -1, -1)).detach()
     anim = animate(big, "m", prior=PointMassPrior(target), config=short(frames=4, steps=2))
     assert anim.frames.shape == (4, 1200, 2)
-    assert anim.info["field"]["parameters"] == count_parameters(DisplacementField(sketch.points, sketch.centre(), 256, 24))
+    assert anim.info["field"]["parameters"] == count_parameters(
+        DisplacementField(sketch.points, sketch.centre(), 256, 24)
+    )
 
 
 def test_loop_shows_the_prior_the_seam(sketch):
@@ -244,8 +269,13 @@ def test_loop_shows_the_prior_the_seam(sketch):
 
     cfg = config(steps=8, loop=True)
     run_passes(
-        sketch, field, [Pass("local", [([field.offsets], 0.0)], record, roll=True)], cfg,
-        fingerprint={}, info={}, generators={"augment": torch.Generator().manual_seed(0)},
+        sketch,
+        field,
+        [Pass("local", [([field.offsets], 0.0)], record, roll=True)],
+        cfg,
+        fingerprint={},
+        info={},
+        generators={"augment": torch.Generator().manual_seed(0)},
     )
     rendered = Rasterizer(sketch, size=SIZE)(field().detach())
     shifts = []
@@ -262,7 +292,7 @@ def test_lr_schedule():
         ref = (0.1 + 0.9 * math.sin(math.pi / 2 * min(s / 100, 1))) * 0.4 ** (s / 1000)
         assert lr_multiplier(s, 1000) == pytest.approx(ref, rel=1e-12)
     assert lr_multiplier(0, 500) == pytest.approx(0.1)
-    assert lr_multiplier(50, 500) == pytest.approx(0.4 ** 0.1)  # the warm-up is a tenth of the run
+    assert lr_multiplier(50, 500) == pytest.approx(0.4**0.1)  # the warm-up is a tenth of the run
     values = [lr_multiplier(s, 20) for s in range(20)]
     assert values[0] < values[1] < values[2] and all(a > b for a, b in zip(values[2:], values[3:]))
 
@@ -273,11 +303,19 @@ def test_loop_applies_the_schedule_and_adam_settings(sketch, tmp_path, monkeypat
     animate(sketch, "m", prior=PointMassPrior(translated_target(sketch, SHIFTS)), config=cfg, out_dir=tmp_path)
     state = torch.load(tmp_path / CHECKPOINT, weights_only=True)
     local, glob = (opt["param_groups"][0] for opt in state["optimizers"])
-    assert local["lr"] == pytest.approx(2e-3 * lr_multiplier(4, 5)) and glob["lr"] == pytest.approx(cfg.lr_global * lr_multiplier(4, 5))
+    assert local["lr"] == pytest.approx(2e-3 * lr_multiplier(4, 5)) and glob["lr"] == pytest.approx(
+        cfg.lr_global * lr_multiplier(4, 5)
+    )
     assert tuple(local["betas"]) == (0.9, 0.9) and local["eps"] == 1e-6
     assert AnimateConfig().local_lr() == pytest.approx(1e-3 * 5**0.5)
-    assert AnimateConfig(motion=1.0).local_lr() == pytest.approx(5e-3) and AnimateConfig(motion=0.0).local_lr() == pytest.approx(1e-3)
-    assert AnimateConfig(recipe="fast").steps == 400 and AnimateConfig().steps == 1000 and AnimateConfig(steps=7).steps == 7
+    assert AnimateConfig(motion=1.0).local_lr() == pytest.approx(5e-3) and AnimateConfig(
+        motion=0.0
+    ).local_lr() == pytest.approx(1e-3)
+    assert (
+        AnimateConfig(recipe="fast").steps == 400
+        and AnimateConfig().steps == 1000
+        and AnimateConfig(steps=7).steps == 7
+    )
 
 
 def test_loop_option_wires_periodic_frames_and_shifted_passes(sketch, monkeypatch):

@@ -18,10 +18,10 @@ import pytest
 import svgpathtools
 from lxml import etree
 from playwright.sync_api import expect
+from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 from livesketch.webapp.config import TINY
 from livesketch.webapp.ui import EXAMPLES
-from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -29,17 +29,30 @@ SVG_NS = "{http://www.w3.org/2000/svg}"
 MAX_UPLOAD = 100_000
 #: ms to wait for the page or the server (a loaded 2-core CI box is slow; passing tests do not wait)
 WAIT = 20_000
-HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
+HOSTILE_SVG = """\
+<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
   onload="window.__pwned = 1">
   <script>window.__pwned = 2</script>
   <path id="EVILMARKER" d="M 10 10 C 20 20 30 30 40 40" stroke="black" onclick="window.__pwned = 3"/>
-  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml"><img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
+  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml">\
+<img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
   <use href="http://127.0.0.1:9/EVILMARKER.svg#p" xlink:href="http://127.0.0.1:9/EVILMARKER.svg#p"/>
   <image href="http://127.0.0.1:9/EVILMARKER.png" width="10" height="10"/>
   <a href="javascript:window.__pwned = 5"><path d="M 60 60 L 90 90" stroke="red" stroke-width="2"/></a>
-  <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" onbegin="window.__pwned = 7"/></path>
+  <path d="M 10 90 L 50 60">\
+<animate attributeName="href" to="javascript:window.__pwned = 6" onbegin="window.__pwned = 7"/></path>
 </svg>"""
-HOSTILE_WORDS = ("<script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript:", "evilmarker", "127.0.0.1:9")
+HOSTILE_WORDS = (
+    "<script",
+    "foreignobject",
+    "onload",
+    "onclick",
+    "onerror",
+    "onbegin",
+    "javascript:",
+    "evilmarker",
+    "127.0.0.1:9",
+)
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +114,9 @@ def watch_previews(page) -> None:
 def run_and_wait(page, timeout_ms: int = 90_000) -> None:
     page.locator("#run").click()
     expect(page.locator("#result img")).to_be_visible(timeout=timeout_ms)
-    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"), timeout=WAIT)
+    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(
+        re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"), timeout=WAIT
+    )
 
 
 def share_link(page) -> str:
@@ -150,7 +165,8 @@ def test_draw_run_preview_result_download_share(page, browser):
         """() => {
         const svg = document.documentElement;
         svg.pauseAnimations();
-        const at = (t) => { svg.setCurrentTime(t); return [...document.querySelectorAll('path')].map(p => getComputedStyle(p).d); };
+        const at = (t) => { svg.setCurrentTime(t); \
+return [...document.querySelectorAll('path')].map(p => getComputedStyle(p).d); };
         return [at(0), at(0.2)];
       }"""
     )
@@ -164,11 +180,20 @@ def test_the_run_api_works_through_gradio_client(server):
     client = Client(server[0], verbose=False)
     assert set(client.view_api(return_format="dict")["named_endpoints"]) == {"/run", "/cancel"}
     svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")
-    job = client.submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 4, 4, 8, 1, False, api_name="/run")
+    job = client.submit(
+        svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 4, 4, 8, 1, False, api_name="/run"
+    )
     final = job.result(timeout=90)
     assert re.search(r"/a/[A-Za-z0-9_-]{22}\.svg$", final[4])
     links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.-]+)"', final[3])
-    names = ["sketch-animation.gif", "sketch-animation.json", "sketch-animation.lottie", "sketch-animation.mp4", "sketch-animation.svg", "sketch-frames.zip"]
+    names = [
+        "sketch-animation.gif",
+        "sketch-animation.json",
+        "sketch-animation.lottie",
+        "sketch-animation.mp4",
+        "sketch-animation.svg",
+        "sketch-frames.zip",
+    ]
     assert sorted(link.rsplit("/", 1)[1] for link in links) == names
 
 
@@ -251,7 +276,8 @@ def synthetic_stroke(page, pointer_type: str, pointer_id: int, y: float) -> None
         const r = svg.getBoundingClientRect();
         const send = (kind, fx, fy, buttons) => svg.dispatchEvent(new PointerEvent(kind, {
           pointerId: id, pointerType: type, isPrimary: true, bubbles: true, cancelable: true,
-          button: 0, buttons, pressure: buttons ? 0.5 : 0, clientX: r.left + fx * r.width, clientY: r.top + fy * r.height}));
+          button: 0, buttons, pressure: buttons ? 0.5 : 0, clientX: r.left + fx * r.width, \
+clientY: r.top + fy * r.height}));
         send('pointerdown', 0.2, y, 1);
         for (let i = 1; i <= 12; i++) send('pointermove', 0.2 + 0.05 * i, y + 0.1 * Math.sin(i / 2), 1);
         send('pointerup', 0.8, y + 0.1 * Math.sin(6), 0);
@@ -271,7 +297,9 @@ def test_pen_and_touch_strokes_select_delete_clear_width_undo(page):
     page.locator('#sketch-editor [data-action="select"]').click()
     expect(page.locator("#sketch-editor .ls-hit")).to_have_count(2, timeout=WAIT)
     canvas = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
-    page.mouse.click(canvas["x"] + canvas["width"] * 0.2, canvas["y"] + canvas["height"] * 0.3)  # the pen stroke's start
+    page.mouse.click(
+        canvas["x"] + canvas["width"] * 0.2, canvas["y"] + canvas["height"] * 0.3
+    )  # the pen stroke's start
     expect(page.locator("#sketch-editor .ls-selected")).to_have_count(1, timeout=WAIT)
     page.locator('#sketch-editor [data-action="delete"]').click()
     expect(python_view(page)).to_contain_text("1 stroke,", timeout=WAIT)
@@ -400,7 +428,9 @@ def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, t
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
-        expect(page.locator("#translation input[type=number]")).to_have_value("3", timeout=WAIT)  # its translation weight too
+        expect(page.locator("#translation input[type=number]")).to_have_value(
+            "3", timeout=WAIT
+        )  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         set_steps(page, 4)
         draw_strokes(page, 1)
@@ -423,7 +453,9 @@ def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows
         page.locator("#run-settings .label-wrap").click()
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
-        expect(page.locator("#translation input[type=number]")).to_have_value("3", timeout=WAIT)  # its translation weight too
+        expect(page.locator("#translation input[type=number]")).to_have_value(
+            "3", timeout=WAIT
+        )  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         expect(page.locator("#steps input[type=number]")).to_have_value("100", timeout=WAIT)
         # measured by the warm-up: the page says how long before anyone has run
@@ -440,5 +472,7 @@ def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows
         draw_strokes(page, 1)
         page.locator("#prompt textarea").fill("A line moving to the left.")
         page.locator("#run").click()
-        expect(page.locator("#progress")).to_contain_text("Seed must be a whole number from 0 to 9223372036854775807.", timeout=WAIT)
+        expect(page.locator("#progress")).to_contain_text(
+            "Seed must be a whole number from 0 to 9223372036854775807.", timeout=WAIT
+        )
         page.close()

@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 from lxml import etree
 from playwright.sync_api import expect
+from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 from livesketch.webapp.config import TINY
-from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
 pytestmark = pytest.mark.browser
 
@@ -33,8 +33,19 @@ SKETCH_224 = """<svg xmlns="http://www.w3.org/2000/svg" width="224" height="224"
 LONG_PROMPT = "The lines are moving gently in the wind " + "and they sway back and forth " * 12 + "until it sleeps."
 #: gr.HTML containers whose content the project writes (views.py, editor.js), and Gradio components
 #: the project styles or labels itself (the Run button's colours, the copy buttons)
-OWN_CONTENT = ("#sketch-editor", "#sketch-info", "#upload-info", "#reference-info", "#progress", "#preview", "#result",
-               "#downloads", "#motion-view", "#prior-status", "#toy-vocabulary")
+OWN_CONTENT = (
+    "#sketch-editor",
+    "#sketch-info",
+    "#upload-info",
+    "#reference-info",
+    "#progress",
+    "#preview",
+    "#result",
+    "#downloads",
+    "#motion-view",
+    "#prior-status",
+    "#toy-vocabulary",
+)
 OWN_ELEMENTS = ("#run", ".ls-copy")
 
 
@@ -58,7 +69,9 @@ def upload(page, path: Path, strokes: int) -> None:
 
 def wait_result(page) -> None:
     expect(page.locator("#result img")).to_be_visible(timeout=RUN_WAIT)
-    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"), timeout=WAIT)
+    expect(page.locator("#share-link textarea, #share-link input").first).to_have_value(
+        re.compile(r"/a/[A-Za-z0-9_-]{22}\.svg$"), timeout=WAIT
+    )
 
 
 def result_svg(page) -> etree._Element:
@@ -72,7 +85,9 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
     path = tmp_path / "Fish 224.svg"
     path.write_text(SKETCH_224, encoding="utf-8")
     upload(page, path, 2)
-    expect(page.locator("#sketch-info .ls-message")).to_contain_text("width 4.0 to 6.9", timeout=WAIT)  # 3.5 and 6 units, 256 px per 224
+    expect(page.locator("#sketch-info .ls-message")).to_contain_text(
+        "width 4.0 to 6.9", timeout=WAIT
+    )  # 3.5 and 6 units, 256 px per 224
     page.locator("#prompt textarea").fill(LONG_PROMPT)
     page.locator("#prompt textarea").press("Enter")  # Enter in the prompt runs
     wait_result(page)
@@ -84,7 +99,10 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
         assert [p.get("stroke-width") for p in svg.iter(f"{SVG_NS}path")] == ["3.5", "6"]
     links = page.locator("#downloads a")
     names = [links.nth(i).get_attribute("download") for i in range(links.count())]
-    assert names == [f"fish-224-{n}" for n in ("animation.svg", "animation.json", "animation.lottie", "animation.mp4", "animation.gif", "frames.zip")]
+    assert names == [
+        f"fish-224-{n}"
+        for n in ("animation.svg", "animation.json", "animation.lottie", "animation.mp4", "animation.gif", "frames.zip")
+    ]
     assert page.locator("#downloads button").count() == 0  # a list of links: nothing to remove
     with page.expect_download() as info:
         links.first.click()
@@ -103,12 +121,22 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
     page.wait_for_function("(v) => navigator.clipboard.readText().then((t) => t === v)", arg=share, timeout=WAIT)
     page.locator("#copy-embed").click()
     page.wait_for_function("(v) => navigator.clipboard.readText().then((t) => t === v)", arg=embed, timeout=WAIT)
-    assert page.locator("#copy-share-link").inner_text() == "Copy share link" and page.locator("#copy-embed").inner_text() == "Copy embed code"
+    assert (
+        page.locator("#copy-share-link").inner_text() == "Copy share link"
+        and page.locator("#copy-embed").inner_text() == "Copy embed code"
+    )
     ctx.close()
 
 
 def test_a_phone_shows_the_examples_prompts_and_the_result_under_run(browser, server):
-    ctx, page = open_page(browser, server[0], viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True, device_scale_factor=2)
+    ctx, page = open_page(
+        browser,
+        server[0],
+        viewport={"width": 390, "height": 844},
+        is_mobile=True,
+        has_touch=True,
+        device_scale_factor=2,
+    )
     assert page.evaluate("document.documentElement.scrollWidth") <= 390  # nothing wider than the phone
     row = page.locator("#examples tbody tr").filter(has_text="A fish swimming").first
     expect(row).to_be_visible(timeout=WAIT)
@@ -134,17 +162,24 @@ def dense_svg(count: int = 270) -> str:
     paths = []
     for k in range(count):
         x, y = 8 + 14 * (k % 18), 8 + 16 * (k // 18)
-        paths.append(f'<path d="M {x} {y} C {x + 3} {y + 1} {x + 6} {y + 7} {x + 9} {y + 9}" stroke="black" stroke-width="1.5" fill="none"/>')
-    return f'<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 256 256">{"".join(paths)}</svg>'
+        paths.append(
+            f'<path d="M {x} {y} C {x + 3} {y + 1} {x + 6} {y + 7} {x + 9} {y + 9}" '
+            'stroke="black" stroke-width="1.5" fill="none"/>'
+        )
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 256 256">{"".join(paths)}</svg>'
+    )
 
 
 def screen(page, point) -> tuple[float, float]:
     """Where canvas point (x, y) is on screen under the canvas's current view."""
-    return tuple(page.evaluate(
-        """([x, y]) => { const svg = document.querySelector('#sketch-editor svg.ls-canvas');
+    return tuple(
+        page.evaluate(
+            """([x, y]) => { const svg = document.querySelector('#sketch-editor svg.ls-canvas');
         const p = new DOMPoint(x, y).matrixTransform(svg.getScreenCTM()); return [p.x, p.y]; }""",
-        list(point),
-    ))
+            list(point),
+        )
+    )
 
 
 def test_a_dense_sketch_edits_one_strokes_points_and_zooms(browser, server, tmp_path):
@@ -166,8 +201,14 @@ def test_a_dense_sketch_edits_one_strokes_points_and_zooms(browser, server, tmp_
     for _ in range(3):
         editor.locator('[data-action="zoom-in"]').click()
     view = [float(v) for v in editor.locator("svg.ls-canvas").get_attribute("viewBox").split()]
-    assert view[2] == pytest.approx(256 / 1.5**3) and view[0] < 250.5 < view[0] + view[2] and view[1] < 236.5 < view[1] + view[3]
-    assert editor.locator(".ls-anchor").first.bounding_box()["width"] == pytest.approx(size_before, rel=0.05)  # handles keep their size
+    assert (
+        view[2] == pytest.approx(256 / 1.5**3)
+        and view[0] < 250.5 < view[0] + view[2]
+        and view[1] < 236.5 < view[1] + view[3]
+    )
+    assert editor.locator(".ls-anchor").first.bounding_box()["width"] == pytest.approx(
+        size_before, rel=0.05
+    )  # handles keep their size
     before = page.locator("#sketch-info .ls-message").inner_text()
     end = editor.locator(".ls-anchor").last.bounding_box()
     page.mouse.move(end["x"] + end["width"] / 2, end["y"] + end["height"] / 2)
@@ -213,9 +254,15 @@ def test_axe_finds_no_serious_violation_in_the_projects_markup(browser, server, 
         [list(OWN_CONTENT), list(OWN_ELEMENTS)],
     )
     serious = [f for f in found if f["impact"] in ("serious", "critical")]
-    print(json.dumps({"axe_serious_project": sum(f["owner"] == "project" for f in serious),
-                      "axe_serious_gradio": sum(f["owner"] == "gradio" for f in serious),
-                      "gradio_rules": sorted({f["id"] for f in serious if f["owner"] == "gradio"})}))
+    print(
+        json.dumps(
+            {
+                "axe_serious_project": sum(f["owner"] == "project" for f in serious),
+                "axe_serious_gradio": sum(f["owner"] == "gradio" for f in serious),
+                "gradio_rules": sorted({f["id"] for f in serious if f["owner"] == "gradio"}),
+            }
+        )
+    )
     ours = [f for f in serious if f["owner"] == "project"]
     assert ours == [], json.dumps(ours, indent=1)
     assert page.evaluate("typeof axe.version") == "string"  # the check ran

@@ -23,33 +23,47 @@ from lxml import etree
 
 import livesketch
 from livesketch.errors import AnimationError
+from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 from livesketch.webapp import views
 from livesketch.webapp.config import TINY, TOY, AppConfig
+from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
+from livesketch.webapp.handlers import cancel_run, page_state, prior_banner, prior_settings, run_page, watch_run
 from livesketch.webapp.jobs import JobRunner, QueueFullError
 from livesketch.webapp.priors import PriorProvider, watch_download
-from livesketch.webapp.runs import FIT
 from livesketch.webapp.results import ResultStore
-from livesketch.webapp.share import share_router
-from livesketch.webapp.sketches import editor_payload, read_upload
-from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
-from livesketch.svg.viewbox import parse_preserve_aspect_ratio
-from livesketch.webapp.share import STEM
-from livesketch.webapp.handlers import cancel_run, page_state, prior_banner, prior_settings, run_page, watch_run
+from livesketch.webapp.runs import FIT
 from livesketch.webapp.services import Services
+from livesketch.webapp.share import STEM, share_router
+from livesketch.webapp.sketches import editor_payload, read_upload
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
-HOSTILE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
+HOSTILE_SVG = """\
+<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="100"
   onload="window.__pwned = 1">
   <script>window.__pwned = 2</script>
   <style>@import url(http://127.0.0.1:9/EVILMARKER.css); path { stroke: url(http://127.0.0.1:9/x) }</style>
   <path id="EVILMARKER" d="M 10 10 C 20 20 30 30 40 40" stroke="black" onclick="window.__pwned = 3"/>
-  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml"><img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
+  <foreignObject width="50" height="50"><div xmlns="http://www.w3.org/1999/xhtml">\
+<img src="x" onerror="window.__pwned = 4"/></div></foreignObject>
   <use href="http://127.0.0.1:9/EVILMARKER.svg#p" xlink:href="http://127.0.0.1:9/EVILMARKER.svg#p"/>
   <image href="http://127.0.0.1:9/EVILMARKER.png" width="10" height="10"/>
   <a href="javascript:window.__pwned = 5"><path d="M 60 60 L 90 90" stroke="red" stroke-width="2"/></a>
-  <path d="M 10 90 L 50 60"><animate attributeName="href" to="javascript:window.__pwned = 6" begin="0s" onbegin="window.__pwned = 7"/></path>
+  <path d="M 10 90 L 50 60">\
+<animate attributeName="href" to="javascript:window.__pwned = 6" begin="0s" onbegin="window.__pwned = 7"/></path>
 </svg>"""
-HOSTILE_WORDS = ("script", "foreignobject", "onload", "onclick", "onerror", "onbegin", "javascript", "evilmarker", "href", "@import", "url(")
+HOSTILE_WORDS = (
+    "script",
+    "foreignobject",
+    "onload",
+    "onclick",
+    "onerror",
+    "onbegin",
+    "javascript",
+    "evilmarker",
+    "href",
+    "@import",
+    "url(",
+)
 
 
 @pytest.fixture(autouse=True)
@@ -63,7 +77,10 @@ def one_thread():
 
 def two_strokes() -> livesketch.Sketch:
     return livesketch.Sketch.from_strokes(
-        [np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float), np.array([[140, 30], [170, 60], [200, 90], [230, 120]], float)]
+        [
+            np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float),
+            np.array([[140, 30], [170, 60], [200, 90], [230, 120]], float),
+        ]
     )
 
 
@@ -72,8 +89,15 @@ def test_share_route_serves_locked_down_svg_and_404s(tmp_path):
     stored = store.save(livesketch.static_animation(two_strokes(), 3))
     assert len(stored.id) == 22 and all(path.is_file() for path in stored.downloads())
     assert sorted(p.name for p in stored.directory.iterdir()) == [
-        "animation.gif", "animation.json", "animation.lottie", "animation.mp4", "animation.svg", "frames", "frames.zip",
-        "motion.svg", "onion.svg",
+        "animation.gif",
+        "animation.json",
+        "animation.lottie",
+        "animation.mp4",
+        "animation.svg",
+        "frames",
+        "frames.zip",
+        "motion.svg",
+        "onion.svg",
     ]
     assert (stored.directory / "animation.lottie").read_bytes()[:2] == b"PK"
     assert [p.name for p in stored.downloads()][:3] == ["animation.svg", "animation.json", "animation.lottie"]
@@ -93,7 +117,14 @@ def test_share_route_serves_locked_down_svg_and_404s(tmp_path):
     assert r.content == stored.svg.read_bytes()
 
     unknown = "A" * 22
-    for path in (f"/a/{unknown}.svg", f"/a/{stored.id}.png", f"/a/{stored.id}", "/a/..%2F..%2Fetc%2Fpasswd.svg", f"/a/{stored.id[:-1]}.svg", "/a/.svg"):
+    for path in (
+        f"/a/{unknown}.svg",
+        f"/a/{stored.id}.png",
+        f"/a/{stored.id}",
+        "/a/..%2F..%2Fetc%2Fpasswd.svg",
+        f"/a/{stored.id[:-1]}.svg",
+        "/a/.svg",
+    ):
         assert client.get(path).status_code == 404, path
 
 
@@ -128,13 +159,17 @@ def test_hostile_upload_reaches_the_editor_as_numbers_only(tmp_path):
     # keys aside, nothing but numbers, booleans and null, and two strings of the project's own making:
     # the viewBox alignment (one of a fixed set of keywords) and the file-name stem (a-z, 0-9, -)
     assert list(strings(data)) == [data["document"]["align"], data["name"]]
-    assert data["document"]["align"] == parse_preserve_aspect_ratio(data["document"]["align"]) and STEM.fullmatch(data["name"])
+    assert data["document"]["align"] == parse_preserve_aspect_ratio(data["document"]["align"]) and STEM.fullmatch(
+        data["name"]
+    )
     assert {"points", "closed", "width", "color", "opacity", "fill", "fill_opacity"} == set(data["strokes"][0])
 
 
 def test_oversized_upload_is_refused_before_parsing(tmp_path):
     path = tmp_path / "big.svg"
-    path.write_text("<svg xmlns='http://www.w3.org/2000/svg'>" + "<!-- padding -->" * 10_000 + "</svg>", encoding="utf-8")
+    path.write_text(
+        "<svg xmlns='http://www.w3.org/2000/svg'>" + "<!-- padding -->" * 10_000 + "</svg>", encoding="utf-8"
+    )
     with pytest.raises(livesketch.SketchError, match="over the 0.1 MB limit"):
         read_upload(path, max_bytes=100_000)
 
@@ -216,13 +251,35 @@ def test_a_cancelled_running_job_is_announced_before_its_task_returns():
 
 
 def _services(tmp_path: Path, prior: str, **overrides) -> Services:
-    config = AppConfig(prior=prior, results_dir=tmp_path, steps=2, frames=2, size=32, preview_every=1, device="cpu", **overrides)
-    return Services(config, JobRunner(config.queue_size), PriorProvider(config.results_dir / "cache", "cpu"), ResultStore(config.results_dir))
+    config = AppConfig(
+        prior=prior, results_dir=tmp_path, steps=2, frames=2, size=32, preview_every=1, device="cpu", **overrides
+    )
+    return Services(
+        config,
+        JobRunner(config.queue_size),
+        PriorProvider(config.results_dir / "cache", "cpu"),
+        ResultStore(config.results_dir),
+    )
 
 
 def _form(sketch_svg: str, services: Services, **changes) -> RunForm:
     c = services.config
-    form = RunForm(sketch_svg, "a thing waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, c.steps, c.frames, c.fps, 7, False)
+    form = RunForm(
+        sketch_svg,
+        "a thing waving",
+        DEFAULT_CHOICE,
+        None,
+        0.5,
+        1.0,
+        0.01,
+        0.05,
+        0.1,
+        c.steps,
+        c.frames,
+        c.fps,
+        7,
+        False,
+    )
     for name, value in changes.items():
         setattr(form, name, value)
     return form
@@ -406,7 +463,9 @@ def test_expected_times_come_from_measured_steps_and_warn_above_ten_minutes(tmp_
 
     services = _services(tmp_path, prior=TINY)
     assert "not measured on this server yet" in expected_time(services, DEFAULT_CHOICE, 100, 8)
-    services.step_times.record(TINY, services.config.size, 8, [4000.0, 400.0, 400.0])  # the first step aside: 0.05 s per frame-step
+    services.step_times.record(
+        TINY, services.config.size, 8, [4000.0, 400.0, 400.0]
+    )  # the first step aside: 0.05 s per frame-step
     shown = expected_time(services, DEFAULT_CHOICE, 100, 8)
     assert "about 40 s (100 steps at 0.40 s per step, measured here)" in shown and 'data-kind="info"' in shown
     slow = expected_time(services, DEFAULT_CHOICE, 1000, 24)  # 1000 x 24 x 0.05 = 20 min

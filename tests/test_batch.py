@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from livesketch.optim.loop import Run
 from livesketch.batch import JobsFileError, load_jobs, run_batch
 from livesketch.cli import main
+from livesketch.optim.loop import Run
 from livesketch.prior import make_tiny
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "livesketch" / "examples"
@@ -26,7 +26,9 @@ def tiny(tmp_path_factory):
 
 
 def write_jobs(path: Path, lines: list) -> Path:
-    path.write_text("".join((line if isinstance(line, str) else json.dumps(line)) + "\n" for line in lines), encoding="utf-8")
+    path.write_text(
+        "".join((line if isinstance(line, str) else json.dumps(line)) + "\n" for line in lines), encoding="utf-8"
+    )
     return path
 
 
@@ -49,7 +51,10 @@ def write_jobs(path: Path, lines: list) -> Path:
 )
 def test_a_bad_line_is_one_line_error_naming_it_and_exit_2(tmp_path, capsys, line, message):
     (tmp_path / "fish.svg").write_bytes((EXAMPLES / "fish.svg").read_bytes())
-    jobs = write_jobs(tmp_path / "jobs.jsonl", [{"sketch": "fish.svg", "prompt": "A fish."}, line, {"sketch": "fish.svg", "prompt": "x"}])
+    jobs = write_jobs(
+        tmp_path / "jobs.jsonl",
+        [{"sketch": "fish.svg", "prompt": "A fish."}, line, {"sketch": "fish.svg", "prompt": "x"}],
+    )
     with pytest.raises(JobsFileError) as info:
         load_jobs(jobs)
     assert str(info.value).startswith(f"{jobs} {message}")
@@ -63,12 +68,29 @@ def test_fields_reach_the_config_and_a_reference_makes_a_fit(tmp_path, tiny):
     jobs = write_jobs(
         tmp_path / "jobs.jsonl",
         [
-            {"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish.", "prior": str(tiny), "steps": 7, "loop": True, "betas": [0.8, 0.9]},
-            {"sketch": str(EXAMPLES / "fish.svg"), "reference": str(EXAMPLES / "bird.svg"), "levels": 2, "lr_local": 0.01},
+            {
+                "sketch": str(EXAMPLES / "fish.svg"),
+                "prompt": "A fish.",
+                "prior": str(tiny),
+                "steps": 7,
+                "loop": True,
+                "betas": [0.8, 0.9],
+            },
+            {
+                "sketch": str(EXAMPLES / "fish.svg"),
+                "reference": str(EXAMPLES / "bird.svg"),
+                "levels": 2,
+                "lr_local": 0.01,
+            },
         ],
     )
     animate_job, fit_job = load_jobs(jobs)
-    assert (animate_job.kind, animate_job.prior, animate_job.config.steps, animate_job.config.loop) == ("animate", str(tiny), 7, True)
+    assert (animate_job.kind, animate_job.prior, animate_job.config.steps, animate_job.config.loop) == (
+        "animate",
+        str(tiny),
+        7,
+        True,
+    )
     assert animate_job.config.betas == (0.8, 0.9) and type(animate_job.config).__name__ == "AnimateConfig"
     assert (fit_job.kind, fit_job.prior, fit_job.config.levels, fit_job.config.lr_local) == ("fit", None, 2, 0.01)
     assert type(fit_job.config).__name__ == "FitConfig"
@@ -77,20 +99,34 @@ def test_fields_reach_the_config_and_a_reference_makes_a_fit(tmp_path, tiny):
     assert again.fingerprint() == animate_job.fingerprint() != fit_job.fingerprint()
     copy = tmp_path / "fish.svg"
     copy.write_bytes((EXAMPLES / "fish.svg").read_bytes() + b"\n")
-    write_jobs(jobs, [{"sketch": str(copy), "prompt": "A fish.", "prior": str(tiny), "steps": 7, "loop": True, "betas": [0.8, 0.9]}])
+    write_jobs(
+        jobs,
+        [{"sketch": str(copy), "prompt": "A fish.", "prior": str(tiny), "steps": 7, "loop": True, "betas": [0.8, 0.9]}],
+    )
     assert load_jobs(jobs)[0].fingerprint() != animate_job.fingerprint()
 
     # a toy-prior job starts from the toy prior's recommended settings; the job's own fields win
     from livesketch.prior.recommended import recommended
 
-    write_jobs(jobs, [{"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish moving up.", "prior": "toy", "steps": 7}])
+    write_jobs(
+        jobs, [{"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish moving up.", "prior": "toy", "steps": 7}]
+    )
     config, own = load_jobs(jobs)[0].config, recommended("toy")["animate"]
     assert config.steps == 7 and all(getattr(config, k) == v for k, v in own.items() if k != "steps")
 
 
-def test_an_interrupted_job_resumes_from_its_checkpoint_and_a_finished_one_is_never_rewritten(tmp_path, tiny, monkeypatch):
+def test_an_interrupted_job_resumes_from_its_checkpoint_and_a_finished_one_is_never_rewritten(
+    tmp_path, tiny, monkeypatch
+):
     torch.set_num_threads(1)
-    line = {"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish.", "prior": str(tiny), "steps": 4, "checkpoint_every": 2, **TINY_SETTINGS}
+    line = {
+        "sketch": str(EXAMPLES / "fish.svg"),
+        "prompt": "A fish.",
+        "prior": str(tiny),
+        "steps": 4,
+        "checkpoint_every": 2,
+        **TINY_SETTINGS,
+    }
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", [line]))
     out = tmp_path / "out"
     step = Run.step

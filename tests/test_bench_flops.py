@@ -55,7 +55,11 @@ def test_tiny_unet_step_matches_a_count_by_layer():
         w = module.weight
         hand += 2 * output.numel() * w[0].numel()  # per output: one multiply-add per weight of its filter / row
 
-    hooks = [m.register_forward_hook(layer) for m in unet.modules() if isinstance(m, (torch.nn.Linear, torch.nn.Conv2d, torch.nn.Conv3d))]
+    hooks = [
+        m.register_forward_hook(layer)
+        for m in unet.modules()
+        if isinstance(m, (torch.nn.Linear, torch.nn.Conv2d, torch.nn.Conv3d))
+    ]
     original = F.scaled_dot_product_attention
 
     def attention(q, k, v, *args, **kwargs):
@@ -66,8 +70,11 @@ def test_tiny_unet_step_matches_a_count_by_layer():
     F.scaled_dot_product_attention = attention
     try:
         with torch.no_grad(), CostMode() as mode:
-            unet(torch.empty(2, 4, 3, 8, 8, device="meta"), torch.tensor([10, 10], device="meta"),
-                 encoder_hidden_states=torch.empty(2, 77, unet.config.cross_attention_dim, device="meta"))
+            unet(
+                torch.empty(2, 4, 3, 8, 8, device="meta"),
+                torch.tensor([10, 10], device="meta"),
+                encoder_hidden_states=torch.empty(2, 77, unet.config.cross_attention_dim, device="meta"),
+            )
     finally:
         F.scaled_dot_product_attention = original
         for h in hooks:
@@ -79,7 +86,7 @@ def test_fused_attention_counts_the_same_flops_without_the_score_matrix():
     q = torch.empty(2, 4, 256, 32, device="meta", dtype=torch.float16)
     results = []
     for fused in (False, True):
-        with CostMode() as mode, (fused_attention() if fused else torch.no_grad()):
+        with CostMode() as mode, fused_attention() if fused else torch.no_grad():
             F.scaled_dot_product_attention(q, q, q)
         results.append((sum(mode.dense.values()), mode.peak))
     (math_flops, math_peak), (fused_flops, fused_peak) = results

@@ -68,7 +68,9 @@ def test_keyframes_render_at_their_key_times(browser, animation) -> None:
         for k in range(animation.num_frames):
             ds = page.evaluate(READ_AT, k / animation.fps)
             for s, d in enumerate(ds):
-                np.testing.assert_allclose(rendered_numbers(d), expected_numbers(animation, animation.frames[k], s), atol=0.01)
+                np.testing.assert_allclose(
+                    rendered_numbers(d), expected_numbers(animation, animation.frames[k], s), atol=0.01
+                )
             seen.append(ds)
         assert seen[0] != seen[1]  # the drawing moves
         # Linear interpolation halfway between keyframes 1 and 2 (same command structure in both).
@@ -88,7 +90,9 @@ def test_discrete_mode_holds_each_frame(browser, animation) -> None:
     try:
         for k in range(animation.num_frames):
             ds = page.evaluate(READ_AT, (k + 0.5) / animation.fps)
-            np.testing.assert_allclose(rendered_numbers(ds[0]), expected_numbers(animation, animation.frames[k], 0), atol=0.01)
+            np.testing.assert_allclose(
+                rendered_numbers(ds[0]), expected_numbers(animation, animation.frames[k], 0), atol=0.01
+            )
     finally:
         page.close()
 
@@ -116,7 +120,9 @@ def test_css_keyframes_render_at_their_key_times(browser, animation, calc_mode) 
             at = (k + (0.5 if calc_mode == "discrete" else 0.0)) / animation.fps  # discrete: mid-hold
             ds = page.evaluate(CSS_READ_AT, at)
             for s, d in enumerate(ds):
-                np.testing.assert_allclose(rendered_numbers(d), expected_numbers(animation, animation.frames[k], s), atol=0.01)
+                np.testing.assert_allclose(
+                    rendered_numbers(d), expected_numbers(animation, animation.frames[k], s), atol=0.01
+                )
             seen.append(ds)
         assert seen[0] != seen[1]  # the drawing moves
         if calc_mode == "linear":  # halfway between keyframes, and the loop closing back to frame 0

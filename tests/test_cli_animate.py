@@ -12,13 +12,12 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 import torch
+from conftest import FIGURE
 
 import livesketch
-from livesketch.cli import main
 from livesketch.cli import animate as cli_animate
+from livesketch.cli import main
 from livesketch.prior import make_tiny
-
-from conftest import FIGURE
 
 OUTPUTS = ("animation.svg", "animation.json", "animation.gif", "animation.mp4", "run.json", "checkpoint.pt")
 
@@ -51,8 +50,27 @@ def test_animate_offline_with_the_tiny_prior_writes_everything(tiny, sketch_path
     run = json.loads((out / "run.json").read_text())
     assert run["prior"] == str(tiny) and run["seed"] == 1000 and run["prompt"] == "The cat is playing."
     cfg = run["config"]
-    for key in ("steps", "frames", "fps", "size", "seed", "motion", "lr_global", "guidance_local", "guidance_global",
-                "translation", "rotation", "scale", "shear", "local", "global_path", "net", "loop", "augment", "device"):
+    for key in (
+        "steps",
+        "frames",
+        "fps",
+        "size",
+        "seed",
+        "motion",
+        "lr_global",
+        "guidance_local",
+        "guidance_global",
+        "translation",
+        "rotation",
+        "scale",
+        "shear",
+        "local",
+        "global_path",
+        "net",
+        "loop",
+        "augment",
+        "device",
+    ):
         assert key in cfg, key
     assert cfg["steps"] == 20 and cfg["frames"] == 8 and cfg["size"] == 64
     assert {"torch", "numpy", "diffusers", "transformers", "livesketch", "python"} <= set(run["versions"])
@@ -88,7 +106,18 @@ def _has_pyav() -> bool:
     ],
 )
 def test_animate_errors_exit_2_with_one_line(sketch_path, tmp_path, capsys, extra, needle, tiny):
-    args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "o"), "--prior", str(tiny), "--steps", "1"]
+    args = [
+        "animate",
+        str(sketch_path),
+        "--prompt",
+        "x",
+        "-o",
+        str(tmp_path / "o"),
+        "--prior",
+        str(tiny),
+        "--steps",
+        "1",
+    ]
     assert main(args + extra) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("livesketch: error:") and "\n" not in err and needle in err.lower()
@@ -114,14 +143,67 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
     # the settings are checked before the run starts, cuda:1 included: pretend to be a 2-GPU machine
     monkeypatch.setattr("torch.cuda.is_available", lambda: True)
     monkeypatch.setattr("torch.cuda.device_count", lambda: 2)
-    args = ["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path), "--prior", "p", "--recipe", "fast", "--no-net",
-            "--loop", "--anchor", "first", "--no-augment", "--seed", "7", "--fps", "12", "--motion", "1", "--translation", "0.5",
-            "--rotation", "0.02", "--scale", "0.1", "--shear", "0.2", "--checkpoint-every", "50",
-            "--encoder", "taesd", "--checkpointing", "on", "--dtype", "bfloat16", "--device", "cuda:1"]
+    args = [
+        "animate",
+        str(sketch_path),
+        "--prompt",
+        "x",
+        "-o",
+        str(tmp_path),
+        "--prior",
+        "p",
+        "--recipe",
+        "fast",
+        "--no-net",
+        "--loop",
+        "--anchor",
+        "first",
+        "--no-augment",
+        "--seed",
+        "7",
+        "--fps",
+        "12",
+        "--motion",
+        "1",
+        "--translation",
+        "0.5",
+        "--rotation",
+        "0.02",
+        "--scale",
+        "0.1",
+        "--shear",
+        "0.2",
+        "--checkpoint-every",
+        "50",
+        "--encoder",
+        "taesd",
+        "--checkpointing",
+        "on",
+        "--dtype",
+        "bfloat16",
+        "--device",
+        "cuda:1",
+    ]
     assert main(args) == 0
     c = seen["config"]
-    assert (c.steps, c.net, c.loop, c.augment, c.seed, c.fps, c.motion, c.anchor) == (400, False, True, False, 7, 12.0, 1.0, "first")
-    assert (c.recipe, c.encoder, c.checkpointing, c.dtype, c.device, c.profile) == ("fast", "taesd", "on", "bfloat16", "cuda:1", False)
+    assert (c.steps, c.net, c.loop, c.augment, c.seed, c.fps, c.motion, c.anchor) == (
+        400,
+        False,
+        True,
+        False,
+        7,
+        12.0,
+        1.0,
+        "first",
+    )
+    assert (c.recipe, c.encoder, c.checkpointing, c.dtype, c.device, c.profile) == (
+        "fast",
+        "taesd",
+        "on",
+        "bfloat16",
+        "cuda:1",
+        False,
+    )
     assert (c.translation, c.rotation, c.scale, c.shear, c.checkpoint_every) == (0.5, 0.02, 0.1, 0.2, 50)
     assert seen["prior"] == "p" and seen["resume"] is False
 
@@ -131,9 +213,41 @@ def test_flags_reach_the_config(sketch_path, tmp_path, monkeypatch):
     assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy"), "--prior", "toy"]) == 0
     own, c = recommended("toy")["animate"], seen["config"]
     assert own and all(getattr(c, k) == v for k, v in own.items()), {k: getattr(c, k) for k in own}
-    assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy2"), "--prior", "toy", "--translation", "2"]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(sketch_path),
+                "--prompt",
+                "x",
+                "-o",
+                str(tmp_path / "toy2"),
+                "--prior",
+                "toy",
+                "--translation",
+                "2",
+            ]
+        )
+        == 0
+    )
     assert seen["config"].translation == 2.0  # a flag given explicitly still wins
-    assert main(["animate", str(sketch_path), "--prompt", "x", "-o", str(tmp_path / "toy3"), "--prior", "toy", "--anchor", "none"]) == 0
+    assert (
+        main(
+            [
+                "animate",
+                str(sketch_path),
+                "--prompt",
+                "x",
+                "-o",
+                str(tmp_path / "toy3"),
+                "--prior",
+                "toy",
+                "--anchor",
+                "none",
+            ]
+        )
+        == 0
+    )
     assert seen["config"].anchor == "none"
 
 
@@ -161,7 +275,9 @@ def test_fit_command_follows_a_gif(sketch_path, tmp_path):
     frames = []
     for dx in (0.0, 4.0, 8.0, 12.0):
         anim = livesketch.Animation(sketch, (sketch.points + [dx, 0.0])[None])
-        png = cairosvg.svg2png(bytestring=anim.frame_svg(0).encode(), output_width=64, output_height=64, background_color="white")
+        png = cairosvg.svg2png(
+            bytestring=anim.frame_svg(0).encode(), output_width=64, output_height=64, background_color="white"
+        )
         frames.append(iio.imread(png, extension=".png")[..., :3])
     iio.imwrite(tmp_path / "ref.gif", np.stack(frames), duration=125, loop=0)
     out = tmp_path / "fit"
@@ -180,10 +296,23 @@ def test_fit_makes_as_many_frames_as_a_12_frame_gif(sketch_path, tmp_path, capsy
     frames = []
     for dx in range(12):
         anim = livesketch.Animation(sketch, (sketch.points + [dx, 0.0])[None])
-        png = cairosvg.svg2png(bytestring=anim.frame_svg(0).encode(), output_width=32, output_height=32, background_color="white")
+        png = cairosvg.svg2png(
+            bytestring=anim.frame_svg(0).encode(), output_width=32, output_height=32, background_color="white"
+        )
         frames.append(iio.imread(png, extension=".png")[..., :3])
     iio.imwrite(tmp_path / "ref.gif", np.stack(frames), duration=125, loop=0)
-    args = ["fit", str(sketch_path), "--reference", str(tmp_path / "ref.gif"), "--steps", "2", "--size", "32", "--device", "cpu"]
+    args = [
+        "fit",
+        str(sketch_path),
+        "--reference",
+        str(tmp_path / "ref.gif"),
+        "--steps",
+        "2",
+        "--size",
+        "32",
+        "--device",
+        "cpu",
+    ]
     assert main(args + ["-o", str(tmp_path / "own")]) == 0
     assert "12 frames, the reference's own count" in capsys.readouterr().err
     assert livesketch.load_animation(tmp_path / "own" / "animation.svg").num_frames == 12

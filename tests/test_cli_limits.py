@@ -13,7 +13,10 @@ import torch
 from livesketch.cli import main
 from livesketch.limits import LIMITS
 
-SQUARE = '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 32 32"><path d="M8 8 L24 8 L24 24 L8 24 Z" stroke="black" stroke-width="2" fill="none"/></svg>'
+SQUARE = (
+    '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 32 32">'
+    '<path d="M8 8 L24 8 L24 24 L8 24 Z" stroke="black" stroke-width="2" fill="none"/></svg>'
+)
 
 
 @pytest.fixture()
@@ -29,7 +32,21 @@ def files(tmp_path):
 
 def _fit(files, out, *extra) -> list[str]:
     sketch, ref = files
-    return ["fit", str(sketch), "--reference", str(ref), "-o", str(out), "--frames", "2", "--size", "16", "--device", "cpu", *extra]
+    return [
+        "fit",
+        str(sketch),
+        "--reference",
+        str(ref),
+        "-o",
+        str(out),
+        "--frames",
+        "2",
+        "--size",
+        "16",
+        "--device",
+        "cpu",
+        *extra,
+    ]
 
 
 def _one_line(capsys) -> str:
@@ -107,10 +124,15 @@ def test_a_full_disk_while_saving_is_one_line_and_leaves_no_partial_checkpoint(f
 
 
 def test_limits_are_what_the_settings_accept():
-    from livesketch.optim.config import AnimateConfig
     from livesketch.errors import AnimationError
+    from livesketch.optim.config import AnimateConfig
 
     AnimateConfig(steps=LIMITS.steps, frames=LIMITS.frames, size=LIMITS.size, seed=LIMITS.seed, device="cpu").validate()
-    for bad in ({"steps": LIMITS.steps + 1}, {"frames": LIMITS.frames + 1}, {"size": LIMITS.size + 1}, {"seed": LIMITS.seed + 1}):
+    for bad in (
+        {"steps": LIMITS.steps + 1},
+        {"frames": LIMITS.frames + 1},
+        {"size": LIMITS.size + 1},
+        {"seed": LIMITS.seed + 1},
+    ):
         with pytest.raises(AnimationError):
             AnimateConfig(device="cpu", **bad).validate()

@@ -69,7 +69,9 @@ def test_inspect_bad_input_exits_2_with_one_line(capsys, tmp_path) -> None:
 def test_installed_command_exits_2_without_traceback(tmp_path) -> None:
     bad = tmp_path / "bad.svg"
     bad.write_text("not an svg")
-    proc = subprocess.run([sys.executable, "-m", "livesketch", "inspect", str(bad)], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "livesketch", "inspect", str(bad)], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
 
@@ -85,7 +87,9 @@ def test_assemble_builds_one_animated_svg(capsys, tmp_path) -> None:
     animation, frames = frames_of(tmp_path)
     out = tmp_path / "animation.svg"
     gif, mp4 = tmp_path / "a.gif", tmp_path / "a.mp4"
-    code, stdout, err = run_cli(capsys, "assemble", *map(str, frames), "-o", str(out), "--fps", "4", "--gif", str(gif), "--mp4", str(mp4))
+    code, stdout, err = run_cli(
+        capsys, "assemble", *map(str, frames), "-o", str(out), "--fps", "4", "--gif", str(gif), "--mp4", str(mp4)
+    )
     assert code == 0, err
     assert stdout.split() == [str(out), str(gif), str(mp4)]
     back = load_animation(out)
@@ -97,8 +101,12 @@ def test_assemble_builds_one_animated_svg(capsys, tmp_path) -> None:
 def test_assemble_names_the_first_mismatched_frame(capsys, tmp_path) -> None:
     _, frames = frames_of(tmp_path)
     odd = tmp_path / "odd.svg"
-    odd.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256"><path d="M 0 0 L 9 9" stroke="black"/></svg>')
-    code, _, err = run_cli(capsys, "assemble", str(frames[0]), str(frames[1]), str(odd), str(frames[2]), "-o", str(tmp_path / "x.svg"))
+    odd.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256"><path d="M 0 0 L 9 9" stroke="black"/></svg>'
+    )
+    code, _, err = run_cli(
+        capsys, "assemble", str(frames[0]), str(frames[1]), str(odd), str(frames[2]), "-o", str(tmp_path / "x.svg")
+    )
     assert code == 2 and err.count("\n") == 1
     assert "odd.svg" in err and "frame_002" not in err
     assert not (tmp_path / "x.svg").exists()

@@ -22,11 +22,19 @@ from livesketch.sketch import ViewBox
 SIZE = 100  # the document, in user units and pixels
 PAD = 50  # the window reaches this far beyond it on every side
 CASES = {
-    "open stroke through two edges": '<path d="M -30 40 C 20 -10 70 110 140 50" stroke="#223" stroke-width="4" fill="none"/>',
-    "filled and stroked circle on a corner": '<circle cx="5" cy="5" r="30" fill="#e52" stroke="#15a" stroke-width="3"/>',
+    "open stroke through two edges": (
+        '<path d="M -30 40 C 20 -10 70 110 140 50" stroke="#223" stroke-width="4" fill="none"/>'
+    ),
+    "filled and stroked circle on a corner": (
+        '<circle cx="5" cy="5" r="30" fill="#e52" stroke="#15a" stroke-width="3"/>'
+    ),
     "filled shape through the edge": '<path d="M 60 20 C 140 0 150 90 70 80 Z" fill="#3a3"/>',
-    "closed outline across the edge": '<rect x="-20" y="40" width="60" height="30" fill="none" stroke="#000" stroke-width="2"/>',
-    "filled star crossing itself": '<path d="M 50 -20 L 80 110 L -10 30 L 115 30 L 20 110 Z" fill="#909" fill-rule="nonzero"/>',
+    "closed outline across the edge": (
+        '<rect x="-20" y="40" width="60" height="30" fill="none" stroke="#000" stroke-width="2"/>'
+    ),
+    "filled star crossing itself": (
+        '<path d="M 50 -20 L 80 110 L -10 30 L 115 30 L 20 110 Z" fill="#909" fill-rule="nonzero"/>'
+    ),
 }
 STYLE = 'stroke-linecap="round" stroke-linejoin="round"'  # the export's caps, so only the cut is compared
 
@@ -48,10 +56,14 @@ def window(body: str, clipped: bool) -> str:
 
 def sketch_in_window(sketch) -> str:
     vb = sketch.viewbox
-    wide = ViewBox(-PAD, -PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, vb.scale, vb.offset_x, vb.offset_y)
+    wide = ViewBox(
+        -PAD, -PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, SIZE + 2 * PAD, vb.scale, vb.offset_x, vb.offset_y
+    )
     wide_sketch = type(sketch)(**{**sketch.__dict__, "viewbox": wide})
     paths = path_data(wide_sketch, sketch.points, 3)[0]
-    return header(wide_sketch) + "".join(f'<path d="{d}" {style(wide_sketch, s)}/>' for s, d in enumerate(paths)) + FOOTER
+    return (
+        header(wide_sketch) + "".join(f'<path d="{d}" {style(wide_sketch, s)}/>' for s, d in enumerate(paths)) + FOOTER
+    )
 
 
 @pytest.mark.parametrize("body", list(CASES.values()), ids=list(CASES))
@@ -81,7 +93,10 @@ def test_strokes_wholly_outside_are_dropped_and_inside_ones_untouched() -> None:
 
 def test_wide_document_cuts_at_its_viewport_not_the_square_canvas() -> None:
     # 200 x 100: the square canvas reaches 50 units above and below the viewport, which shows none of it.
-    svg = '<svg xmlns="http://www.w3.org/2000/svg" width="200" height="100"><path d="M 100 -40 L 100 140" stroke="black" stroke-width="2"/></svg>'
+    svg = (
+        '<svg xmlns="http://www.w3.org/2000/svg" width="200" height="100">'
+        '<path d="M 100 -40 L 100 140" stroke="black" stroke-width="2"/></svg>'
+    )
     sketch = load_svg(svg)
     user = sketch.viewbox.to_user(sketch.points)
     margin = 1 + 1 / 1.28  # half the width plus one canvas pixel, in user units (1.28 canvas px each)

@@ -7,11 +7,10 @@ import re
 
 import numpy as np
 import pytest
+from conftest import SHARED_SKETCHES, corpus_paths, example_paths, shared_sketch_paths
 from lxml import etree
 
 from livesketch import load_animation, load_svg, static_animation
-
-from conftest import SHARED_SKETCHES, corpus_paths, example_paths, shared_sketch_paths
 
 SVG = "{http://www.w3.org/2000/svg}"
 PATHS = corpus_paths()

@@ -11,8 +11,8 @@ from lxml import etree
 
 import livesketch
 from livesketch.cli import main
-from livesketch.metrics.suite import Suite, paper_animate, paper_sketches
 from livesketch.metrics.pictures import motion_chart_svg, onion_svg
+from livesketch.metrics.suite import Suite, paper_animate, paper_sketches
 
 FISH = "livesketch/examples/fish.svg"
 
@@ -52,7 +52,9 @@ def test_pictures_are_our_own_svg():
     assert "script" not in chart and "loss 2 over steps" in chart
     onion = etree.fromstring(onion_svg(animation.sketch, animation.frames).encode())
     layers = onion.findall(".//{http://www.w3.org/2000/svg}g[@opacity]")
-    assert len(layers) == 8 and [float(g.get("opacity")) for g in layers] == sorted(float(g.get("opacity")) for g in layers)
+    assert len(layers) == 8 and [float(g.get("opacity")) for g in layers] == sorted(
+        float(g.get("opacity")) for g in layers
+    )
     assert float(layers[-1].get("opacity")) == 1.0
 
 

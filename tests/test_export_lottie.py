@@ -21,8 +21,10 @@ def sketch_512():
     return load_svg(
         '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 512 512">'
         '<path d="M 40 40 C 120 0 200 120 280 40 L 400 100" stroke="#ff0000" stroke-width="6" fill="none"/>'
-        '<path d="M 100 300 L 200 300 L 150 400 Z" stroke="#000000" stroke-width="4" fill="#00ff00" fill-opacity="0.5"/>'
-        '<path d="M 300 300 C 340 260 400 260 440 300" stroke="#0000ff" stroke-width="8" stroke-opacity="0.5" fill="none"/>'
+        '<path d="M 100 300 L 200 300 L 150 400 Z" stroke="#000000" stroke-width="4" '
+        'fill="#00ff00" fill-opacity="0.5"/>'
+        '<path d="M 300 300 C 340 260 400 260 440 300" stroke="#0000ff" stroke-width="8" '
+        'stroke-opacity="0.5" fill="none"/>'
         "</svg>"
     )
 
@@ -53,7 +55,11 @@ def test_document_layer_and_styles() -> None:
     assert layer["ks"]["s"]["k"] == [50.0, 50.0] and layer["ks"]["p"]["k"] == [0.0, 0.0]  # 512 user units on 256 px
     assert [g["nm"] for g in groups(data)] == ["stroke 0", "stroke 1", "stroke 2"]
     kinds = [[item["ty"] for item in g["it"]] for g in groups(data)]
-    assert kinds == [["sh", "st", "tr"], ["sh", "st", "fl", "tr"], ["sh", "st", "tr"]]  # the stroke is drawn over the fill
+    assert kinds == [
+        ["sh", "st", "tr"],
+        ["sh", "st", "fl", "tr"],
+        ["sh", "st", "tr"],
+    ]  # the stroke is drawn over the fill
     strokes = [items(g)["st"] for g in groups(data)]
     assert [s["c"]["k"] for s in strokes] == [[1.0, 0.0, 0.0, 1], [0.0, 0.0, 0.0, 1], [0.0, 0.0, 1.0, 1]]
     assert [s["w"]["k"] for s in strokes] == [6.0, 4.0, 8.0]  # user units, as the SVG's stroke-width
@@ -75,7 +81,9 @@ def test_vertices_and_tangents_rebuild_every_cubic() -> None:
             bez = keys[k]["s"][0]
             v, i, o = (np.array(bez[key]) for key in "vio")
             assert bez["c"] == bool(sketch.closed[s])
-            ctrl = np.concatenate([v[:, None], (v + o)[:, None], np.roll(v + i, -1, axis=0)[:, None]], axis=1).reshape(-1, 2)
+            ctrl = np.concatenate([v[:, None], (v + o)[:, None], np.roll(v + i, -1, axis=0)[:, None]], axis=1).reshape(
+                -1, 2
+            )
             if not bez["c"]:
                 ctrl = ctrl[:-2]  # an open stroke ends on its last vertex
                 assert np.all(i[0] == 0) and np.all(o[-1] == 0)
@@ -104,7 +112,8 @@ def test_still_strokes_are_written_once() -> None:
 
 def test_canvas_follows_the_document_and_its_aspect_rule() -> None:
     sketch = load_svg(
-        '<svg xmlns="http://www.w3.org/2000/svg" width="400" height="300" viewBox="10 0 200 100" preserveAspectRatio="xMidYMin meet">'
+        '<svg xmlns="http://www.w3.org/2000/svg" width="400" height="300" viewBox="10 0 200 100" '
+        'preserveAspectRatio="xMidYMin meet">'
         '<path d="M 20 20 L 200 90" stroke="black"/></svg>'
     )
     layer = Animation(sketch, sketch.points[None]).to_lottie()
@@ -158,7 +167,10 @@ def test_css_svg_keyframes_and_read_back(calc_mode: str) -> None:
 def test_save_writes_animation_json_beside_the_svg(tmp_path) -> None:
     out = moving(sketch_512()).save(tmp_path, frames=False, gif=False, mp4=False, dotlottie=True, css=True)
     assert {k: p.name for k, p in out.items()} == {
-        "svg": "animation.svg", "lottie": "animation.json", "dotlottie": "animation.lottie", "css": "animation_css.svg"
+        "svg": "animation.svg",
+        "lottie": "animation.json",
+        "dotlottie": "animation.lottie",
+        "css": "animation_css.svg",
     }
     assert json.loads(out["lottie"].read_text())["op"] == 5
 
@@ -166,14 +178,36 @@ def test_save_writes_animation_json_beside_the_svg(tmp_path) -> None:
 def test_cli_export_converts_to_every_format(tmp_path, capsys) -> None:
     animation = moving(sketch_512())
     source = animation.write_svg(tmp_path / "animation.svg", calc_mode="discrete")
-    for fmt, name in [("lottie", "a.json"), ("dotlottie", "a.lottie"), ("css", "a.svg"), ("gif", "a.gif"), ("frames", "frames")]:
+    for fmt, name in [
+        ("lottie", "a.json"),
+        ("dotlottie", "a.lottie"),
+        ("css", "a.svg"),
+        ("gif", "a.gif"),
+        ("frames", "frames"),
+    ]:
         assert main(["export", str(source), "--to", fmt, "-o", str(tmp_path / "out" / name), "--size", "32"]) == 0
-    assert capsys.readouterr().out.split() == [str(tmp_path / "out" / n) for n in ("a.json", "a.lottie", "a.svg", "a.gif", "frames")]
+    assert capsys.readouterr().out.split() == [
+        str(tmp_path / "out" / n) for n in ("a.json", "a.lottie", "a.svg", "a.gif", "frames")
+    ]
     data = json.loads((tmp_path / "out" / "a.json").read_text())
     assert data["layers"][0]["shapes"][0]["it"][0]["ks"]["k"][0]["h"] == 1  # discrete input, held keyframes
     assert len(list((tmp_path / "out" / "frames").glob("frame_*.svg"))) == 5
     linear = json.loads(lottie.to_json(load_animation(tmp_path / "out" / "a.svg"), calc_mode="linear"))
-    assert main(["export", str(tmp_path / "out" / "a.svg"), "--to", "lottie", "--calc-mode", "linear", "-o", str(tmp_path / "l.json")]) == 0
+    assert (
+        main(
+            [
+                "export",
+                str(tmp_path / "out" / "a.svg"),
+                "--to",
+                "lottie",
+                "--calc-mode",
+                "linear",
+                "-o",
+                str(tmp_path / "l.json"),
+            ]
+        )
+        == 0
+    )
     assert json.loads((tmp_path / "l.json").read_text()) == linear  # a CSS SVG converts too
     assert main(["export", str(tmp_path / "missing.svg"), "--to", "lottie", "-o", str(tmp_path / "x.json")]) == 2
     assert capsys.readouterr().err.startswith("livesketch: error:")

@@ -54,7 +54,7 @@ def test_a_300_stroke_sketch_runs_forward_and_backward():
     field = DisplacementField(big.points, big.centre(), 256, 24)
     out = field()
     assert out.shape == (24, 1200, 2)
-    (out ** 2).mean().backward()
+    (out**2).mean().backward()
     grads = [p.grad for p in field.parameters() if p.grad is not None]
     assert grads and all(torch.isfinite(g).all() for g in grads)
 
@@ -97,14 +97,25 @@ def test_global_transform_is_weighted_affine_about_the_centre():
 
 def test_a_uniform_scale_and_no_shear_make_the_global_path_a_similarity():
     sketch = random_sketch(10, seed=5)
-    field = DisplacementField(sketch.points, sketch.centre(), 256, 3, local=False, uniform_scale=True,
-                              weights=GlobalWeights(translation=1.0, rotation=0.01, scale=0.05, shear=0.0))
+    field = DisplacementField(
+        sketch.points,
+        sketch.centre(),
+        256,
+        3,
+        local=False,
+        uniform_scale=True,
+        weights=GlobalWeights(translation=1.0, rotation=0.01, scale=0.05, shear=0.0),
+    )
     _set_heads(field, translation=[5.0, -3.0], rotation=[20.0], scale=[2.0, -4.0], shear=[1.0, -0.5])
-    np.testing.assert_allclose(field.transforms()["scale"].detach().numpy(), [[0.95, 0.95]] * 3, rtol=1e-6)  # 1 + 0.05 * mean(2, -4)
+    np.testing.assert_allclose(
+        field.transforms()["scale"].detach().numpy(), [[0.95, 0.95]] * 3, rtol=1e-6
+    )  # 1 + 0.05 * mean(2, -4)
     from livesketch.metrics import similarity_to_first
 
     fit = similarity_to_first(np.concatenate([sketch.points[None], field().detach().numpy()]))
-    assert float(fit.residual_px.max()) < 1e-3 and abs(float(fit.scale[1]) - 0.95) < 1e-5  # moved, turned, scaled: not distorted
+    assert (
+        float(fit.residual_px.max()) < 1e-3 and abs(float(fit.scale[1]) - 0.95) < 1e-5
+    )  # moved, turned, scaled: not distorted
 
 
 def _randomised(anchor: str) -> DisplacementField:

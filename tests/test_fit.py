@@ -10,15 +10,14 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 import torch
+from conftest import FIGURE
 from PIL import Image
 
 import livesketch
 from livesketch.errors import AnimationError
-from livesketch.optim.fit import FitConfig, fit, pyramid_loss
 from livesketch.limits import LIMITS
+from livesketch.optim.fit import FitConfig, fit, pyramid_loss
 from livesketch.optim.reference import frame_count, load_reference, sample_times
-
-from conftest import FIGURE
 
 FRAMES = 8
 SIZE = 256
@@ -49,7 +48,8 @@ def svg_text(sketch, points: np.ndarray) -> str:
     for s in range(sketch.num_strokes):
         q = points[sketch.offsets[s] : sketch.offsets[s + 1]]
         d = f"M {q[0, 0]:.4f} {q[0, 1]:.4f} " + " ".join(
-            f"C {a[0]:.4f} {a[1]:.4f} {b[0]:.4f} {b[1]:.4f} {e[0]:.4f} {e[1]:.4f}" for a, b, e in zip(q[1::3], q[2::3], q[3::3])
+            f"C {a[0]:.4f} {a[1]:.4f} {b[0]:.4f} {b[1]:.4f} {e[0]:.4f} {e[1]:.4f}"
+            for a, b, e in zip(q[1::3], q[2::3], q[3::3])
         )
         paths.append(
             f'<path d="{d}" fill="none" stroke="black" stroke-width="{sketch.widths[s]}" '
@@ -64,7 +64,12 @@ def svg_text(sketch, points: np.ndarray) -> str:
 def write_png_folder(sketch, truth: np.ndarray, folder) -> None:
     folder.mkdir()
     for i, points in enumerate(truth):
-        cairosvg.svg2png(bytestring=svg_text(sketch, points).encode(), write_to=str(folder / f"f{i}.png"), output_width=SIZE, output_height=SIZE)
+        cairosvg.svg2png(
+            bytestring=svg_text(sketch, points).encode(),
+            write_to=str(folder / f"f{i}.png"),
+            output_width=SIZE,
+            output_height=SIZE,
+        )
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +83,10 @@ def test_fit_recovers_cairo_rendered_motion_within_a_pixel(sketch, tmp_path):
     still_error = np.linalg.norm(truth - sketch.points[None], axis=-1).mean()
     anim = fit(sketch, tmp_path / "ref", config=FitConfig(frames=FRAMES, size=SIZE, steps=300, device="cpu"))
     error = np.linalg.norm(anim.frames - truth, axis=-1)
-    print(f"fit: mean control-point error {error.mean():.3f} px (still sketch {still_error:.2f} px), max {error.max():.2f} px")
+    print(
+        f"fit: mean control-point error {error.mean():.3f} px (still sketch {still_error:.2f} px), "
+        f"max {error.max():.2f} px"
+    )
     assert still_error > 5.0
     assert error.mean() < 1.0
     # the work done is bounded: one render + loss + backward per step (its time: `livesketch bench fit`)

@@ -11,8 +11,34 @@ import pytest
 import livesketch
 from livesketch.errors import LiveSketchError
 
-WEIRD = ["0", "-0", "1e-320", "5e-324", "1e-39", "1e-200", "1e300", "1e308", "1.8e308", "-1e300", "nan", "NaN", "inf",
-         "-inf", "1e", "--1", "1.2.3", "", " ", "+.5e-3", "3e38", "-7", "1e-7", "12345678901234567890", "0x10", "1,5"]
+WEIRD = [
+    "0",
+    "-0",
+    "1e-320",
+    "5e-324",
+    "1e-39",
+    "1e-200",
+    "1e300",
+    "1e308",
+    "1.8e308",
+    "-1e300",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e",
+    "--1",
+    "1.2.3",
+    "",
+    " ",
+    "+.5e-3",
+    "3e38",
+    "-7",
+    "1e-7",
+    "12345678901234567890",
+    "0x10",
+    "1,5",
+]
 PLAIN = ["1", "10", "64", "0.5", "128", "3", "-20", "200"]
 
 
@@ -25,7 +51,16 @@ def _case(rng: np.random.Generator) -> str:
     root = f'width="{n()}" height="{n()}"' if rng.random() < 0.5 else ""
     if rng.random() < 0.7:
         root += f' viewBox="{n()} {n()} {n()} {n()}"'
-    transform = rng.choice([f"scale({n()})", f"translate({n()} {n()})", f"rotate({n()})", f"matrix({n()} {n()} {n()} {n()} {n()} {n()})", f"skewX({n()})", ""])
+    transform = rng.choice(
+        [
+            f"scale({n()})",
+            f"translate({n()} {n()})",
+            f"rotate({n()})",
+            f"matrix({n()} {n()} {n()} {n()} {n()} {n()})",
+            f"skewX({n()})",
+            "",
+        ]
+    )
     shapes = [
         f'<circle cx="{n()}" cy="{n()}" r="{n()}" stroke-width="{n()}"/>',
         f'<ellipse cx="{n()}" cy="{n()}" rx="{n()}" ry="{n()}"/>',
@@ -69,11 +104,16 @@ def test_fuzzed_numbers_work_or_fail_in_one_line():
 @pytest.mark.parametrize(
     "text",
     [
-        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 5e-324 5e-324"><path d="M0 0 L1 1" stroke="black"/></svg>',
-        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M0 0 L1 1" stroke="black" stroke-width="1e-320"/></svg>',
-        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M0 0 L1 1" stroke="black" stroke-width="1e-39"/></svg>',
-        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M0 0 A 1e-200 1e-200 0 0 1 5 5" stroke="black"/></svg>',
-        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M0 0 A 1e300 1e300 0 0 1 5 5" stroke="black"/></svg>',
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 5e-324 5e-324">'
+        '<path d="M0 0 L1 1" stroke="black"/></svg>',
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+        '<path d="M0 0 L1 1" stroke="black" stroke-width="1e-320"/></svg>',
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+        '<path d="M0 0 L1 1" stroke="black" stroke-width="1e-39"/></svg>',
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+        '<path d="M0 0 A 1e-200 1e-200 0 0 1 5 5" stroke="black"/></svg>',
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+        '<path d="M0 0 A 1e300 1e300 0 0 1 5 5" stroke="black"/></svg>',
     ],
     ids=["viewBox 5e-324", "width 1e-320", "width 1e-39", "radii 1e-200", "radii 1e300"],
 )

@@ -79,3 +79,16 @@ def test_no_import_cycle() -> None:
     # animation -> export is the one direction: no writer knows the Animation class
     assert not [m for m in graph if m.startswith("livesketch.export") and "livesketch.animation" in graph[m]]
     assert cycle(graph) is None, " -> ".join(cycle(graph))
+
+
+def test_the_command_line_builds_without_torch():
+    """The CLI starts fast: building every sub-command's parser imports neither torch nor diffusers."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from livesketch.cli import build_parser; build_parser(); "
+        "print(sorted(m for m in ('torch', 'diffusers', 'gradio', 'ray') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PACKAGE.parent)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

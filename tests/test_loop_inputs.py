@@ -13,16 +13,15 @@ import importlib
 import numpy as np
 import pytest
 import torch
+from conftest import FIGURE
 
 import livesketch
+from livesketch.cli import main
 from livesketch.optim.animate import animate
 from livesketch.optim.config import AnimateConfig
-from livesketch.cli import main
 from livesketch.optim.fit import FitConfig, fit
 from livesketch.prior.base import PromptEmbedding
 from livesketch.raster import Rasterizer
-
-from conftest import FIGURE
 
 SIZE = 32
 FRAMES = 4

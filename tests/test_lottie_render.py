@@ -24,10 +24,10 @@ from pathlib import Path
 import cairosvg
 import numpy as np
 import pytest
+from conftest import shared_sketch_paths
 from PIL import Image
 
 import livesketch
-from conftest import shared_sketch_paths
 from livesketch import Animation, Sketch, load_svg
 from livesketch.export import svg
 
@@ -68,7 +68,8 @@ def filled(sketch: Sketch) -> Sketch:
 
 def letterboxed() -> Sketch:
     return load_svg(
-        '<svg xmlns="http://www.w3.org/2000/svg" width="300" height="200" viewBox="20 10 100 100" preserveAspectRatio="xMinYMid meet">'
+        '<svg xmlns="http://www.w3.org/2000/svg" width="300" height="200" viewBox="20 10 100 100" '
+        'preserveAspectRatio="xMinYMid meet">'
         '<path d="M 30 30 C 60 0 90 60 110 30" stroke="#336699" stroke-width="4" fill="none"/>'
         '<path d="M 40 60 L 100 60 L 70 100 Z" stroke="#000" stroke-width="2" fill="#ffcc00"/></svg>'
     )
@@ -123,16 +124,23 @@ def check_all_frames(animation: Animation, frames: list[np.ndarray], label: str)
     worst = 0.0
     for k, image in enumerate(frames):
         mae, off = difference(image, cairo_frame(animation, k, image.shape[1], image.shape[0]))
-        assert mae <= MAE_BOUND and off < OFF_BOUND, f"{label} frame {k}: MAE {mae:.4f}, {off:.2%} of pixels off by > 0.25"
+        assert mae <= MAE_BOUND and off < OFF_BOUND, (
+            f"{label} frame {k}: MAE {mae:.4f}, {off:.2%} of pixels off by > 0.25"
+        )
         worst = max(worst, mae)
     return worst
 
 
 def rlottie_frames(animation: Animation) -> list[np.ndarray]:
-    rlottie = pytest.importorskip("rlottie_python", reason="rlottie-python is not installed (pip install -r requirements.txt)")
+    rlottie = pytest.importorskip(
+        "rlottie_python", reason="rlottie-python is not installed (pip install -r requirements.txt)"
+    )
     width, height = size_of(animation)
     player = rlottie.LottieAnimation.from_data(livesketch.export.lottie.to_json(animation))
-    return [premultiplied_on_white(player.render_pillow_frame(frame_num=k, width=width, height=height)) for k in range(animation.num_frames)]
+    return [
+        premultiplied_on_white(player.render_pillow_frame(frame_num=k, width=width, height=height))
+        for k in range(animation.num_frames)
+    ]
 
 
 def test_moving_frames_really_differ() -> None:
@@ -142,7 +150,9 @@ def test_moving_frames_really_differ() -> None:
     assert difference(a, b)[0] > 3 * MAE_BOUND
 
 
-@pytest.mark.parametrize("name, animation", list(cases(EXAMPLES).items()) + [("letterboxed", known_motion(letterboxed()))])
+@pytest.mark.parametrize(
+    "name, animation", list(cases(EXAMPLES).items()) + [("letterboxed", known_motion(letterboxed()))]
+)
 def test_rlottie_draws_the_examples_like_cairosvg(name: str, animation: Animation) -> None:
     check_all_frames(animation, rlottie_frames(animation), name)
 
@@ -151,7 +161,9 @@ def test_rlottie_draws_the_papers_sketches_like_cairosvg() -> None:
     paths = shared_sketch_paths()
     if not paths:
         pytest.skip("the paper's sketches (../shared/sketches/livesketch) are not here")
-    worst = {name: check_all_frames(animation, rlottie_frames(animation), name) for name, animation in cases(paths).items()}
+    worst = {
+        name: check_all_frames(animation, rlottie_frames(animation), name) for name, animation in cases(paths).items()
+    }
     assert len(worst) == len(paths) + 2
 
 
@@ -159,7 +171,8 @@ LOTTIE_WEB_FRAMES = """async ([data, width, height, times]) => {
   const box = document.getElementById('box');
   box.style.width = width + 'px';
   box.style.height = height + 'px';
-  const anim = lottie.loadAnimation({container: box, renderer: 'canvas', loop: true, autoplay: false, animationData: data});
+  const anim = lottie.loadAnimation({container: box, renderer: 'canvas', loop: true, \
+autoplay: false, animationData: data});
   if (!anim.isLoaded) await new Promise(done => anim.addEventListener('DOMLoaded', done));
   const frames = [];
   for (const t of times ?? Array.from({length: anim.totalFrames}, (_, k) => k)) {
@@ -211,7 +224,9 @@ def test_lottie_web_holds_discrete_frames_and_interpolates_linear_ones(lottie_pa
     check_all_frames(animation, held, "lottie-web discrete")
     moving = lottie_web_frames(lottie_page, animation.to_lottie(), 384, 384, halfway)
     between = Animation(animation.sketch, (animation.frames + np.roll(animation.frames, -1, axis=0)) / 2, fps=8)
-    assert difference(cairo_frame(animation, 0, 384, 384), cairo_frame(between, 0, 384, 384))[0] > 3 * MAE_BOUND  # it tells them apart
+    assert (
+        difference(cairo_frame(animation, 0, 384, 384), cairo_frame(between, 0, 384, 384))[0] > 3 * MAE_BOUND
+    )  # it tells them apart
     check_all_frames(between, moving, "lottie-web linear, half-way")  # the mean of two frames' points
     assert lottie_page.errors == []
 
@@ -220,7 +235,8 @@ PLAYING = """async (data) => {
   const box = document.getElementById('box');
   box.style.width = '256px';
   box.style.height = '256px';
-  const anim = lottie.loadAnimation({container: box, renderer: 'canvas', loop: true, autoplay: true, animationData: data});
+  const anim = lottie.loadAnimation({container: box, renderer: 'canvas', loop: true, \
+autoplay: true, animationData: data});
   if (!anim.isLoaded) await new Promise(done => anim.addEventListener('DOMLoaded', done));
   const canvas = box.querySelector('canvas');
   const seen = [];

@@ -35,7 +35,9 @@ def square_sketch(filled: bool = True) -> Sketch:
     """One closed 40 x 30 rectangle of straight cubics (area 1200, length 140) and an open stroke."""
     corners = [(100, 100), (140, 100), (140, 130), (100, 130)]
     rect = np.concatenate([line(corners[k], corners[(k + 1) % 4])[:3] for k in range(4)])
-    sketch = Sketch.from_strokes([rect, np.concatenate([line((60, 200), (90, 180)), line((90, 180), (120, 210))[1:]])], closed=[True, False])
+    sketch = Sketch.from_strokes(
+        [rect, np.concatenate([line((60, 200), (90, 180)), line((90, 180), (120, 210))[1:]])], closed=[True, False]
+    )
     if filled:
         sketch.fill_opacities[0] = 1.0
     return sketch
@@ -50,7 +52,9 @@ def rotate(points: np.ndarray, degrees: float, centre: np.ndarray) -> np.ndarray
 
 def test_geometry_of_straight_strokes_is_exact():
     sketch = square_sketch()
-    assert stroke_lengths(sketch, sketch.points)[0] == pytest.approx([140.0, math.hypot(30, 20) + math.hypot(30, 30)], abs=EXACT)
+    assert stroke_lengths(sketch, sketch.points)[0] == pytest.approx(
+        [140.0, math.hypot(30, 20) + math.hypot(30, 30)], abs=EXACT
+    )
     assert stroke_areas(sketch, sketch.points)[0, 0] == pytest.approx(1200.0, abs=EXACT)
     # the open stroke is closed by the straight line back to its start: a triangle
     tri = np.array([(60, 200), (90, 180), (120, 210)], float)
@@ -62,12 +66,32 @@ def test_geometry_of_straight_strokes_is_exact():
 def test_area_of_a_curved_stroke_matches_dense_shoelace():
     k = 0.5522847498 * 50  # four-arc circle of radius 50
     c = np.array([128.0, 128.0])
-    pts = np.array([(50, 0), (50, k), (k, 50), (0, 50), (-k, 50), (-50, k), (-50, 0), (-50, -k), (-k, -50), (0, -50), (k, -50), (50, -k)]) + c
+    pts = (
+        np.array(
+            [
+                (50, 0),
+                (50, k),
+                (k, 50),
+                (0, 50),
+                (-k, 50),
+                (-50, k),
+                (-50, 0),
+                (-50, -k),
+                (-k, -50),
+                (0, -50),
+                (k, -50),
+                (50, -k),
+            ]
+        )
+        + c
+    )
     sketch = Sketch.from_strokes([pts], closed=[True])
     t = np.linspace(0, 1, 20001)[:, None]
     curve = []
     for seg in pts[sketch.segment_index()]:
-        curve.append((1 - t) ** 3 * seg[0] + 3 * (1 - t) ** 2 * t * seg[1] + 3 * (1 - t) * t**2 * seg[2] + t**3 * seg[3])
+        curve.append(
+            (1 - t) ** 3 * seg[0] + 3 * (1 - t) ** 2 * t * seg[1] + 3 * (1 - t) * t**2 * seg[2] + t**3 * seg[3]
+        )
     dense = np.concatenate(curve)
     shoelace = abs(np.sum(dense[:, 0] * np.roll(dense[:, 1], -1) - dense[:, 1] * np.roll(dense[:, 0], -1))) / 2
     length = np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=-1))
@@ -101,7 +125,9 @@ def test_pure_rotation_is_clockwise_positive():
     frames = np.stack([rotate(sketch.points, a, centre) for a in angles])
     sim = similarity_to_first(frames)
     assert sim.rotation_deg == pytest.approx(angles, abs=EXACT)
-    assert sim.scale == pytest.approx(np.ones(F), abs=EXACT) and sim.translation == pytest.approx(np.zeros((F, 2)), abs=EXACT)
+    assert sim.scale == pytest.approx(np.ones(F), abs=EXACT) and sim.translation == pytest.approx(
+        np.zeros((F, 2)), abs=EXACT
+    )
     assert sim.residual_px == pytest.approx(np.zeros(F), abs=EXACT)
     row = motion_row(sketch, frames)
     assert row["length_drift"] == pytest.approx(0, abs=EXACT) and row["area_drift"] == pytest.approx(0, abs=EXACT)
@@ -117,7 +143,9 @@ def test_pure_scaling_drifts_lengths_and_areas_by_the_factor():
     frames = (sketch.points - centre)[None] * scales[:, None, None] + centre
     row = motion_row(sketch, frames)
     assert similarity_to_first(frames).scale == pytest.approx(scales, abs=EXACT)
-    assert row["scale"] == pytest.approx(scales[-1], abs=EXACT) and row["scale_range"] == pytest.approx([1.0, scales[-1]], abs=EXACT)
+    assert row["scale"] == pytest.approx(scales[-1], abs=EXACT) and row["scale_range"] == pytest.approx(
+        [1.0, scales[-1]], abs=EXACT
+    )
     assert row["length_drift"] == pytest.approx(np.mean(scales[1:] - 1), abs=EXACT)
     assert row["area_drift"] == pytest.approx(np.mean(scales[1:] ** 2 - 1), abs=EXACT)
     assert f"grows by {100 * (scales[-1] - 1):.0f}%" in summary(row)
@@ -135,11 +163,17 @@ def test_sinusoidal_local_wave_is_all_residual():
     frames[:, :, 1] += amp * np.sin(omega * t)[:, None] * np.cos(k * x)[None]
     sim = similarity_to_first(frames)
     assert sim.translation == pytest.approx(np.zeros((F, 2)), abs=EXACT)
-    assert sim.rotation_deg == pytest.approx(np.zeros(F), abs=EXACT) and sim.scale == pytest.approx(np.ones(F), abs=EXACT)
+    assert sim.rotation_deg == pytest.approx(np.zeros(F), abs=EXACT) and sim.scale == pytest.approx(
+        np.ones(F), abs=EXACT
+    )
     assert sim.residual_px == pytest.approx(amp * np.abs(np.sin(omega * t)) / math.sqrt(2), abs=EXACT)
     row = motion_row(sketch, frames)
-    assert row["displacement_max_px"] == pytest.approx(amp * np.abs(np.sin(omega * t)).max() * np.abs(np.cos(k * x)).max(), abs=EXACT)
-    expected_jitter = 4 * (1 - math.cos(omega)) ** 2 * amp**2 * np.mean(np.sin(omega * t[1:-1]) ** 2) * np.mean(np.cos(k * x) ** 2)
+    assert row["displacement_max_px"] == pytest.approx(
+        amp * np.abs(np.sin(omega * t)).max() * np.abs(np.cos(k * x)).max(), abs=EXACT
+    )
+    expected_jitter = (
+        4 * (1 - math.cos(omega)) ** 2 * amp**2 * np.mean(np.sin(omega * t[1:-1]) ** 2) * np.mean(np.cos(k * x) ** 2)
+    )
     assert row["jitter_px2"] == pytest.approx(expected_jitter, abs=EXACT)
     # one full period: the seam from the last frame back to the first is the step sin(-omega) -> 0
     assert row["loop_error_px"] == pytest.approx(amp * math.sin(omega) / math.sqrt(2), abs=EXACT)
@@ -175,19 +209,40 @@ def test_still_baseline_and_row_keys():
     sketch = square_sketch()
     frames = sketch.points[None] + np.arange(F)[:, None, None] * np.array([1.0, 0.0])
     row = evaluate(Animation(sketch, frames), "a box sliding")
-    keys = {"frames", "translation_px", "rotation_deg", "scale", "residual_px", "displacement_mean_px", "displacement_max_px",
-            "jitter_px2", "loop_error_px", "length_drift", "clip_consistency", "xclip_alignment", "still"}
+    keys = {
+        "frames",
+        "translation_px",
+        "rotation_deg",
+        "scale",
+        "residual_px",
+        "displacement_mean_px",
+        "displacement_max_px",
+        "jitter_px2",
+        "loop_error_px",
+        "length_drift",
+        "clip_consistency",
+        "xclip_alignment",
+        "still",
+    }
     assert keys <= set(row)
     assert row["clip_consistency"] is None and row["xclip_alignment"] is None
     still = row["still"]
-    assert still["frames"] == F and still["displacement_max_px"] == 0 and still["jitter_px2"] == 0 and still["loop_error_px"] == 0
+    assert (
+        still["frames"] == F
+        and still["displacement_max_px"] == 0
+        and still["jitter_px2"] == 0
+        and still["loop_error_px"] == 0
+    )
     assert motion_row(sketch, static_animation(sketch, 3).frames)["translation_max_px"] == 0
     assert describe_motion(Animation(sketch, frames)) == row["summary"]
 
 
 def test_mean_and_standard_error():
     sketch = square_sketch()
-    rows = [motion_row(sketch, sketch.points[None] + np.arange(F)[:, None, None] * np.array([v, 0.0])) for v in (1.0, 2.0, 4.0)]
+    rows = [
+        motion_row(sketch, sketch.points[None] + np.arange(F)[:, None, None] * np.array([v, 0.0]))
+        for v in (1.0, 2.0, 4.0)
+    ]
     mean, stderr = mean_and_stderr(rows)
     steps = np.array([1.0, 2.0, 4.0])
     assert mean["step_px"] == pytest.approx(steps.mean(), abs=EXACT)

@@ -15,7 +15,15 @@ from tiny_metric_models import CLIP_MEAN, CLIP_STD, make_tiny_clip, make_tiny_xc
 import livesketch
 from livesketch.errors import MetricModelError
 from livesketch.metrics import evaluate
-from livesketch.metrics.semantic import DEFAULT_CLIP, DEFAULT_XCLIP, ClipScorer, ModelSpec, XClipScorer, locate, uniform_indices
+from livesketch.metrics.semantic import (
+    DEFAULT_CLIP,
+    DEFAULT_XCLIP,
+    ClipScorer,
+    ModelSpec,
+    XClipScorer,
+    locate,
+    uniform_indices,
+)
 
 FISH = "livesketch/examples/fish.svg"
 
@@ -94,19 +102,27 @@ def test_unreachable_hub_is_one_line(monkeypatch):
     monkeypatch.setattr(huggingface_hub, "HfApi", Down)
     with pytest.raises(MetricModelError, match="cannot reach the Hugging Face Hub") as info:
         locate(ModelSpec("X-CLIP", DEFAULT_XCLIP, "--xclip"))
-    assert "\n" not in str(info.value) and DEFAULT_XCLIP in str(info.value) and "--xclip /path/to/folder" in str(info.value)
+    assert (
+        "\n" not in str(info.value)
+        and DEFAULT_XCLIP in str(info.value)
+        and "--xclip /path/to/folder" in str(info.value)
+    )
 
 
 def run_eval(args: list[str], env: dict[str, str]) -> tuple[subprocess.CompletedProcess, float]:
     full_env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "LIVESKETCH_"))} | env
     start = time.perf_counter()
-    result = subprocess.run([sys.executable, "-m", "livesketch", "eval", *args], env=full_env, capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-m", "livesketch", "eval", *args], env=full_env, capture_output=True, text=True, timeout=120
+    )
     return result, time.perf_counter() - start
 
 
 def test_offline_defaults_print_the_table_and_one_line(tmp_path):
     svg = moving_fish(8).write_svg(tmp_path / "fish.svg")
-    result, elapsed = run_eval([str(svg), "--prompt", "a fish"], {"HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf")})
+    result, elapsed = run_eval(
+        [str(svg), "--prompt", "a fish"], {"HF_HUB_OFFLINE": "1", "HF_HOME": str(tmp_path / "hf")}
+    )
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("livesketch: error:") and "Traceback" not in result.stderr
@@ -126,10 +142,17 @@ def test_offline_xclip_default_with_a_local_clip(tmp_path, scorers, monkeypatch,
     monkeypatch.setattr(huggingface_hub, "try_to_load_from_cache", lambda repo, name: None)
     _, _, root = scorers
     svg = moving_fish(8).write_svg(tmp_path / "fish.svg")
-    assert main(["eval", str(svg), "--json", "--clip", str(root / "clip"), "--prompt", "a fish", "--device", "cpu"]) == 2
+    assert (
+        main(["eval", str(svg), "--json", "--clip", str(root / "clip"), "--prompt", "a fish", "--device", "cpu"]) == 2
+    )
     out, err = capsys.readouterr()
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and DEFAULT_XCLIP in lines[0] and DEFAULT_CLIP not in lines[0] and "--xclip /path/to/folder" in lines[0]
+    assert (
+        len(lines) == 1
+        and DEFAULT_XCLIP in lines[0]
+        and DEFAULT_CLIP not in lines[0]
+        and "--xclip /path/to/folder" in lines[0]
+    )
     row = json.loads(out)
     assert row["xclip_alignment"] is None and isinstance(row["clip_consistency"], float)
     assert row["still"]["clip_consistency"] == pytest.approx(1.0, abs=1e-6)

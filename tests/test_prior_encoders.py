@@ -9,8 +9,8 @@ import torch
 from diffusers import AutoencoderTiny
 from safetensors.torch import load_file, save_file
 
-from livesketch.optim.config import RunSettings
 from livesketch.errors import AnimationError, PriorError
+from livesketch.optim.config import RunSettings
 from livesketch.prior import load_prior, make_tiny
 from livesketch.prior.architecture import build_component
 from livesketch.prior.base import PromptEmbedding
@@ -108,7 +108,11 @@ def test_missing_weights_are_a_one_line_prior_error(tiny_dir, tmp_path):
 def test_a_bin_only_checkpoint_loads_without_error_lines(tiny_dir, tmp_path, capfd):
     old = tmp_path / "old"
     shutil.copytree(tiny_dir, old)
-    for sub, name in (("unet", "diffusion_pytorch_model"), ("vae", "diffusion_pytorch_model"), ("text_encoder", "model")):
+    for sub, name in (
+        ("unet", "diffusion_pytorch_model"),
+        ("vae", "diffusion_pytorch_model"),
+        ("text_encoder", "model"),
+    ):
         path = old / sub / f"{name}.safetensors"
         torch.save(load_file(path), old / sub / ("pytorch_model.bin" if sub == "text_encoder" else f"{name}.bin"))
         path.unlink()

@@ -26,7 +26,9 @@ def run_cli(args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess
     """``python -m livesketch ARGS`` with only ``env``'s HF_/LIVESKETCH_ variables; a hang fails it
     (the timeout is a guard against waiting on the network, not a speed check)."""
     full_env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "LIVESKETCH_"))} | env
-    return subprocess.run([sys.executable, "-m", "livesketch", *args], env=full_env, capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "livesketch", *args], env=full_env, capture_output=True, text=True, timeout=120
+    )
 
 
 def assert_one_line_offline_error(result: subprocess.CompletedProcess, only_line: bool = True) -> None:
@@ -117,11 +119,19 @@ def test_a_folder_of_links_to_component_folders_is_a_checkpoint(tmp_path, tiny_d
 
 # What the ModelScope repo holds (weights in four forms, plus original checkpoints it never needs).
 MODELSCOPE_FILES = [
-    "model_index.json", "VQGAN_autoencoder.pth", "text2video_pytorch_model.pth",
+    "model_index.json",
+    "VQGAN_autoencoder.pth",
+    "text2video_pytorch_model.pth",
     *(f"unet/diffusion_pytorch_model{v}.{ext}" for v in ("", ".fp16") for ext in ("bin", "safetensors")),
     *(f"vae/diffusion_pytorch_model{v}.{ext}" for v in ("", ".fp16") for ext in ("bin", "safetensors")),
-    *(f"text_encoder/{n}{v}.{ext}" for n, ext in (("pytorch_model", "bin"), ("model", "safetensors")) for v in ("", ".fp16")),
-    "unet/config.json", "vae/config.json", "text_encoder/config.json",
+    *(
+        f"text_encoder/{n}{v}.{ext}"
+        for n, ext in (("pytorch_model", "bin"), ("model", "safetensors"))
+        for v in ("", ".fp16")
+    ),
+    "unet/config.json",
+    "vae/config.json",
+    "text_encoder/config.json",
 ]
 
 
@@ -142,7 +152,11 @@ def test_weight_choice_prefers_the_wanted_precision_and_safetensors():
 def test_sharded_fp16_weights_are_one_fp16_group_in_both_namings(shard, index):
     """Today's diffusers/transformers naming (``x.fp16-00001-of-00002``) and the legacy one."""
     files = []
-    for net, stem in (("unet", "diffusion_pytorch_model"), ("vae", "diffusion_pytorch_model"), ("text_encoder", "model")):
+    for net, stem in (
+        ("unet", "diffusion_pytorch_model"),
+        ("vae", "diffusion_pytorch_model"),
+        ("text_encoder", "model"),
+    ):
         files += [f"{net}/{index.format(stem)}"] + [f"{net}/{shard.format(stem, i)}" for i in (1, 2)]
         files += [f"{net}/{stem}.safetensors"]  # a full-precision single file beside them
     for net, (variant, fmt, paths) in choose_weights(files, prefer_fp16=True).items():

@@ -68,7 +68,9 @@ class PointMassPrior:
 
     def sds_loss(self, frames, prompt, guidance_scale, generator=None):
         latents = self._latents(frames)
-        return score_distillation(latents, self.predict, prompt, guidance_scale, self.schedule, self.config, generator).loss
+        return score_distillation(
+            latents, self.predict, prompt, guidance_scale, self.schedule, self.config, generator
+        ).loss
 
 
 def test_point_mass_prior_is_a_prior(scheduler):
@@ -132,7 +134,13 @@ def test_score_distillation_uses_the_configured_range(scheduler):
     predict = point_mass({1.0: torch.zeros(SHAPE[1:]), 0.0: torch.zeros(SHAPE[1:])}, scheduler)
     for seed in range(5):
         step = score_distillation(
-            latents, predict, codes(1.0, 0.0), 5.0, scheduler, SDSConfig(t_min=700, t_max=702), torch.Generator().manual_seed(seed)
+            latents,
+            predict,
+            codes(1.0, 0.0),
+            5.0,
+            scheduler,
+            SDSConfig(t_min=700, t_max=702),
+            torch.Generator().manual_seed(seed),
         )
         assert int(step.timestep) in (700, 701)
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import gc
-import shutil
 import json
+import shutil
 import weakref
 
 import pytest
@@ -36,8 +36,14 @@ def test_make_tiny_writes_a_diffusers_text_to_video_checkpoint(tiny_dir):
     assert index["unet"] == ["diffusers", "UNet3DConditionModel"]
     assert index["text_encoder"] == ["transformers", "CLIPTextModel"]
     assert index["tokenizer"] == ["transformers", "CLIPTokenizer"]
-    for name in ("unet/config.json", "vae/config.json", "text_encoder/config.json", "scheduler/scheduler_config.json",
-                 "tokenizer/vocab.json", "tokenizer/merges.txt"):
+    for name in (
+        "unet/config.json",
+        "vae/config.json",
+        "text_encoder/config.json",
+        "scheduler/scheduler_config.json",
+        "tokenizer/vocab.json",
+        "tokenizer/merges.txt",
+    ):
         assert (tiny_dir / name).is_file(), name
     # diffusers' own pipeline reads it as it reads ModelScope
     from diffusers import TextToVideoSDPipeline
@@ -148,8 +154,15 @@ def test_wrong_frame_count_is_a_prior_error(prior):
 
 def test_bfloat16_letterboxed_prior(tiny_dir):
     """dtype and resolution options: bf16 weights, a ZeroScope-like wide canvas (latents 8x14)."""
-    wide = load_prior(tiny_dir, device="cpu", num_frames=2, dtype="bfloat16", resolution=(64, 112),
-                      sds=SDSConfig(t_min=100, t_max=200), chunk_size=1)
+    wide = load_prior(
+        tiny_dir,
+        device="cpu",
+        num_frames=2,
+        dtype="bfloat16",
+        resolution=(64, 112),
+        sds=SDSConfig(t_min=100, t_max=200),
+        chunk_size=1,
+    )
     assert wide.dtype == torch.bfloat16 and wide.resolution == (64, 112) and wide.sds.t_max == 200
     frames = torch.rand(2, 3, 64, 64, requires_grad=True)
     step = wide.sds_step(frames, wide.encode_prompt("a boat"), 7.5, torch.Generator().manual_seed(0))
@@ -188,8 +201,10 @@ def test_prior_check_prints_one_json_line(tiny_dir, capsys):
 
 @pytest.mark.parametrize(
     "kwargs, message",
-    [({"device": "cuda:0"} if not torch.cuda.is_available() else {"device": "nonsense"}, "device|CUDA"),
-     ({"dtype": "float8"}, "dtype")],
+    [
+        ({"device": "cuda:0"} if not torch.cuda.is_available() else {"device": "nonsense"}, "device|CUDA"),
+        ({"dtype": "float8"}, "dtype"),
+    ],
 )
 def test_bad_device_or_dtype_is_a_prior_error(tiny_dir, kwargs, message):
     with pytest.raises(PriorError, match=message):

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from test_raster_cases import line, two_strokes
 
 import livesketch
-from livesketch.raster import Rasterizer, RasterConfig
+from livesketch.raster import RasterConfig, Rasterizer
 from livesketch.raster.config import BUCKETS
 from livesketch.raster.flatten import flatten, segment_counts
-from test_raster_cases import line, two_strokes
 
 
 def test_render_shapes_and_default_points():
@@ -58,7 +58,15 @@ def test_bad_input_is_refused_with_one_line():
         livesketch.render(sketch, size=24, supersampling=2)
     with pytest.raises(ValueError):
         Rasterizer(sketch, 0)
-    for bad in (dict(supersample=0), dict(supersample=1.5), dict(softness=-1), dict(chunk=0), dict(tile=0), dict(tile=100), dict(tolerance=0)):
+    for bad in (
+        dict(supersample=0),
+        dict(supersample=1.5),
+        dict(softness=-1),
+        dict(chunk=0),
+        dict(tile=0),
+        dict(tile=100),
+        dict(tolerance=0),
+    ):
         with pytest.raises(ValueError):
             RasterConfig(**bad)
 
@@ -72,7 +80,9 @@ def test_piece_counts_follow_curvature_in_buckets():
     assert counts.tolist() == [[8, 16, 64]]
     assert set(counts.flatten().tolist()) <= set(BUCKETS)
     # Bucketed: a small move of the control points keeps the same polyline shape.
-    assert torch.equal(segment_counts(ctrl + 0.3 * torch.randn(ctrl.shape, generator=torch.Generator().manual_seed(0)), 0.1), counts)
+    assert torch.equal(
+        segment_counts(ctrl + 0.3 * torch.randn(ctrl.shape, generator=torch.Generator().manual_seed(0)), 0.1), counts
+    )
     # A finer tolerance asks for more pieces.
     assert segment_counts(ctrl, 0.01)[0, 1] > counts[0, 1]
     a, b, frame, segment = flatten(ctrl, counts)
@@ -84,7 +94,9 @@ def test_piece_counts_follow_curvature_in_buckets():
 
 
 def test_tolerance_option_trades_pieces_for_accuracy():
-    sketch = livesketch.Sketch.from_strokes([np.array([[4.0, 40.0], [10.0, -20.0], [40.0, 60.0], [44.0, 4.0]])], width=1.0, canvas=48)
+    sketch = livesketch.Sketch.from_strokes(
+        [np.array([[4.0, 40.0], [10.0, -20.0], [40.0, 60.0], [44.0, 4.0]])], width=1.0, canvas=48
+    )
     fine = livesketch.render(sketch, size=48, tolerance=0.02)
     coarse = livesketch.render(sketch, size=48, tolerance=5.0)
     default = livesketch.render(sketch, size=48)

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 import torch
 from PIL import Image
+from test_raster_cases import two_strokes
 
 import livesketch
 from livesketch.bench import raster as raster_bench
 from livesketch.bench.raster import default_sketch, moving_frames
 from livesketch.cli import main
 from livesketch.raster.reference import sketch_svg
-from test_raster_cases import two_strokes
 
 
 def write_sketch(tmp_path):
@@ -46,7 +46,25 @@ def test_bench_raster_prints_one_json_line(tmp_path, capsys):
     src = write_sketch(tmp_path)
     threads = torch.get_num_threads()
     try:
-        assert main(["bench", "raster", "--sketch", str(src), "--frames", "3", "--size", "32", "--repeat", "1", "--threads", "1"]) == 0
+        assert (
+            main(
+                [
+                    "bench",
+                    "raster",
+                    "--sketch",
+                    str(src),
+                    "--frames",
+                    "3",
+                    "--size",
+                    "32",
+                    "--repeat",
+                    "1",
+                    "--threads",
+                    "1",
+                ]
+            )
+            == 0
+        )
     finally:
         torch.set_num_threads(threads)
     lines = capsys.readouterr().out.strip().splitlines()

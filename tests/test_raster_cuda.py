@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from test_raster_cases import curvy, two_strokes
 
 from livesketch.raster import Rasterizer
-from test_raster_cases import curvy, two_strokes
 
 pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device")
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
-import livesketch
-from livesketch.raster import Rasterizer, RasterConfig
-from livesketch.raster.reference import cairo_render, sketch_svg
-from livesketch.sketch import Sketch
+from conftest import FIGURE, corpus_paths
 from test_raster_cases import line, two_strokes
 
-from conftest import FIGURE, corpus_paths
+import livesketch
+from livesketch.raster import RasterConfig, Rasterizer
+from livesketch.raster.reference import cairo_render, sketch_svg
+from livesketch.sketch import Sketch
 
 
 def ours(sketch: Sketch, size: int, **options) -> np.ndarray:
@@ -85,7 +84,9 @@ def test_open_filled_stroke_with_a_tilted_closing_edge_matches_cairo():
 def test_overlapping_self_intersecting_fill_uses_nonzero_winding():
     # A loop traced twice in the same direction has winding 2 inside: still filled under non-zero.
     r = 0.5523
-    unit = np.array([[1, 0], [1, r], [r, 1], [0, 1], [-r, 1], [-1, r], [-1, 0], [-1, -r], [-r, -1], [0, -1], [r, -1], [1, -r]])
+    unit = np.array(
+        [[1, 0], [1, r], [r, 1], [0, 1], [-r, 1], [-1, r], [-1, 0], [-1, -r], [-r, -1], [0, -1], [r, -1], [1, -r]]
+    )
     ring = 24 + 14 * unit
     twice = np.concatenate([ring, ring])
     sketch = Sketch.from_strokes([twice, 24 + 6 * unit[::-1]], closed=[True, True], width=1.0, canvas=48)

@@ -5,14 +5,16 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from livesketch.raster import Rasterizer, RasterConfig
+from livesketch.raster import RasterConfig, Rasterizer
 from livesketch.raster.reference import cairo_render, sketch_svg
 from livesketch.sketch import Sketch
 
 
 def test_fit_control_points_to_a_cairo_target():
     torch.manual_seed(0)
-    target_pts = np.array([[10.0, 50.0], [20.0, 10.0], [44.0, 10.0], [54.0, 50.0], [8.0, 30.0], [24.0, 36.0], [40.0, 24.0], [56.0, 30.0]])
+    target_pts = np.array(
+        [[10.0, 50.0], [20.0, 10.0], [44.0, 10.0], [54.0, 50.0], [8.0, 30.0], [24.0, 36.0], [40.0, 24.0], [56.0, 30.0]]
+    )
     sketch = Sketch.from_strokes([target_pts[:4], target_pts[4:]], width=3.0, canvas=64)
     target = torch.tensor(cairo_render(sketch_svg(sketch), 64), dtype=torch.float32).permute(2, 0, 1)[None]
     start = target_pts + np.random.default_rng(0).normal(0, 2.5, target_pts.shape)

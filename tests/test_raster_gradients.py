@@ -5,17 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
-from livesketch.raster import Rasterizer, RasterConfig
 from test_raster_cases import corner, curvy, two_strokes
+
+from livesketch.raster import RasterConfig, Rasterizer
 
 
 def check(sketch, config=RasterConfig(), size=24, alpha=False, widths=True, seed=0):
     raster = Rasterizer(sketch, size, config)
     points = torch.tensor(sketch.points, dtype=torch.float64, requires_grad=True)
     w = torch.tensor(sketch.widths, dtype=torch.float64, requires_grad=widths)
-    weight = torch.rand((1, 4 if alpha else 3, size, size), dtype=torch.float64, generator=torch.Generator().manual_seed(seed))
-    return torch.autograd.gradcheck(lambda p, w: (raster(p, w, alpha=alpha) * weight).sum(), (points, w), eps=1e-6, atol=1e-5)
+    weight = torch.rand(
+        (1, 4 if alpha else 3, size, size), dtype=torch.float64, generator=torch.Generator().manual_seed(seed)
+    )
+    return torch.autograd.gradcheck(
+        lambda p, w: (raster(p, w, alpha=alpha) * weight).sum(), (points, w), eps=1e-6, atol=1e-5
+    )
 
 
 @pytest.mark.parametrize(
@@ -69,7 +73,9 @@ def test_float32_directional_derivatives_full_size():
     # A smooth weighting so the loss is not dominated by a few edge pixels; summed in float64
     # because a float32 sum of 400k pixels would round the differences away.
     weight = torch.nn.functional.avg_pool2d(torch.rand((2, 3, 256, 256), generator=gen), 9, 1, 4).double()
-    weight = weight + torch.linspace(0, 2, 256, dtype=torch.float64)[:, None] * torch.linspace(-1, 1, 256, dtype=torch.float64)
+    weight = weight + torch.linspace(0, 2, 256, dtype=torch.float64)[:, None] * torch.linspace(
+        -1, 1, 256, dtype=torch.float64
+    )
 
     def loss(p):
         return (raster(p).double() * weight).sum()

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-
-from livesketch.raster import Rasterizer, RasterConfig
-from livesketch.sketch import Sketch
 from test_raster_cases import curvy, line, two_strokes
+
+from livesketch.raster import RasterConfig, Rasterizer
+from livesketch.sketch import Sketch
 
 
 def image(sketch: Sketch, size: int = 64, config: RasterConfig = RasterConfig(), points=None) -> torch.Tensor:
@@ -76,10 +76,21 @@ def test_batch_equals_frames_one_by_one():
         assert torch.allclose(batch[i : i + 1], image(sketch, points=f), atol=1e-6)
 
 
-@pytest.mark.parametrize("config", [RasterConfig(tile=4), RasterConfig(tile=16), RasterConfig(tile=7), RasterConfig(chunk=1), RasterConfig(chunk=2, tile=3)])
+@pytest.mark.parametrize(
+    "config",
+    [
+        RasterConfig(tile=4),
+        RasterConfig(tile=16),
+        RasterConfig(tile=7),
+        RasterConfig(chunk=1),
+        RasterConfig(chunk=2, tile=3),
+    ],
+)
 def test_tile_and_chunk_size_change_nothing(config):
     sketch = filled_scene()
-    frames = torch.tensor(sketch.points[None] + np.random.default_rng(2).normal(0, 1.5, (3,) + sketch.points.shape), dtype=torch.float32)
+    frames = torch.tensor(
+        sketch.points[None] + np.random.default_rng(2).normal(0, 1.5, (3,) + sketch.points.shape), dtype=torch.float32
+    )
     weight = torch.rand((3, 3, 64, 64), generator=torch.Generator().manual_seed(0))
     results = []
     for cfg in (RasterConfig(), config):
@@ -96,7 +107,9 @@ def test_tile_and_chunk_size_change_nothing(config):
 
 def test_size_scales_the_canvas():
     # A stroke at canvas x = 32 of a 64 canvas is at pixel column 64 of a 128 image.
-    sketch = Sketch.from_strokes([np.array([[32.0, 10.0], [32.0, 20.0], [32.0, 40.0], [32.0, 50.0]])], width=2.0, canvas=64)
+    sketch = Sketch.from_strokes(
+        [np.array([[32.0, 10.0], [32.0, 20.0], [32.0, 40.0], [32.0, 50.0]])], width=2.0, canvas=64
+    )
     big = image(sketch, size=128)[0, 0]
     columns = (big < 0.5).any(dim=0).nonzero()[:, 0]
     assert columns.min() >= 62 and columns.max() <= 65

@@ -14,8 +14,7 @@ import torch
 
 import livesketch
 from livesketch.errors import SketchError
-from livesketch.raster import RasterConfig, Rasterizer
-from livesketch.raster import winding
+from livesketch.raster import RasterConfig, Rasterizer, winding
 from livesketch.raster.budget import chunks
 from livesketch.raster.winding import BYTES_PER_BOX_PIXEL, inside_tiles
 
@@ -106,7 +105,10 @@ def _squares(n: int, seed: int = 0) -> str:
     rng = np.random.default_rng(seed)
     xy = rng.uniform(0, 240, size=(n, 2))
     side = rng.uniform(4, 16, size=n)
-    body = "".join(f'<rect x="{x:.1f}" y="{y:.1f}" width="{s:.1f}" height="{s:.1f}" fill="#{i % 255:02x}4080"/>' for i, ((x, y), s) in enumerate(zip(xy, side)))
+    body = "".join(
+        f'<rect x="{x:.1f}" y="{y:.1f}" width="{s:.1f}" height="{s:.1f}" fill="#{i % 255:02x}4080"/>'
+        for i, ((x, y), s) in enumerate(zip(xy, side))
+    )
     return f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 256 256">{body}</svg>'
 
 
@@ -142,7 +144,8 @@ def test_1200_filled_squares_render_24_frames_with_gradients_under_a_1_5_gb_cap(
         raster(base[None]).sum()  # warm-up: lazy initialisation happens outside the cap
         vm = int(open("/proc/self/statm").read().split()[0]) * resource.getpagesize()
         resource.setrlimit(resource.RLIMIT_AS, (vm + 1_500_000_000, resource.RLIM_INFINITY))
-        points = (base[None] + torch.randn(24, *base.shape, generator=torch.Generator().manual_seed(0)) * 0.5).requires_grad_(True)
+        points = (base[None] + torch.randn(24, *base.shape, generator=torch.Generator().manual_seed(0)) \
+* 0.5).requires_grad_(True)
         image = raster(points)
         image.mean().backward()
         assert image.shape == (24, 3, 256, 256) and points.grad.abs().sum() > 0

@@ -14,16 +14,17 @@ import time
 from pathlib import Path
 
 import pytest
+from serving import open_editor, serve
 
+# one torch thread in this process too, as in each one-CPU Ray task: the same arithmetic, the same results
+from test_app_browser import draw_strokes, one_torch_thread, run_and_wait, share_link, watch_previews  # noqa: F401
+
+from livesketch import load_svg
 from livesketch.batch import load_jobs, run_batch
 from livesketch.cli import main
 from livesketch.prior import make_tiny
-from livesketch import load_svg
 from livesketch.webapp.config import TINY
 from livesketch.webapp.runs import RunRequest, make_task
-from serving import open_editor, serve
-# one torch thread in this process too, as in each one-CPU Ray task: the same arithmetic, the same results
-from test_app_browser import draw_strokes, one_torch_thread, run_and_wait, share_link, watch_previews  # noqa: F401
 
 ray = pytest.importorskip("ray")
 
@@ -53,15 +54,30 @@ def four_jobs(tiny: Path) -> list[dict]:
     """Three animations (one with markup in its prompt) and one fit."""
     return [
         {"sketch": str(EXAMPLES / "fish.svg"), "prompt": HOSTILE_PROMPT, "prior": str(tiny), **TINY_SETTINGS},
-        {"sketch": str(EXAMPLES / "bird.svg"), "prompt": "A bird flying.", "prior": str(tiny), **TINY_SETTINGS, "seed": 3},
-        {"sketch": str(EXAMPLES / "stick_figure.svg"), "prompt": "Dancing.", "prior": str(tiny), **TINY_SETTINGS, "loop": True},
+        {
+            "sketch": str(EXAMPLES / "bird.svg"),
+            "prompt": "A bird flying.",
+            "prior": str(tiny),
+            **TINY_SETTINGS,
+            "seed": 3,
+        },
+        {
+            "sketch": str(EXAMPLES / "stick_figure.svg"),
+            "prompt": "Dancing.",
+            "prior": str(tiny),
+            **TINY_SETTINGS,
+            "loop": True,
+        },
         {"sketch": str(EXAMPLES / "flower.svg"), "reference": str(EXAMPLES / "fish.svg"), **TINY_SETTINGS},
     ]
 
 
 def outputs(folder: Path) -> dict[str, bytes]:
     """Every deterministic output of a job folder (run.json has timings; the videos are encodings of the frames)."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in [folder / "animation.svg", *sorted((folder / "frames").glob("*.svg"))]}
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in [folder / "animation.svg", *sorted((folder / "frames").glob("*.svg"))]
+    }
 
 
 _NUMBER = re.compile(rb"-?\d+\.\d+")
@@ -96,10 +112,19 @@ def test_a_ray_batch_equals_the_sequential_one_and_a_rerun_skips_everything(clus
         assert same_up_to_rounding(outputs(tmp_path / "ray" / str(i)), outputs(tmp_path / "seq" / str(i))), i
         assert len(outputs(tmp_path / "ray" / str(i))) == 1 + 4
     assert on_ray[3]["prior"] is None and on_ray[0]["prior"] == str(tiny)
-    assert {"0/animation.svg", "0/animation.gif", "0/animation.mp4", "0/run.json", "0/frames"} <= set(on_ray[0]["outputs"])
+    assert {"0/animation.svg", "0/animation.gif", "0/animation.mp4", "0/run.json", "0/frames"} <= set(
+        on_ray[0]["outputs"]
+    )
 
     summary = [json.loads(line) for line in (tmp_path / "ray" / "summary.jsonl").read_text().splitlines()]
-    assert [s["job"] for s in summary] == [0, 1, 2, 3] and set(summary[0]) == {"job", "status", "error", "seconds", "prior", "outputs"}
+    assert [s["job"] for s in summary] == [0, 1, 2, 3] and set(summary[0]) == {
+        "job",
+        "status",
+        "error",
+        "seconds",
+        "prior",
+        "outputs",
+    }
     page = (tmp_path / "ray" / "index.html").read_text()
     assert all(f'<img src="{i}/animation.svg"' in page for i in range(4))
     assert "<img src=x" not in page and "&lt;img src=x onerror=&quot;" in page  # the prompt is escaped
@@ -124,7 +149,14 @@ def _worker_pids(title: str) -> list[int]:
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="finds the worker process through /proc")
 def test_a_worker_killed_mid_job_is_retried_and_the_job_resumes_from_its_checkpoint(cluster, tiny, tmp_path):
-    line = {"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish.", "prior": str(tiny), **TINY_SETTINGS, "steps": 30, "checkpoint_every": 3}
+    line = {
+        "sketch": str(EXAMPLES / "fish.svg"),
+        "prompt": "A fish.",
+        "prior": str(tiny),
+        **TINY_SETTINGS,
+        "steps": 30,
+        "checkpoint_every": 3,
+    }
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", [line]))
     out = tmp_path / "out"
     killed = []
@@ -187,8 +219,12 @@ def test_the_web_app_on_a_ray_pool_completes_a_run_and_streams_previews(cluster,
         # the queue position is the pool's, and cancel reaches the run on its worker
         sketch = load_svg(EXAMPLES / "fish.svg")
         long_run = RunRequest(sketch=sketch, prompt="A fish.", prior=TINY, steps=2000, frames=4)
-        first = services.runner.submit(make_task(long_run, services.priors, services.store, services.config), owner="first")
-        second = services.runner.submit(make_task(long_run, services.priors, services.store, services.config), owner="second")
+        first = services.runner.submit(
+            make_task(long_run, services.priors, services.store, services.config), owner="first"
+        )
+        second = services.runner.submit(
+            make_task(long_run, services.priors, services.store, services.config), owner="second"
+        )
         assert second.position == 1  # one worker on two CPUs: the first run is ahead
         assert services.runner.cancel("second")
         assert [e.kind for e in second.stream()] == ["cancelled"]

@@ -6,12 +6,12 @@ import pytest
 import torch
 
 import livesketch
+from livesketch.errors import AnimationError
 from livesketch.optim import loop, passes
 from livesketch.optim.animate import animate
 from livesketch.optim.config import AnimateConfig
-from livesketch.errors import AnimationError
-from livesketch.prior.base import PromptEmbedding
 from livesketch.optim.recipes import RECIPES
+from livesketch.prior.base import PromptEmbedding
 
 
 class CountingPrior:
@@ -47,7 +47,9 @@ def test_recipes_set_steps_and_reject_unknown_names():
         AnimateConfig(recipe="slow")
 
 
-@pytest.mark.parametrize("recipe, losses, guidance", [("paper", {"local", "global"}, [30.0, 40.0] * 3), ("fast", {"joint"}, [30.0] * 3)])
+@pytest.mark.parametrize(
+    "recipe, losses, guidance", [("paper", {"local", "global"}, [30.0, 40.0] * 3), ("fast", {"joint"}, [30.0] * 3)]
+)
 def test_a_recipe_sets_the_passes_of_each_step(sketch, recipe, losses, guidance):
     prior = CountingPrior()
     anim = animate(sketch, "x", prior=prior, config=_config(recipe=recipe, steps=3))
@@ -73,8 +75,20 @@ def test_progress_builds_the_animation_only_when_read(sketch, monkeypatch):
 
     monkeypatch.setattr(loop.Run, "animation", counting)
     seen = []
-    animate(sketch, "x", prior=CountingPrior(), config=_config(recipe="fast", steps=4, preview_every=1), callback=lambda p: seen.append(p.step))
+    animate(
+        sketch,
+        "x",
+        prior=CountingPrior(),
+        config=_config(recipe="fast", steps=4, preview_every=1),
+        callback=lambda p: seen.append(p.step),
+    )
     assert seen == [1, 2, 3, 4] and len(built) == 1  # only the final result was built
     got = []
-    animate(sketch, "x", prior=CountingPrior(), config=_config(recipe="fast", steps=2, preview_every=1), callback=lambda p: got.append(p.animation))
+    animate(
+        sketch,
+        "x",
+        prior=CountingPrior(),
+        config=_config(recipe="fast", steps=2, preview_every=1),
+        callback=lambda p: got.append(p.animation),
+    )
     assert len(got) == 2 and got[0].frames.shape == (2, 4, 2)

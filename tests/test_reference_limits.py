@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image, ImageFile
 
-from livesketch.optim import reference
 from livesketch.bench.io import gif_bomb
 from livesketch.errors import AnimationError
+from livesketch.optim import reference
 from livesketch.optim.reference import load_reference
 
 

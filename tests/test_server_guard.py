@@ -18,8 +18,8 @@ from fastapi.responses import HTMLResponse, PlainTextResponse, Response
 from fastapi.testclient import TestClient
 
 import livesketch
-from livesketch.webapp import guard, handlers, sketches
 from livesketch.limits import LIMITS
+from livesketch.webapp import guard, handlers, sketches
 from livesketch.webapp.config import TINY, AppConfig, SetupError
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
 from livesketch.webapp.guard import PAGE_CSP, Guard
@@ -91,9 +91,14 @@ def test_security_headers_on_the_page_and_gradio_files(tmp_path, monkeypatch):
     assert page.headers["content-security-policy"] == PAGE_CSP and "frame-ancestors 'none'" in PAGE_CSP
     assert page.headers["x-frame-options"] == "DENY" and page.headers["x-content-type-options"] == "nosniff"
     file = client.get("/gradio_api/file=x.svg")
-    assert file.headers["content-security-policy"] == "default-src 'none'; style-src 'unsafe-inline'; sandbox"  # replaced
+    assert (
+        file.headers["content-security-policy"] == "default-src 'none'; style-src 'unsafe-inline'; sandbox"
+    )  # replaced
     assert file.headers["x-content-type-options"] == "nosniff"
-    assert "content-security-policy" not in client.get("/echo").headers and client.get("/echo").headers["x-frame-options"] == "DENY"
+    assert (
+        "content-security-policy" not in client.get("/echo").headers
+        and client.get("/echo").headers["x-frame-options"] == "DENY"
+    )
 
 
 def test_forwarded_headers_count_only_from_trusted_proxies(tmp_path, monkeypatch):
@@ -111,19 +116,33 @@ def fake_request(headers: dict, host: str = "198.51.100.7", session: str = "s1")
 def test_share_links_use_the_public_url_or_a_checked_host():
     config = AppConfig(prior="tiny", results_dir=Path("unused"))
     rid = "A" * 22
-    assert handlers.share_url(config, fake_request({"host": "sketch.example:8080"}), rid) == f"http://sketch.example:8080/a/{rid}.svg"
-    for bad in ({"host": FORGED}, {"x-forwarded-host": FORGED, "host": "ok.example"}, {"host": "ok.example", "x-forwarded-proto": "javascript"}):
+    assert (
+        handlers.share_url(config, fake_request({"host": "sketch.example:8080"}), rid)
+        == f"http://sketch.example:8080/a/{rid}.svg"
+    )
+    for bad in (
+        {"host": FORGED},
+        {"x-forwarded-host": FORGED, "host": "ok.example"},
+        {"host": "ok.example", "x-forwarded-proto": "javascript"},
+    ):
         link = handlers.share_url(config, fake_request(bad), rid)
         assert link == f"/a/{rid}.svg", bad  # relative rather than built on a forged value
     public = AppConfig(prior="tiny", results_dir=Path("unused"), public_url="https://sketch.example.org/app/")
-    assert handlers.share_url(public, fake_request({"host": FORGED}), rid) == f"https://sketch.example.org/app/a/{rid}.svg"
+    assert (
+        handlers.share_url(public, fake_request({"host": FORGED}), rid) == f"https://sketch.example.org/app/a/{rid}.svg"
+    )
     with pytest.raises(SetupError, match="public URL"):
         AppConfig(prior="tiny", results_dir=Path("unused"), public_url=FORGED)
 
 
 def _services(tmp_path: Path, **settings) -> Services:
     config = AppConfig(prior="tiny", results_dir=tmp_path, device="cpu", steps=2, frames=2, size=32, **settings)
-    return Services(config, JobRunner(config.queue_size, config.runs_per_visitor), PriorProvider(tmp_path / "cache", "cpu"), ResultStore(tmp_path))
+    return Services(
+        config,
+        JobRunner(config.queue_size, config.runs_per_visitor),
+        PriorProvider(tmp_path / "cache", "cpu"),
+        ResultStore(tmp_path),
+    )
 
 
 def _sketch_svg() -> str:
@@ -153,11 +172,29 @@ WRONG_INPUTS = [
 ]
 
 
-@pytest.mark.parametrize("changes,message", WRONG_INPUTS, ids=[next(iter(c)) + "=" + repr(next(iter(c.values())))[:12] for c, _ in WRONG_INPUTS])
+@pytest.mark.parametrize(
+    "changes,message",
+    WRONG_INPUTS,
+    ids=[next(iter(c)) + "=" + repr(next(iter(c.values())))[:12] for c, _ in WRONG_INPUTS],
+)
 def test_wrong_inputs_get_one_line_page_messages(tmp_path, changes, message):
     services = _services(tmp_path)
-    fields = dict(svg=_sketch_svg(), prompt="waving", prior=DEFAULT_CHOICE, reference=None, motion=0.5, translation=1.0,
-                  rotation=0.01, scale=0.05, shear=0.1, steps=2, frames=2, fps=8, seed=7, loop=False)
+    fields = dict(
+        svg=_sketch_svg(),
+        prompt="waving",
+        prior=DEFAULT_CHOICE,
+        reference=None,
+        motion=0.5,
+        translation=1.0,
+        rotation=0.01,
+        scale=0.05,
+        shear=0.1,
+        steps=2,
+        frames=2,
+        fps=8,
+        seed=7,
+        loop=False,
+    )
     updates = list(handlers.run_page(services, RunForm(**{**fields, **changes})))
     assert len(updates) == 1 and 'data-kind="error"' in updates[0][0]
     assert html.escape(message) in updates[0][0], updates[0][0]
@@ -305,11 +342,21 @@ def test_a_reference_video_sets_the_frames_to_its_own_count(tmp_path):
 
     services = _services(tmp_path / "results", max_frames=48)
     gif = tmp_path / "twelve.gif"
-    iio.imwrite(gif, np.full((12, 8, 8, 3), 255, np.uint8) - np.arange(12, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    iio.imwrite(
+        gif,
+        np.full((12, 8, 8, 3), 255, np.uint8) - np.arange(12, dtype=np.uint8)[:, None, None, None],
+        duration=100,
+        loop=0,
+    )
     frames, message = handlers.reference_frames(services, str(gif))
     assert frames == 12 and "has 12 frames" in message
     long = tmp_path / "long.gif"
-    iio.imwrite(long, np.full((60, 8, 8, 3), 255, np.uint8) - np.arange(60, dtype=np.uint8)[:, None, None, None], duration=100, loop=0)
+    iio.imwrite(
+        long,
+        np.full((60, 8, 8, 3), 255, np.uint8) - np.arange(60, dtype=np.uint8)[:, None, None, None],
+        duration=100,
+        loop=0,
+    )
     frames, message = handlers.reference_frames(services, str(long))
     assert frames == 48 and "the most this server makes" in message
     (tmp_path / "broken.gif").write_bytes(b"GIF89a nonsense")

@@ -9,16 +9,30 @@ import re
 import httpx
 import pytest
 import torch
+from serving import serve
 
 from livesketch.limits import LIMITS
 from livesketch.webapp.config import TINY
 from livesketch.webapp.results import DOWNLOADS
 from livesketch.webapp.ui import EXAMPLES
-from serving import serve
 
 FORGED = 'javascript://evil.example"><script>alert(1)</script>'
-GOOD = dict(svg=None, prompt="A fish swimming.", prior="default", reference=None, motion=0.5, translation=1.0, rotation=0.01,
-            scale=0.05, shear=0.1, steps=2, frames=2, fps=8, seed=1, loop=False)
+GOOD = dict(
+    svg=None,
+    prompt="A fish swimming.",
+    prior="default",
+    reference=None,
+    motion=0.5,
+    translation=1.0,
+    rotation=0.01,
+    scale=0.05,
+    shear=0.1,
+    steps=2,
+    frames=2,
+    fps=8,
+    seed=1,
+    loop=False,
+)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +41,9 @@ def server(tmp_path_factory):
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        with serve(tmp_path_factory.mktemp("served") / "results", TINY, max_upload_bytes=100_000, max_video_bytes=300_000) as running:
+        with serve(
+            tmp_path_factory.mktemp("served") / "results", TINY, max_upload_bytes=100_000, max_video_bytes=300_000
+        ) as running:
             yield running
     finally:
         torch.set_num_threads(threads)
@@ -62,7 +78,9 @@ def test_a_forged_forwarded_host_makes_no_link_and_results_are_served_only_by_th
     url, services = server
     final = run(url, headers={"X-Forwarded-Host": FORGED, "X-Forwarded-Proto": "javascript"})
     share, downloads, embed = final[4], final[3], final[5]
-    assert re.fullmatch(re.escape(url) + r"/a/[A-Za-z0-9_-]{22}\.svg", share), share  # built on the Host the client used
+    assert re.fullmatch(re.escape(url) + r"/a/[A-Za-z0-9_-]{22}\.svg", share), (
+        share
+    )  # built on the Host the client used
     for text in (share, downloads, embed):
         assert "evil" not in text and "javascript" not in text and "<script" not in text
     result_id = share.rsplit("/", 1)[1][: -len(".svg")]

@@ -34,11 +34,18 @@ def test_an_unusable_results_folder_stops_the_server_with_one_line(tmp_path):
     blocker.write_text("x")
     done = subprocess.run(
         [sys.executable, "app.py", "--prior", "tiny", "--results-dir", str(blocker / "results")],
-        cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=120,
+        cwd=ROOT,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
-    assert done.stderr.startswith("error: the results folder") and "pass --results-dir with a writable folder" in done.stderr
+    assert (
+        done.stderr.startswith("error: the results folder")
+        and "pass --results-dir with a writable folder" in done.stderr
+    )
 
 
 SAVE_AND_HANG = """
@@ -60,7 +67,9 @@ store.save(livesketch.static_animation(sketch, 3))
 
 
 def test_a_result_killed_mid_write_is_never_served(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-c", SAVE_AND_HANG, str(tmp_path)], cwd=ROOT, env=_env(), stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SAVE_AND_HANG, str(tmp_path)], cwd=ROOT, env=_env(), stdout=subprocess.PIPE, text=True
+    )
     try:
         assert proc.stdout.readline().strip() == "WRITING"
         (partial,) = (tmp_path / "runs").iterdir()
@@ -87,7 +96,10 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
     log = open(tmp_path / "server.log", "w")
     proc = subprocess.Popen(
         [sys.executable, "app.py", "--prior", "tiny", "--port", str(port), "--results-dir", str(results)],
-        cwd=ROOT, env=_env(), stdout=log, stderr=subprocess.STDOUT,
+        cwd=ROOT,
+        env=_env(),
+        stdout=log,
+        stderr=subprocess.STDOUT,
     )
     url = f"http://127.0.0.1:{port}"
     try:
@@ -100,7 +112,9 @@ def test_sigterm_with_an_open_event_stream_exits_soon_and_keeps_the_checkpoint(t
             except httpx.HTTPError:
                 time.sleep(0.3)
         svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")  # 24 frames: the prior warmed up at start
-        job = Client(url, verbose=False).submit(svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 1000, 24, 8, 1, False, api_name="/run")
+        job = Client(url, verbose=False).submit(
+            svg, "A fish swimming.", "default", None, 0.5, 1.0, 0.01, 0.05, 0.1, 1000, 24, 8, 1, False, api_name="/run"
+        )
         while not any("Optimising" in str(out[0]) for out in job.outputs()):  # the run has started, its stream is open
             assert not job.done() and time.monotonic() < deadline, job.outputs()
             time.sleep(0.2)
@@ -132,7 +146,10 @@ def _start(results: Path, log_path: Path, env: dict) -> tuple[subprocess.Popen, 
     log = open(log_path, "w")
     proc = subprocess.Popen(
         [sys.executable, "app.py", "--prior", "tiny", "--port", str(port), "--results-dir", str(results)],
-        cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
+        cwd=ROOT,
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
     )
     log.close()
     return proc, f"http://127.0.0.1:{port}"

@@ -39,7 +39,10 @@ VARIABLE = {"content-length", "etag", "last-modified", "date"}
 
 def two_strokes() -> livesketch.Sketch:
     return livesketch.Sketch.from_strokes(
-        [np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float), np.array([[140, 30], [170, 60], [200, 90], [230, 120]], float)]
+        [
+            np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float),
+            np.array([[140, 30], [170, 60], [200, 90], [230, 120]], float),
+        ]
     )
 
 
@@ -104,7 +107,10 @@ def test_head_answers_like_get_without_a_body(app):
     for path in (f"/a/{stored.id}.svg", f"/a/{stored.id}/fish-animation.svg", f"/a/{stored.id}/animation.json"):
         got, head = client.get(path), client.head(path)
         assert head.status_code == got.status_code == 200 and head.content == b""
-        assert fixed(head.headers) == fixed(got.headers) and head.headers["content-length"] == got.headers["content-length"]
+        assert (
+            fixed(head.headers) == fixed(got.headers)
+            and head.headers["content-length"] == got.headers["content-length"]
+        )
     missing = client.head("/a/AAAAAAAAAAAAAAAAAAAAAA.svg")
     assert missing.status_code == 404 and fixed(missing.headers) == NOT_FOUND_HEADERS
 
@@ -128,7 +134,10 @@ def test_downloads_are_named_after_the_sketch_with_a_safe_stem(app, upload, offe
     assert r.headers["content-disposition"] == f'attachment; filename="{offered}"'
 
 
-@pytest.mark.parametrize("name", ["Fish-animation.svg", "fish--animation.svg", "-animation.svg", "fish-planted.html", "a" * 41 + "-animation.svg"])
+@pytest.mark.parametrize(
+    "name",
+    ["Fish-animation.svg", "fish--animation.svg", "-animation.svg", "fish-planted.html", "a" * 41 + "-animation.svg"],
+)
 def test_download_names_outside_the_stem_shape_404(app, name):
     client, stored = app
     assert client.get(f"/a/{stored.id}/{name}").status_code == 404

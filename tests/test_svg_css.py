@@ -106,7 +106,7 @@ def test_what_was_ignored_is_named_without_echoing_the_file(sheet: str, said: st
 
 
 def test_selector_cap_bounds_the_work() -> None:
-    sheet = "".join(f"path{{stroke:red}}" for _ in range(MAX_SELECTORS + 7))
+    sheet = "".join("path{stroke:red}" for _ in range(MAX_SELECTORS + 7))
     sketch = load_svg(doc(sheet, f'<path {LINE} stroke="black"/>'))
     assert any(f"more than {MAX_SELECTORS} selectors; ignored 7" in w for w in sketch.warnings)
     np.testing.assert_allclose(sketch.colors[0], RED)

@@ -19,8 +19,11 @@ def example_sketch() -> Sketch:
     body = """
     <path d="M 20 20 C 60 0 100 60 140 20 L 200 60" stroke="#ff0000" stroke-width="3" fill="none"/>
     <path d="M 40 150 L 120 150 L 80 220 Z" stroke="#000000" stroke-width="2" fill="#00ff00" fill-opacity="0.5"/>
-    <path d="M 150 150 C 170 130 200 130 220 150" stroke="#0000ff" stroke-width="4" stroke-opacity="0.5" fill="none"/>"""
-    return load_svg(f'<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 256 256">{body}</svg>')
+    <path d="M 150 150 C 170 130 200 130 220 150" stroke="#0000ff" stroke-width="4" \
+stroke-opacity="0.5" fill="none"/>"""
+    return load_svg(
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 256 256">{body}</svg>'
+    )
 
 
 def moving(sketch: Sketch, count: int = 6) -> Animation:
@@ -72,7 +75,9 @@ def test_values_match_frames_and_keep_style() -> None:
     assert paths[1].get("fill") == "#00ff00" and paths[1].get("fill-opacity") == "0.5"
     assert paths[2].get("stroke-opacity") == "0.5" and paths[0].get("fill") is None
     for k in (0, 3):
-        numbers = [float(v) for v in re.findall(r"-?\d+\.\d+", paths[0].find(f"{SVG}animate").get("values").split(";")[k])]
+        numbers = [
+            float(v) for v in re.findall(r"-?\d+\.\d+", paths[0].find(f"{SVG}animate").get("values").split(";")[k])
+        ]
         np.testing.assert_allclose(numbers, animation.frames[k, : sketch.offsets[1]].ravel(), atol=0.005)
 
 
@@ -148,7 +153,10 @@ def test_gif_and_mp4_frames_on_white(tmp_path) -> None:
 
 
 def test_video_keeps_document_aspect(tmp_path) -> None:
-    sketch = load_svg('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 100"><path d="M 10 10 L 190 90" stroke="black"/></svg>')
+    sketch = load_svg(
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 100">'
+        '<path d="M 10 10 L 190 90" stroke="black"/></svg>'
+    )
     gif = iio.imread(static_animation(sketch, 2).write_gif(tmp_path / "w.gif", size=64))
     assert gif.shape[1:3] == (32, 64)
 
@@ -160,7 +168,9 @@ def test_resample_is_smooth_periodic_and_keeps_duration() -> None:
     wave = 10 * np.sin(2 * np.pi * t)
     animation = Animation(sketch, sketch.points[None] + np.stack([wave, 0 * wave], 1)[:, None], fps=8)
     fine = animation.resample(32)
-    assert fine.num_frames == 32 and fine.fps == pytest.approx(32) and fine.duration == pytest.approx(animation.duration)
+    assert (
+        fine.num_frames == 32 and fine.fps == pytest.approx(32) and fine.duration == pytest.approx(animation.duration)
+    )
     np.testing.assert_allclose(fine.frames[::4], animation.frames, atol=1e-9)  # passes through keyframes
     truth = 10 * np.sin(2 * np.pi * np.arange(32) / 32)
     spline_err = np.abs(fine.frames[:, 0, 0] - sketch.points[0, 0] - truth).max()
@@ -204,7 +214,9 @@ def test_bad_colour_values_are_refused() -> None:
         static_animation(sketch, 1).to_svg()
 
 
-@pytest.mark.parametrize("text, seconds", [("3s", 3.0), ("2500ms", 2.5), ("0:03", 3.0), ("00:01:02.5", 62.5), ("1.5", 1.5), ("0.1min", 6.0)])
+@pytest.mark.parametrize(
+    "text, seconds", [("3s", 3.0), ("2500ms", 2.5), ("0:03", 3.0), ("00:01:02.5", 62.5), ("1.5", 1.5), ("0.1min", 6.0)]
+)
 def test_clock_values(text: str, seconds: float) -> None:
     from livesketch.animation import parse_clock
 
@@ -214,13 +226,19 @@ def test_clock_values(text: str, seconds: float) -> None:
 
 def test_load_animation_refuses_inconsistent_keyframes() -> None:
     head = '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256"><g stroke="black" fill="none">'
-    mismatch = head + '<path d="M 0 0 C 1 1 2 2 3 3"><animate attributeName="d" dur="1s" values="M 0 0 C 1 1 2 2 3 3;M 0 0 L 5 5 L 6 6"/></path></g></svg>'
+    mismatch = head + (
+        '<path d="M 0 0 C 1 1 2 2 3 3">'
+        '<animate attributeName="d" dur="1s" values="M 0 0 C 1 1 2 2 3 3;M 0 0 L 5 5 L 6 6"/></path></g></svg>'
+    )
     with pytest.raises(SketchError, match="keyframe 1"):
         load_animation(mismatch)
     counts = (
         head
         + '<path d="M 0 0 L 1 1"><animate attributeName="d" dur="1s" values="M 0 0 L 1 1;M 0 0 L 2 2"/></path>'
-        + '<path d="M 5 5 L 6 6"><animate attributeName="d" dur="1s" values="M 5 5 L 6 6;M 5 5 L 7 7;M 5 5 L 8 8"/></path></g></svg>'
+        + (
+            '<path d="M 5 5 L 6 6">'
+            '<animate attributeName="d" dur="1s" values="M 5 5 L 6 6;M 5 5 L 7 7;M 5 5 L 8 8"/></path></g></svg>'
+        )
     )
     with pytest.raises(SketchError, match="numbers of keyframes"):
         load_animation(counts)
@@ -229,7 +247,8 @@ def test_load_animation_refuses_inconsistent_keyframes() -> None:
 def test_load_animation_keeps_still_paths_still() -> None:
     text = (
         '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256"><g stroke="black" fill="none">'
-        '<path d="M 0 0 L 1 1"><animate attributeName="d" dur="2s" values="M 0 0 L 1 1;M 0 0 L 2 2;M 0 0 L 1 1"/></path>'
+        '<path d="M 0 0 L 1 1">'
+        '<animate attributeName="d" dur="2s" values="M 0 0 L 1 1;M 0 0 L 2 2;M 0 0 L 1 1"/></path>'
         '<path d="M 5 5 L 6 6"/></g></svg>'
     )
     back = load_animation(text)

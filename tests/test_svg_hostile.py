@@ -15,15 +15,44 @@ from lxml import etree
 from livesketch import SketchError, load_svg, static_animation
 from livesketch.svg.path import MAX_SEGMENTS, PathBuilder
 
-SVG_OPEN = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="256" height="256">'
+SVG_OPEN = (
+    '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="256" height="256">'
+)
 STROKE = '<path d="M 10 10 C 50 50 90 10 130 60" stroke="black" fill="none"/>'
 ALLOWED_TAGS = {"svg", "g", "path", "animate"}
 ALLOWED_ATTRS = {
-    "version", "width", "height", "viewBox", "preserveAspectRatio", "fill", "stroke", "stroke-width",
-    "stroke-opacity", "fill-opacity", "stroke-linecap", "stroke-linejoin", "d", "attributeName", "dur",
-    "repeatCount", "calcMode", "values",
+    "version",
+    "width",
+    "height",
+    "viewBox",
+    "preserveAspectRatio",
+    "fill",
+    "stroke",
+    "stroke-width",
+    "stroke-opacity",
+    "fill-opacity",
+    "stroke-linecap",
+    "stroke-linejoin",
+    "d",
+    "attributeName",
+    "dur",
+    "repeatCount",
+    "calcMode",
+    "values",
 }
-MARKERS = ("alert", "evil", "passwd", "javascript", "script", "foreignObject", "href", "url(", "onload", "onbegin", "@import")
+MARKERS = (
+    "alert",
+    "evil",
+    "passwd",
+    "javascript",
+    "script",
+    "foreignObject",
+    "href",
+    "url(",
+    "onload",
+    "onbegin",
+    "@import",
+)
 
 
 # Strings that only the hostile inputs contain: never echoed, even in warnings.
@@ -51,7 +80,8 @@ def assert_clean(sketch) -> None:
 
 CLEANED = {
     "script element": STROKE + "<script>alert('evil')</script>",
-    "script in other namespace": STROKE + '<html:script xmlns:html="http://www.w3.org/1999/xhtml">alert(1)</html:script>',
+    "script in other namespace": STROKE
+    + '<html:script xmlns:html="http://www.w3.org/1999/xhtml">alert(1)</html:script>',
     "on* handlers": '<g onload="alert(1)" onclick="alert(2)">'
     + STROKE.replace("<path", '<path onmouseover="alert(3)"')
     + '</g><animate attributeName="d" onbegin="alert(4)" dur="1s"/>',
@@ -60,10 +90,11 @@ CLEANED = {
     "javascript href": '<a href="javascript:alert(1)" xlink:href="javascript:alert(2)">' + STROKE + "</a>",
     "external use": STROKE + '<use href="http://evil.example/x.svg#a" xlink:href="http://evil.example/y.svg#b"/>',
     "external image": STROKE + '<image href="file:///etc/passwd" width="10" height="10"/>',
-    "css url and import": '<style>@import url(http://evil.example/a.css); path { stroke: url(http://evil.example/b) }</style>'
+    "css url and import": "<style>@import url(http://evil.example/a.css); "
+    "path { stroke: url(http://evil.example/b) }</style>"
     + STROKE.replace('stroke="black"', 'style="stroke:url(http://evil.example/c); fill:none"'),
-    "animate and set retargeting href": STROKE
-    + '<set attributeName="href" to="javascript:alert(1)"/><animate attributeName="xlink:href" values="javascript:alert(2)"/>',
+    "animate and set retargeting href": STROKE + '<set attributeName="href" to="javascript:alert(1)"/>'
+    '<animate attributeName="xlink:href" values="javascript:alert(2)"/>',
     "evil ids and classes": STROKE.replace("<path", '<path id="evil" class="javascript:alert(1)"'),
 }
 
@@ -81,9 +112,13 @@ def test_removed_script_is_reported() -> None:
     assert any("script" in w for w in sketch.warnings)
 
 
-XXE = """<?xml version="1.0"?>
+XXE = (
+    """<?xml version="1.0"?>
 <!DOCTYPE svg [<!ENTITY xxe SYSTEM "file:///etc/passwd">]>
-<svg xmlns="http://www.w3.org/2000/svg"><text>&xxe;</text>""" + STROKE + "</svg>"
+<svg xmlns="http://www.w3.org/2000/svg"><text>&xxe;</text>"""
+    + STROKE
+    + "</svg>"
+)
 LAUGHS = (
     '<?xml version="1.0"?>\n<!DOCTYPE svg [\n<!ENTITY lol "lol">\n'
     + "\n".join(f'<!ENTITY lol{i} "{("&lol" + (str(i - 1) if i > 1 else "") + ";") * 10}">' for i in range(1, 10))
@@ -94,7 +129,8 @@ LAUGHS = (
 REFUSED = {
     "XXE": XXE,
     "billion laughs": LAUGHS,
-    "plain doctype": '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">' + svg(STROKE),
+    "plain doctype": '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">'
+    + svg(STROKE),
     "malformed XML": SVG_OPEN + STROKE + "<g>",
     "not XML at all": "<<<<>>>>",
     "empty string": "",

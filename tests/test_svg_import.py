@@ -116,7 +116,9 @@ def test_lines_and_quadratics_are_exact_cubics() -> None:
     sketch = load_svg(doc('<path d="M 0 0 L 30 60 Q 90 0 120 60" stroke="black"/>'))
     p = sketch.points
     np.testing.assert_allclose(p[:4], [[0, 0], [10, 20], [20, 40], [30, 60]], atol=1e-12)
-    np.testing.assert_allclose(p[4:7], [[30 + 2 / 3 * 60, 60 - 2 / 3 * 60], [120 - 2 / 3 * 30, 60 - 2 / 3 * 60], [120, 60]], atol=1e-12)
+    np.testing.assert_allclose(
+        p[4:7], [[30 + 2 / 3 * 60, 60 - 2 / 3 * 60], [120 - 2 / 3 * 30, 60 - 2 / 3 * 60], [120, 60]], atol=1e-12
+    )
 
 
 def test_path_data_error_keeps_the_part_before_it() -> None:
@@ -130,7 +132,11 @@ SHAPES = {
     "polyline": ("polyline", {"points": "10,10 60,80 120,30 200,200"}, polyline2pathd),
     "polygon": ("polygon", {"points": "10,10 60,80 120,30"}, polygon2pathd),
     "rect": ("rect", {"x": "20", "y": "30", "width": "150", "height": "90"}, rect2pathd),
-    "rounded rect": ("rect", {"x": "20", "y": "30", "width": "150", "height": "90", "rx": "30", "ry": "20"}, rect2pathd),
+    "rounded rect": (
+        "rect",
+        {"x": "20", "y": "30", "width": "150", "height": "90", "rx": "30", "ry": "20"},
+        rect2pathd,
+    ),
     "circle": ("circle", {"cx": "128", "cy": "128", "r": "110"}, ellipse2pathd),
     "ellipse": ("ellipse", {"cx": "128", "cy": "100", "rx": "120", "ry": "50"}, ellipse2pathd),
 }
@@ -158,7 +164,11 @@ def affine(a, b, c, d, e, f) -> np.ndarray:
 
 def rot(deg: float, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
     r = math.radians(deg)
-    return affine(1, 0, 0, 1, cx, cy) @ affine(math.cos(r), math.sin(r), -math.sin(r), math.cos(r), 0, 0) @ affine(1, 0, 0, 1, -cx, -cy)
+    return (
+        affine(1, 0, 0, 1, cx, cy)
+        @ affine(math.cos(r), math.sin(r), -math.sin(r), math.cos(r), 0, 0)
+        @ affine(1, 0, 0, 1, -cx, -cy)
+    )
 
 
 TRANSFORMS = {
@@ -187,7 +197,10 @@ def test_transforms(transform: str) -> None:
 
 
 def test_nested_transforms_compose_and_element_transform_applies_last() -> None:
-    body = '<g transform="translate(50 0)"><g transform="scale(2)"><path d="M 10 10 L 20 10" transform="rotate(90)" stroke="black"/></g></g>'
+    body = (
+        '<g transform="translate(50 0)"><g transform="scale(2)">'
+        '<path d="M 10 10 L 20 10" transform="rotate(90)" stroke="black"/></g></g>'
+    )
     sketch = load_svg(doc(body))
     m = affine(1, 0, 0, 1, 50, 0) @ affine(2, 0, 0, 2, 0, 0) @ rot(90)
     expected = np.array([[10, 10], [20, 10]]) @ m[:2, :2].T + m[:2, 2]
@@ -203,7 +216,10 @@ def test_invalid_transform_is_a_sketch_error() -> None:
 
 def test_viewbox_maps_into_the_canvas_centred() -> None:
     sketch = load_svg(
-        doc('<path d="M -50 -50 L 50 50 M 0 0 L 50 -50" stroke="black"/>', 'viewBox="-50 -50 100 100" width="10cm" height="10cm"')
+        doc(
+            '<path d="M -50 -50 L 50 50 M 0 0 L 50 -50" stroke="black"/>',
+            'viewBox="-50 -50 100 100" width="10cm" height="10cm"',
+        )
     )
     np.testing.assert_allclose(sketch.points[[0, 3, 4]], [[0, 0], [256, 256], [128, 128]], atol=1e-9)
     assert sketch.viewbox.doc_width == pytest.approx(96 / 2.54 * 10)
@@ -351,7 +367,12 @@ def test_round_trip_keeps_every_control_point() -> None:
 
 def test_round_trip_in_small_user_units_stays_within_tolerance() -> None:
     # 1 user unit = 25.6 canvas px: the writer adds decimals so canvas accuracy holds.
-    sketch = load_svg(doc('<path d="M 1.23456 2.34567 C 3.1 4.2 5.3 6.4 7.5 8.6" stroke="black" stroke-width="0.1"/>', 'viewBox="0 0 10 10"'))
+    sketch = load_svg(
+        doc(
+            '<path d="M 1.23456 2.34567 C 3.1 4.2 5.3 6.4 7.5 8.6" stroke="black" stroke-width="0.1"/>',
+            'viewBox="0 0 10 10"',
+        )
+    )
     again = load_svg(static_animation(sketch, 1).frame_svg(0))
     assert np.abs(again.points - sketch.points).max() <= 1e-2
 
@@ -363,7 +384,9 @@ def test_canvas_size_option() -> None:
 
 
 def test_nested_svg_viewport_maps_its_viewbox() -> None:
-    body = '<svg x="100" y="50" width="100" height="50" viewBox="0 0 10 10"><path d="M 0 0 L 10 10" stroke="black"/></svg>'
+    body = (
+        '<svg x="100" y="50" width="100" height="50" viewBox="0 0 10 10"><path d="M 0 0 L 10 10" stroke="black"/></svg>'
+    )
     sketch = load_svg(doc(body))
     # 10x10 viewBox meets a 100x50 viewport: scale 5, centred horizontally (x offset 25).
     np.testing.assert_allclose(sketch.points[[0, 3]], [[125, 50], [175, 100]], atol=1e-9)

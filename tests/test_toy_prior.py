@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import livesketch
+from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.optim.animate import animate
 from livesketch.optim.config import AnimateConfig
-from livesketch.bench.follow import classify, measure, measure_svg
 from livesketch.prior import load_prior
 from livesketch.prior.recommended import recommended
 from livesketch.prior.toy import TOY, toy_folder, vocabulary
@@ -140,7 +140,10 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert prior.name == TOY and prior.resolution == (32, 32)
     assert (prior.sds.t_min, prior.sds.t_max) == (recommended(TOY)["sds"]["t_min"], recommended(TOY)["sds"]["t_max"])
     config = AnimateConfig.for_prior(TOY)
-    assert (config.frames, config.steps) == (recommended(TOY)["animate"]["frames"], recommended(TOY)["animate"]["steps"])
+    assert (config.frames, config.steps) == (
+        recommended(TOY)["animate"]["frames"],
+        recommended(TOY)["animate"]["steps"],
+    )
     assert AnimateConfig.for_prior(TOY, frames=5).frames == 5  # what the user sets wins
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
@@ -181,7 +184,9 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
         assert got[name, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{name} under 'moving up': {got[name, 'up']}"
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
         kept = got[name, "still"]
-        assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, f"{name} under 'staying still' left the drawing's size or place: {kept}"
+        assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, (
+            f"{name} under 'staying still' left the drawing's size or place: {kept}"
+        )
     assert got[TURNED, TURN].rotation_deg > TURN_DEG, f"{TURNED} under 'rotating clockwise': {got[TURNED, TURN]}"
 
 
@@ -258,5 +263,7 @@ def test_bench_follow_flags_reach_the_settings():
 
     args = build_parser().parse_args(["bench", "follow", "--anchor", "none", "--affine-global", "--lr-global", "0.005"])
     got = overrides(args)
-    assert got["anchor"] == "none" and got["lr_global"] == 0.005 and got["shear"] == 0.1 and got["uniform_scale"] is False
+    assert (
+        got["anchor"] == "none" and got["lr_global"] == 0.005 and got["shear"] == 0.1 and got["uniform_scale"] is False
+    )
     assert "anchor" not in overrides(build_parser().parse_args(["bench", "follow"]))  # the prior's recommended

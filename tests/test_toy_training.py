@@ -1,4 +1,5 @@
-"""The toy prior's training script: the anchored target, a tiny two-stage run, and the stage files that reproduce the shipped prior.
+"""The toy prior's training script: the anchored target, a tiny two-stage run, and the stage files that reproduce
+the shipped prior.
 
 The shipped weights take an hour to train; these checks run the same code at a few steps so that
 the script that reproduces the checkpoint cannot rot: it writes the TextToVideoSD layout that
@@ -38,7 +39,9 @@ def test_an_anchored_target_is_the_epsilon_of_the_moving_clip():
     assert all(held)  # the held frame is one of the clip's own
     start, _ = _anchor(z, noise, alpha_bar, 0.5, gen, held="first")
     still = (start == start[:, :, :1]).flatten(1).all(1)
-    assert 16 < int(still.sum()) < 48 and all(torch.equal(start[i], z[i, :, :1].expand_as(z[i])) for i in range(64) if still[i])  # frame 0 held
+    assert 16 < int(still.sum()) < 48 and all(
+        torch.equal(start[i], z[i, :, :1].expand_as(z[i])) for i in range(64) if still[i]
+    )  # frame 0 held
     start, _ = _anchor(z, noise, alpha_bar, 0.5, gen, held="middle")
     still = [i for i in range(64) if (start[i] == start[i, :, :1]).all() and not torch.equal(start[i], z[i])]
     held = [next(k for k in range(8) if torch.equal(start[i, :, 0], z[i, :, k])) for i in still]
@@ -47,7 +50,11 @@ def test_an_anchored_target_is_the_epsilon_of_the_moving_clip():
 
 def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
     world = WorldConfig(frames=4, size=32, resolution=32)
-    first = train_toy(tmp_path / "a", TrainConfig(steps=2, clips=18, batch=2, vae_steps=2, vae_batch=4, save_every=100, world=world), progress=False)
+    first = train_toy(
+        tmp_path / "a",
+        TrainConfig(steps=2, clips=18, batch=2, vae_steps=2, vae_batch=4, save_every=100, world=world),
+        progress=False,
+    )
     record = json.loads((first / "training.json").read_text())
     assert record["steps_done"] == 2 and "init" not in record
     assert load_prior(str(first), device="cpu", num_frames=4).resolution == (32, 32)
@@ -55,8 +62,18 @@ def test_a_tiny_run_and_its_continuation_load_as_priors(tmp_path):
     before = (first / "unet" / "diffusion_pytorch_model.safetensors").read_bytes()
     second = train_toy(
         tmp_path / "b",
-        TrainConfig(steps=3, clips=18, batch=2, seed=1, init=str(first), anchor_share=0.5, text_probe_weight=0.1,
-                    motion_weights={"left": 3.0}, save_every=100, world=world),
+        TrainConfig(
+            steps=3,
+            clips=18,
+            batch=2,
+            seed=1,
+            init=str(first),
+            anchor_share=0.5,
+            text_probe_weight=0.1,
+            motion_weights={"left": 3.0},
+            save_every=100,
+            world=world,
+        ),
         progress=False,
     )
     record = json.loads((second / "training.json").read_text())
@@ -80,8 +97,19 @@ def test_unknown_motion_weights_and_a_bad_init_folder_are_one_line_errors(tmp_pa
     assert main(["prior", "train-toy", str(tmp_path / "out"), "--config", str(bad)]) == 2
     assert "cannot read" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown motion 'sideways'"):
-        train_toy(tmp_path / "c", TrainConfig(steps=1, clips=9, batch=2, vae_steps=1, vae_batch=2,
-                                             motion_weights={"sideways": 2.0}, world=WorldConfig(frames=4, size=32)), progress=False)
+        train_toy(
+            tmp_path / "c",
+            TrainConfig(
+                steps=1,
+                clips=9,
+                batch=2,
+                vae_steps=1,
+                vae_batch=2,
+                motion_weights={"sideways": 2.0},
+                world=WorldConfig(frames=4, size=32),
+            ),
+            progress=False,
+        )
 
 
 STAGES = Path(__file__).resolve().parents[1] / "research" / "toy_stages"
@@ -111,4 +139,3 @@ def test_the_stage_files_are_the_settings_the_shipped_weights_record():
                 assert {k: config["world"][k] for k in value} == value, path.name
             else:
                 assert config[key] == value, (path.name, key)
-

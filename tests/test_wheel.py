@@ -24,7 +24,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 STATIC = ("editor.js", "editor.css", "numbers.js")
 #: what a build neither needs nor may pick up (a stale build/ would put deleted modules in the wheel)
-NOT_SOURCES = shutil.ignore_patterns(".git", "build", "dist", "*.egg-info", "__pycache__", ".venv", ".pytest_cache", "results", "out")
+NOT_SOURCES = shutil.ignore_patterns(
+    ".git", "build", "dist", "*.egg-info", "__pycache__", ".venv", ".pytest_cache", "results", "out"
+)
 
 
 def _env() -> dict:
@@ -47,7 +49,12 @@ def _build_wheel(tmp: Path) -> Path:
     assert (source / "livesketch" / "webapp" / "static").is_symlink()
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", ".", "--no-deps", "--no-build-isolation", "-w", str(tmp / "dist"), "-q"],
-        cwd=source, env=_env(), check=True, capture_output=True, text=True, timeout=300,
+        cwd=source,
+        env=_env(),
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     (wheel,) = (tmp / "dist").glob("livesketch-*.whl")
     return wheel
@@ -74,12 +81,26 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
     # --force-reinstall: the checkout's editable install of the same version is visible from the venv
     subprocess.run(
         [python, "-m", "pip", "install", "--no-deps", "--no-index", "--force-reinstall", "-q", str(wheel)],
-        cwd=tmp_path, env=_env(), check=True, capture_output=True, text=True, timeout=300,
+        cwd=tmp_path,
+        env=_env(),
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     where = subprocess.run(
-        [python, "-c", "import livesketch, pathlib; p = pathlib.Path(livesketch.__file__).parent; "
-         "print(p); print((p / 'webapp' / 'static').is_symlink())"],
-        cwd=tmp_path, env=_env(), check=True, capture_output=True, text=True, timeout=120,
+        [
+            python,
+            "-c",
+            "import livesketch, pathlib; p = pathlib.Path(livesketch.__file__).parent; "
+            "print(p); print((p / 'webapp' / 'static').is_symlink())",
+        ],
+        cwd=tmp_path,
+        env=_env(),
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
     ).stdout.split()
     assert Path(where[0]).is_relative_to(venv), where  # the wheel's copy, not the checkout
     assert where[1] == "False"
@@ -89,8 +110,23 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
     log_path = tmp_path / "server.log"
     with open(log_path, "w") as log:
         proc = subprocess.Popen(
-            [python, "-m", "livesketch.webapp", "--prior", "tiny", "--host", "127.0.0.1", "--port", str(port), "--results-dir", str(tmp_path / "results")],
-            cwd=tmp_path, env=_env(), stdout=log, stderr=subprocess.STDOUT,
+            [
+                python,
+                "-m",
+                "livesketch.webapp",
+                "--prior",
+                "tiny",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--results-dir",
+                str(tmp_path / "results"),
+            ],
+            cwd=tmp_path,
+            env=_env(),
+            stdout=log,
+            stderr=subprocess.STDOUT,
         )
     try:
         deadline = time.monotonic() + 120
@@ -111,7 +147,9 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
         scripts = [c.get("props", {}).get("js_on_load") for c in config["components"]]
         assert (ROOT / "static" / "editor.js").read_text(encoding="utf-8") in scripts
         assert (ROOT / "static" / "editor.css").read_text(encoding="utf-8").strip() in config["css"]
-        assert json.dumps((ROOT / "static" / "numbers.js").read_text(encoding="utf-8").strip())[1:-1] in json.dumps(config["dependencies"])
+        assert json.dumps((ROOT / "static" / "numbers.js").read_text(encoding="utf-8").strip())[1:-1] in json.dumps(
+            config["dependencies"]
+        )
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)
@@ -127,10 +165,28 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
     [("gradio", [], "pip install livesketch[app]"), ("ray", ["--ray", "auto"], "pip install livesketch[ray]")],
 )
 def test_without_an_extra_the_server_stops_with_one_line_naming_it(tmp_path, missing, flags, extra):
-    hide = f"import runpy, sys; sys.modules[{missing!r}] = None; runpy.run_module('livesketch.webapp', run_name='__main__')"
+    hide = (
+        f"import runpy, sys; sys.modules[{missing!r}] = None; "
+        "runpy.run_module('livesketch.webapp', run_name='__main__')"
+    )
     done = subprocess.run(
-        [sys.executable, "-c", hide, "--prior", "tiny", "--port", str(_free_port()), "--results-dir", str(tmp_path / "results"), *flags],
-        cwd=ROOT, env={**_env(), "PYTHONPATH": str(ROOT)}, capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            "-c",
+            hide,
+            "--prior",
+            "tiny",
+            "--port",
+            str(_free_port()),
+            "--results-dir",
+            str(tmp_path / "results"),
+            *flags,
+        ],
+        cwd=ROOT,
+        env={**_env(), "PYTHONPATH": str(ROOT)},
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, done.stderr

@@ -12,12 +12,12 @@ import pytest
 
 import livesketch
 from livesketch.webapp import zerogpu
+from livesketch.webapp.capacity import StepTimes
 from livesketch.webapp.config import TINY, AppConfig
 from livesketch.webapp.jobs import JobRunner
 from livesketch.webapp.priors import PriorProvider
 from livesketch.webapp.results import ResultStore
 from livesketch.webapp.runs import RunRequest, make_task
-from livesketch.webapp.capacity import StepTimes
 
 STEPS, FRAMES, SIZE = 12, 2, 32
 pytestmark = pytest.mark.usefixtures("one_torch_thread")  # two shared cores
@@ -41,7 +41,9 @@ class FakeSpaces(types.ModuleType):
 
 
 def _run(tmp_path, name: str) -> livesketch.Animation:
-    app = AppConfig(prior=TINY, results_dir=tmp_path / name, device="cpu", size=SIZE, preview_every=100, checkpoint_every=100)
+    app = AppConfig(
+        prior=TINY, results_dir=tmp_path / name, device="cpu", size=SIZE, preview_every=100, checkpoint_every=100
+    )
     sketch = livesketch.Sketch.from_strokes([np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float)])
     request = RunRequest(sketch=sketch, prompt="a line waving", prior=TINY, steps=STEPS, frames=FRAMES, seed=3)
     # a measured 22 s per step: the first call takes floor((120 - 10) * 0.8 / 22) = 4 steps
@@ -61,7 +63,10 @@ def test_a_run_split_over_gpu_calls_equals_the_unsplit_run(tmp_path, monkeypatch
     assert zerogpu.zero_gpu() is spaces
     split = _run(tmp_path, "split")
 
-    assert len(spaces.calls) >= 2 and spaces.calls[0] == (4, zerogpu.call_duration(4, 22.0))  # sized by the measured time
+    assert len(spaces.calls) >= 2 and spaces.calls[0] == (
+        4,
+        zerogpu.call_duration(4, 22.0),
+    )  # sized by the measured time
     assert spaces.calls[-1][0] is None  # the last call runs to the end
     assert all(duration <= zerogpu.MAX_CALL_S for _, duration in spaces.calls)
     assert split.info["steps_done"] == unsplit.info["steps_done"] == STEPS

@@ -14,7 +14,9 @@ _LAYERS = dict(hidden_size=32, intermediate_size=37, num_hidden_layers=1, num_at
 
 
 def _processor_args() -> dict:
-    return dict(size={"shortest_edge": 224}, crop_size={"height": 224, "width": 224}, image_mean=CLIP_MEAN, image_std=CLIP_STD)
+    return dict(
+        size={"shortest_edge": 224}, crop_size={"height": 224, "width": 224}, image_mean=CLIP_MEAN, image_std=CLIP_STD
+    )
 
 
 def _text_config(folder: Path) -> dict:
@@ -29,7 +31,9 @@ def make_tiny_clip(folder: Path) -> Path:
     from transformers import CLIPConfig, CLIPImageProcessor, CLIPModel
 
     torch.manual_seed(0)
-    config = CLIPConfig(text_config=_text_config(folder), vision_config=dict(_LAYERS, image_size=224, patch_size=32), projection_dim=16)
+    config = CLIPConfig(
+        text_config=_text_config(folder), vision_config=dict(_LAYERS, image_size=224, patch_size=32), projection_dim=16
+    )
     CLIPModel(config).save_pretrained(folder)
     CLIPImageProcessor(**_processor_args()).save_pretrained(folder)
     return folder
@@ -41,9 +45,23 @@ def make_tiny_xclip(folder: Path, num_frames: int = 8) -> Path:
     from transformers import VideoMAEImageProcessor, XCLIPConfig, XCLIPModel
 
     torch.manual_seed(0)
-    vision = dict(_LAYERS, image_size=224, patch_size=32, num_frames=num_frames, mit_hidden_size=16, mit_intermediate_size=24,
-                  mit_num_hidden_layers=1, mit_num_attention_heads=2)
-    config = XCLIPConfig(text_config=_text_config(folder), vision_config=vision, projection_dim=16, prompt_layers=1, prompt_num_attention_heads=2)
+    vision = dict(
+        _LAYERS,
+        image_size=224,
+        patch_size=32,
+        num_frames=num_frames,
+        mit_hidden_size=16,
+        mit_intermediate_size=24,
+        mit_num_hidden_layers=1,
+        mit_num_attention_heads=2,
+    )
+    config = XCLIPConfig(
+        text_config=_text_config(folder),
+        vision_config=vision,
+        projection_dim=16,
+        prompt_layers=1,
+        prompt_num_attention_heads=2,
+    )
     XCLIPModel(config).save_pretrained(folder)
     VideoMAEImageProcessor(**_processor_args()).save_pretrained(folder)
     return folder

@@ -48,29 +48,44 @@ MUTATIONS = (
     Mutation(
         "vae-input-range",
         "livesketch/prior/diffusers_prior.py",
-        (("fit_frames(frames.to(self.device), self.resolution) * 2.0 - 1.0", "fit_frames(frames.to(self.device), self.resolution)"),),
+        (
+            (
+                "fit_frames(frames.to(self.device), self.resolution) * 2.0 - 1.0",
+                "fit_frames(frames.to(self.device), self.resolution)",
+            ),
+        ),
         ("tests/test_prior_inputs.py::test_the_vae_encodes_frames_mapped_to_minus_one_one",),
         "the VAE gets frames in [0, 1] instead of 2x - 1",
     ),
     Mutation(
         "unet-zero-text",
         "livesketch/prior/sds.py",
-        (("embeddings = torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)])",
-          "embeddings = torch.zeros_like(torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)]))"),),
+        (
+            (
+                "embeddings = torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)])",
+                "embeddings = torch.zeros_like(\n"
+                "torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)]))",
+            ),
+        ),
         ("tests/test_prior_inputs.py::test_the_unet_gets_the_prompts_text_embedding",),
         "the UNet gets zeroed text embeddings",
     ),
     Mutation(
         "unet-timestep-zero",
         "livesketch/prior/sds.py",
-        (("torch.cat([noisy, noisy]), timestep.expand(2 * batch)", "torch.cat([noisy, noisy]), torch.zeros_like(timestep).expand(2 * batch)"),),
+        (
+            (
+                "torch.cat([noisy, noisy]), timestep.expand(2 * batch)",
+                "torch.cat([noisy, noisy]), torch.zeros_like(timestep).expand(2 * batch)",
+            ),
+        ),
         ("tests/test_prior_inputs.py::test_the_unet_gets_the_drawn_timestep_and_the_matching_noisy_latents",),
         "the UNet gets timestep 0 whatever was drawn",
     ),
     Mutation(
         "augment-off-api",
         "livesketch/optim/animate.py",
-        (("augment=config.augment, roll=config.loop", "augment=False, roll=config.loop"),),
+        (("            augment=config.augment,\n", "            augment=False,\n"),),
         ("tests/test_loop_inputs.py::test_the_api_scores_warped_frames_by_default_and_plain_ones_when_asked",),
         "animate() never warps the frames it scores",
     ),
@@ -92,10 +107,13 @@ MUTATIONS = (
         "open-fill-closing-edge",
         "livesketch/raster/rasterizer.py",
         (
-            ("parts_a += [a[filled], pts[:, layout.closing[:, 1]].reshape(-1, 2)]", "parts_a += [a[filled]]"),
-            ("parts_b += [b[filled], pts[:, layout.closing[:, 0]].reshape(-1, 2)]", "parts_b += [b[filled]]"),
-            ("parts_f += [frame[filled], fr.repeat_interleave(len(layout.closing))]", "parts_f += [frame[filled]]"),
-            ("parts_l += [2 * stroke[filled], (2 * layout.closing_stroke).repeat(frames)]", "parts_l += [2 * stroke[filled]]"),
+            ("parts[0] += [a[filled], pts[:, layout.closing[:, 1]].reshape(-1, 2)]", "parts[0] += [a[filled]]"),
+            ("parts[1] += [b[filled], pts[:, layout.closing[:, 0]].reshape(-1, 2)]", "parts[1] += [b[filled]]"),
+            ("parts[2] += [frame[filled], fr.repeat_interleave(len(layout.closing))]", "parts[2] += [frame[filled]]"),
+            (
+                "parts[3] += [2 * stroke[filled], (2 * layout.closing_stroke).repeat(frames)]",
+                "parts[3] += [2 * stroke[filled]]",
+            ),
         ),
         ("tests/test_raster_fidelity.py::test_open_filled_stroke_with_a_tilted_closing_edge_matches_cairo",),
         "an open filled path loses its implicit closing edge",
@@ -110,7 +128,12 @@ MUTATIONS = (
     Mutation(
         "share-no-cache-control",
         "livesketch/webapp/share.py",
-        (('    "Cache-Control": "public, max-age=31536000, immutable",\n', ""),),
+        (
+            (
+                'SVG_HEADERS = {**LOCKED_DOWN, "Cache-Control": "public, max-age=31536000, immutable"}',
+                "SVG_HEADERS = {**LOCKED_DOWN}",
+            ),
+        ),
         ("tests/test_share_route.py::test_a_share_link_answers_with_exactly_the_locked_down_headers",),
         "share links send no Cache-Control",
     ),
@@ -133,7 +156,10 @@ MUTATIONS = (
         "livesketch/webapp/server.py",
         (
             ('    app.include_router(share_router(services.store))  # before the mount: "/" would catch /a/...\n', ""),
-            ("    _warm_up(services)\n    return app, services", "    app.include_router(share_router(services.store))\n    _warm_up(services)\n    return app, services"),
+            (
+                "    return app, services",
+                "    app.include_router(share_router(services.store))\n    return app, services",
+            ),
         ),
         ("tests/test_share_route.py::test_a_share_link_answers_with_exactly_the_locked_down_headers",),
         "the share router is mounted after Gradio's '/' (links 404)",
@@ -148,7 +174,12 @@ MUTATIONS = (
     Mutation(
         "prior-seed-ignored",
         "livesketch/optim/animate.py",
-        (('"prior": torch.Generator(device=prior_device).manual_seed(config.seed + 2)', '"prior": torch.Generator(device=prior_device).manual_seed(2)'),),
+        (
+            (
+                '"prior": torch.Generator(device=prior_device).manual_seed(config.seed + 2)',
+                '"prior": torch.Generator(device=prior_device).manual_seed(2)',
+            ),
+        ),
         ("tests/test_loop_inputs.py::test_the_priors_noise_follows_the_seed",),
         "the prior's noise ignores --seed",
     ),
@@ -171,7 +202,12 @@ MUTATIONS = (
     Mutation(
         "follow-frames-channels-transposed",
         "livesketch/prior/diffusers_prior.py",
-        (("return latents.permute(1, 0, 2, 3).unsqueeze(0)", "return latents.reshape(latents.shape[1], latents.shape[0], *latents.shape[2:]).unsqueeze(0)"),),
+        (
+            (
+                "return latents.permute(1, 0, 2, 3).unsqueeze(0)",
+                "return latents.reshape(latents.shape[1], latents.shape[0], *latents.shape[2:]).unsqueeze(0)",
+            ),
+        ),
         (FOLLOW,),
         "the UNet gets frames and channels mixed up (a reshape where a permute belongs)",
     ),
@@ -207,7 +243,12 @@ MUTATIONS = (
     Mutation(
         "fit-local-path-frozen",
         "livesketch/optim/fit.py",
-        (('field_groups(field_, config.lr_local, config.lr_global)["joint"]', 'field_groups(field_, config.lr_local, config.lr_global)["global"]'),),
+        (
+            (
+                'field_groups(field_, config.lr_local, config.lr_global)["joint"]',
+                'field_groups(field_, config.lr_local, config.lr_global)["global"]',
+            ),
+        ),
         ("tests/test_fit.py::test_the_local_path_is_needed_for_the_wiggle",),
         "control (survived in a bare clone before): fit steps only the global path",
     ),
@@ -216,7 +257,9 @@ MUTATIONS = (
 
 def copy_repository(dest: Path) -> None:
     """The working tree without git metadata, caches or outputs."""
-    ignore = shutil.ignore_patterns(".git", "__pycache__", ".pytest_cache", "*.egg-info", "results", "out", "node_modules", ".venv")
+    ignore = shutil.ignore_patterns(
+        ".git", "__pycache__", ".pytest_cache", "*.egg-info", "results", "out", "node_modules", ".venv"
+    )
     shutil.copytree(ROOT, dest, ignore=ignore)
 
 
@@ -249,8 +292,15 @@ def run_tests(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[bool,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run these mutations only")
-    parser.add_argument("--list", action="store_true", help="print the mutations (and whether each still applies) and exit")
-    parser.add_argument("--timeout", type=float, default=1800.0, help="seconds per mutant's pytest run (default 1800; the baseline gets this per selection)")
+    parser.add_argument(
+        "--list", action="store_true", help="print the mutations (and whether each still applies) and exit"
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=1800.0,
+        help="seconds per mutant's pytest run (default 1800; the baseline gets this per selection)",
+    )
     parser.add_argument("--no-baseline", action="store_true", help="skip the unmutated run of the selected tests")
     parser.add_argument("--jobs", type=int, default=1, help="mutants checked at once, each in its own copy (default 1)")
     args = parser.parse_args(argv)
@@ -271,7 +321,9 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_baseline:
             selection = tuple(dict.fromkeys(t for m in chosen for t in m.tests))
             passed, seconds = run_tests(copies[0], selection, args.timeout * len(selection))
-            print(f"baseline (unmutated, {len(selection)} selections): {'pass' if passed else 'FAIL'} in {seconds:.0f} s")
+            print(
+                f"baseline (unmutated, {len(selection)} selections): {'pass' if passed else 'FAIL'} in {seconds:.0f} s"
+            )
             if not passed:
                 print("the selected tests fail without any mutation; fix them first", file=sys.stderr)
                 return 2
@@ -287,7 +339,9 @@ def main(argv: list[str] | None = None) -> int:
                     passed, seconds = run_tests(copy, m.tests, args.timeout)
                 finally:
                     (copy / m.file).write_text(original, encoding="utf-8")
-                print(f"  {m.name}: {'survived' if passed else 'killed'} ({seconds:.0f} s)", file=sys.stderr, flush=True)
+                print(
+                    f"  {m.name}: {'survived' if passed else 'killed'} ({seconds:.0f} s)", file=sys.stderr, flush=True
+                )
                 return m, "survived" if passed else "killed", seconds
             finally:
                 free.append(copy)

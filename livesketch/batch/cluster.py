@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from livesketch.errors import LiveSketchError, one_line
 
-
 #: why ``--ray`` cannot work in an install without Ray (an optional extra)
 RAY_MISSING = "Ray is not installed (needed for --ray): pip install livesketch[ray]"
 
@@ -43,7 +42,8 @@ def connect(address: str) -> None:
         ray.init(address=None if address == "auto" else address, logging_level="WARNING", log_to_driver=False)
     except (ConnectionError, RuntimeError, ValueError) as exc:
         raise ClusterError(
-            f"cannot reach the Ray cluster at {address!r} ({one_line(str(exc), 160)}); start one with `ray start --head` or use auto"
+            f"cannot reach the Ray cluster at {address!r} ({one_line(str(exc), 160)}); "
+            "start one with `ray start --head` or use auto"
         ) from None
 
 

@@ -29,7 +29,9 @@ JOB_JSON = "job.json"
 FINGERPRINT = "fingerprint"
 
 
-def record(job: BatchJob, status: str, *, seconds: float = 0.0, error: str | None = None, outputs: list[str] | None = None) -> dict:
+def record(
+    job: BatchJob, status: str, *, seconds: float = 0.0, error: str | None = None, outputs: list[str] | None = None
+) -> dict:
     """One line of summary.jsonl."""
     return {
         "job": job.index,
@@ -61,7 +63,11 @@ def run_job(job: BatchJob, out: str | Path) -> dict:
     if skipped is not None:
         return skipped
     if final.exists():
-        return record(job, "failed", error=f"{final} holds results of other inputs or settings; move it away or write to another folder")
+        return record(
+            job,
+            "failed",
+            error=f"{final} holds results of other inputs or settings; move it away or write to another folder",
+        )
     start = time.perf_counter()
     try:
         partial = _partial_folder(job, out)
@@ -75,7 +81,9 @@ def run_job(job: BatchJob, out: str | Path) -> dict:
     except LiveSketchError as exc:
         return record(job, "failed", seconds=time.perf_counter() - start, error=one_line(str(exc)))
     except Exception as exc:  # a full disk, CUDA out of memory...: this job fails, the others go on
-        return record(job, "failed", seconds=time.perf_counter() - start, error=one_line(f"{type(exc).__name__}: {exc}"))
+        return record(
+            job, "failed", seconds=time.perf_counter() - start, error=one_line(f"{type(exc).__name__}: {exc}")
+        )
 
 
 def _partial_folder(job: BatchJob, out: Path) -> Path:

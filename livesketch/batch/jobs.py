@@ -88,7 +88,9 @@ def load_jobs(path: str | Path) -> list[BatchJob]:
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        raise JobsFileError(f"cannot read the jobs file {path} ({type(exc).__name__}); give a UTF-8 JSON-lines file") from None
+        raise JobsFileError(
+            f"cannot read the jobs file {path} ({type(exc).__name__}); give a UTF-8 JSON-lines file"
+        ) from None
     while lines and not lines[-1].strip():
         lines.pop()
     if not lines:
@@ -114,12 +116,12 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
     except json.JSONDecodeError as exc:
         raise JobsFileError(f"not valid JSON ({exc.msg} at column {exc.colno})") from None
     if not isinstance(spec, dict):
-        raise JobsFileError("not a JSON object; write {\"sketch\": ..., \"prompt\": ...}")
+        raise JobsFileError('not a JSON object; write {"sketch": ..., "prompt": ...}')
     sketch = _existing(spec, "sketch", base, required=True)
     reference = _existing(spec, "reference", base, required=False)
     prompt = spec.get("prompt", "")
     if not isinstance(prompt, str) or (reference is None and not prompt.strip()):
-        raise JobsFileError("\"prompt\" must be a non-empty string describing the motion")
+        raise JobsFileError('"prompt" must be a non-empty string describing the motion')
     cls = FitConfig if reference is not None else AnimateConfig
     # fit's frames default to None (the reference's own count): typed like animate's whole number
     known, defaults = [f.name for f in fields(cls)], replace(cls(), frames=AnimateConfig().frames)
@@ -128,16 +130,21 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
         if key in JOB_KEYS:
             continue
         if key not in known:
-            raise JobsFileError(f"unknown field {key!r}; use sketch, prompt, prior, reference or a field of {cls.__name__} ({', '.join(known)})")
+            raise JobsFileError(
+                f"unknown field {key!r}; use sketch, prompt, prior, reference or a field of {cls.__name__} "
+                f"({', '.join(known)})"
+            )
         settings[key] = _setting(key, value, getattr(defaults, key))
     prior = None
     if reference is None:
         prior = spec.get("prior") or default_prior()
         if not isinstance(prior, str):
-            raise JobsFileError("\"prior\" must be a hub id or a folder path")
+            raise JobsFileError('"prior" must be a hub id or a folder path')
         local = base / prior
         prior = str(local.resolve()) if not Path(prior).is_absolute() and local.exists() else prior
-        config = AnimateConfig.for_prior(prior, **settings)  # the prior's own settings (the toy prior's) under the job's
+        config = AnimateConfig.for_prior(
+            prior, **settings
+        )  # the prior's own settings (the toy prior's) under the job's
     else:
         config = cls(**settings).for_reference(reference)
     config.validate()
@@ -149,7 +156,7 @@ def _existing(spec: dict, key: str, base: Path, *, required: bool) -> Path | Non
     if value is None and not required:
         return None
     if not isinstance(value, str) or not value:
-        raise JobsFileError(f"\"{key}\" must be a file path" + ("" if required else " when given"))
+        raise JobsFileError(f'"{key}" must be a file path' + ("" if required else " when given"))
     path = Path(value).expanduser()
     path = path if path.is_absolute() else base / path
     if not path.exists():
@@ -177,7 +184,11 @@ def _setting(key: str, value: Any, default: Any) -> Any:
             return value
         raise JobsFileError(f"{key} must be a string, not {json.dumps(value)}")
     if isinstance(default, tuple):
-        if isinstance(value, list) and len(value) == len(default) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        if (
+            isinstance(value, list)
+            and len(value) == len(default)
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
             return tuple(float(v) for v in value)
         raise JobsFileError(f"{key} must be a list of {len(default)} numbers, not {json.dumps(value)}")
     raise JobsFileError(f"{key} cannot be set from a jobs file")

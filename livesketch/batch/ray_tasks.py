@@ -68,4 +68,3 @@ def _collect(ref, job: BatchJob, out: Path) -> dict:
             error=f"its worker died {MAX_RETRIES + 1} times ({type(exc).__name__}); rerun the batch to resume from "
             f"{out / PARTIAL / str(job.index)}",
         )
-

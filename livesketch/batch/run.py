@@ -55,8 +55,8 @@ def run_batch(
         for job in todo:
             report(run_job(job, out))
     elif todo:
-        from livesketch.batch.ray_tasks import run_on_ray
         from livesketch.batch.cluster import connect
+        from livesketch.batch.ray_tasks import run_on_ray
 
         connect(ray)
         for r in run_on_ray(todo, out, gpus_per_job=gpus_per_job):

@@ -29,7 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--steps", type=int, default=10, help="steps per job (default 10)")
     parser.add_argument("--frames", type=int, default=4, help="frames per job (default 4)")
     parser.add_argument("--size", type=int, default=64, help="render size per job (default 64)")
-    parser.add_argument("--cpus", type=int, default=os.cpu_count() or 1, help="CPUs of the local Ray cluster (default: all)")
+    parser.add_argument(
+        "--cpus", type=int, default=os.cpu_count() or 1, help="CPUs of the local Ray cluster (default: all)"
+    )
     parser.set_defaults(func=run)
 
 

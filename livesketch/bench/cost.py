@@ -14,8 +14,9 @@ FLOPs (a multiply-add is 2):
 
 Live bytes: every storage an op creates is counted from its creation until Python frees it
 (a ``weakref.finalize`` on the storage; a view shares its base's storage and adds nothing), on top
-of the ``resident`` tensors (weights) and ``extra_bytes`` (optimiser state) the caller names; ``peak`` is the largest sum seen. This is the allocator's view without
-fragmentation or workspace: ``torch.cuda.max_memory_allocated`` on a GPU reads somewhat higher.
+of the ``resident`` tensors (weights) and ``extra_bytes`` (optimiser state) the caller names; ``peak`` is the
+largest sum seen. This is the allocator's view without fragmentation or workspace:
+``torch.cuda.max_memory_allocated`` on a GPU reads somewhat higher.
 Attention on ``meta`` tensors would otherwise take PyTorch's math path and materialise the
 (L x L) score matrices; :func:`fused_attention` routes it to the memory-efficient kernel's op, as
 a GPU's scaled-dot-product attention does.
@@ -36,11 +37,28 @@ from torch.utils.flop_counter import flop_registry
 _aten = torch.ops.aten
 #: ops that read every element of their first input once
 _PER_INPUT = {
-    _aten.sum, _aten.mean, _aten.amax, _aten.amin, _aten.max, _aten.min, _aten.prod, _aten.var_mean,
-    _aten.scatter_reduce, _aten.scatter_add, _aten.index_add, _aten.cumsum, _aten.native_group_norm,
-    _aten.native_group_norm_backward, _aten.native_layer_norm, _aten.native_layer_norm_backward,
-    _aten._softmax, _aten._softmax_backward_data, _aten._safe_softmax, _aten.grid_sampler_2d,
-    _aten.grid_sampler_2d_backward, _aten.upsample_bilinear2d,
+    _aten.sum,
+    _aten.mean,
+    _aten.amax,
+    _aten.amin,
+    _aten.max,
+    _aten.min,
+    _aten.prod,
+    _aten.var_mean,
+    _aten.scatter_reduce,
+    _aten.scatter_add,
+    _aten.index_add,
+    _aten.cumsum,
+    _aten.native_group_norm,
+    _aten.native_group_norm_backward,
+    _aten.native_layer_norm,
+    _aten.native_layer_norm_backward,
+    _aten._softmax,
+    _aten._softmax_backward_data,
+    _aten._safe_softmax,
+    _aten.grid_sampler_2d,
+    _aten.grid_sampler_2d_backward,
+    _aten.upsample_bilinear2d,
 }
 
 
@@ -116,7 +134,9 @@ def _efficient_attention(q, k, v, attn_mask=None, dropout_p=0.0, is_causal=False
     if attn_mask is not None and attn_mask.dtype == torch.bool:
         attn_mask = torch.zeros(attn_mask.shape, dtype=q.dtype, device=q.device)
     backward = torch.is_grad_enabled() and any(t.requires_grad for t in (q, k, v))
-    return _aten._scaled_dot_product_efficient_attention(q, k, v, attn_mask, backward, dropout_p, is_causal, scale=scale)[0]
+    return _aten._scaled_dot_product_efficient_attention(
+        q, k, v, attn_mask, backward, dropout_p, is_causal, scale=scale
+    )[0]
 
 
 @contextmanager

@@ -20,7 +20,9 @@ GOAL_S = 120
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench defaults``."""
-    p = subparsers.add_parser("defaults", help="wall time of one web-app run with the settings the page preselects here")
+    p = subparsers.add_parser(
+        "defaults", help="wall time of one web-app run with the settings the page preselects here"
+    )
     p.add_argument("--device", default="auto", help="auto, cpu or cuda (default auto)")
     p.set_defaults(func=run)
 
@@ -38,7 +40,9 @@ def run(args: argparse.Namespace) -> int:
 
     with tempfile.TemporaryDirectory(prefix="livesketch-bench-") as tmp:
         t0 = time.perf_counter()
-        _, services = create_app(AppConfig(prior="ali-vilab/text-to-video-ms-1.7b", results_dir=Path(tmp), device=args.device))
+        _, services = create_app(
+            AppConfig(prior="ali-vilab/text-to-video-ms-1.7b", results_dir=Path(tmp), device=args.device)
+        )
         while services.runner.busy():  # the warm-up: the preselected prior loaded and timed
             time.sleep(0.1)
         start_s = time.perf_counter() - t0
@@ -50,7 +54,22 @@ def run(args: argparse.Namespace) -> int:
         expected_s = services.step_times.expected_s(name, render_size(name, services.config), steps, frames)
         warm_up_step_s = expected_s / steps if expected_s is not None else None
         svg = (EXAMPLES / "fish.svg").read_text(encoding="utf-8")
-        form = RunForm(svg, "A fish moving to the left.", choice, None, motion, 1.0, 0.01, 0.05, 0.1, steps, frames, 8.0, 1000, False)
+        form = RunForm(
+            svg,
+            "A fish moving to the left.",
+            choice,
+            None,
+            motion,
+            1.0,
+            0.01,
+            0.05,
+            0.1,
+            steps,
+            frames,
+            8.0,
+            1000,
+            False,
+        )
         size = render_size(name, services.config)
         t1 = time.perf_counter()
         try:
@@ -60,18 +79,22 @@ def run(args: argparse.Namespace) -> int:
         wall = time.perf_counter() - t1
         after = services.step_times.expected_s(name, size, steps, frames)  # the warm-up's and the run's
     expected = re.search(r"about ([^(]+) \(", shown)
-    print(json.dumps({
-        "benchmark": "defaults",
-        "choice": choice,
-        "steps": steps,
-        "frames": frames,
-        "start_s": round(start_s, 1),
-        "expected_shown": expected.group(1).strip() if expected else None,
-        "expected_s": round(expected_s, 1) if expected_s is not None else None,
-        "warm_up_step_s": round(warm_up_step_s, 3) if warm_up_step_s is not None else None,
-        "expected_after_run_s": round(after, 1) if after is not None else None,
-        "wall_s": round(wall, 1),
-        "finished": str(last[4]).startswith("/a/"),
-        "goal_s": GOAL_S,
-    }))
+    print(
+        json.dumps(
+            {
+                "benchmark": "defaults",
+                "choice": choice,
+                "steps": steps,
+                "frames": frames,
+                "start_s": round(start_s, 1),
+                "expected_shown": expected.group(1).strip() if expected else None,
+                "expected_s": round(expected_s, 1) if expected_s is not None else None,
+                "warm_up_step_s": round(warm_up_step_s, 3) if warm_up_step_s is not None else None,
+                "expected_after_run_s": round(after, 1) if after is not None else None,
+                "wall_s": round(wall, 1),
+                "finished": str(last[4]).startswith("/a/"),
+                "goal_s": GOAL_S,
+            }
+        )
+    )
     return 0

@@ -43,8 +43,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--recipe", choices=tuple(RECIPES), default="paper")
     p.add_argument("--encoder", choices=("vae", "taesd"), default="vae")
     p.add_argument("--dtype", choices=("float16", "bfloat16", "float32"), default="float16")
-    p.add_argument("--checkpointing", choices=("on", "off"), default="off",
-                   help="recompute the encoder in the backward pass (default off: what auto picks on a big GPU)")
+    p.add_argument(
+        "--checkpointing",
+        choices=("on", "off"),
+        default="off",
+        help="recompute the encoder in the backward pass (default off: what auto picks on a big GPU)",
+    )
     p.set_defaults(func=run)
 
 
@@ -61,21 +65,27 @@ def count(
     """Count one pass of ``recipe`` and scale it to a step and an animation; the JSON-ready dict."""
     import torch
 
-    from livesketch.optim.config import AnimateConfig
-
-    from livesketch.optim.passes import build_field, field_groups
-    from livesketch.optim.augment import augment as augment_frames
     from livesketch.bench.cost import CostMode, ToMeta, fused_attention, storage_bytes
     from livesketch.bench.random_prior import random_prior
     from livesketch.bench.sds import bench_sketch
+    from livesketch.optim.augment import augment as augment_frames
+    from livesketch.optim.config import AnimateConfig
+    from livesketch.optim.passes import build_field, field_groups
     from livesketch.prior.base import PromptEmbedding
     from livesketch.prior.sds import score_distillation
     from livesketch.raster import Rasterizer
 
     plan = RECIPES[recipe]
     torch_dtype = getattr(torch, dtype)
-    prior = random_prior(arch, device="meta", dtype=torch_dtype, frames=frames, encoder=encoder,
-                         chunk_size=plan.encoder_chunk, checkpointing=checkpointing)
+    prior = random_prior(
+        arch,
+        device="meta",
+        dtype=torch_dtype,
+        frames=frames,
+        encoder=encoder,
+        chunk_size=plan.encoder_chunk,
+        checkpointing=checkpointing,
+    )
     sketch = bench_sketch()
     config = AnimateConfig(recipe=recipe, frames=frames, size=size, device="cpu")
     field_ = build_field(sketch, config)
@@ -83,7 +93,9 @@ def count(
     stepped = [sum(p.numel() for ps, _ in groups[pp.name] for p in ps) for pp in plan.passes]
     field_params = sum(p.numel() for p in field_.parameters())
     shape = (1, 77, prior.unet.config.cross_attention_dim)
-    embedding = PromptEmbedding(torch.empty(shape, device="meta", dtype=torch_dtype), torch.empty(shape, device="meta", dtype=torch_dtype))
+    embedding = PromptEmbedding(
+        torch.empty(shape, device="meta", dtype=torch_dtype), torch.empty(shape, device="meta", dtype=torch_dtype)
+    )
     rasterizer = Rasterizer(sketch, size=size)
 
     resident = [*prior.unet.parameters(), *prior.vae.parameters(), *field_.parameters()]
@@ -138,7 +150,9 @@ def count(
         "peak_gb": round(mode.peak / 1e9, 3),
         "peak_phase": mode.peak_phase,
         "weights_gb": round(weights / 1e9, 3),
-        "peak_method": "live tensor storages tracked per aten op (meta networks + CPU render), weights and Adam state included",
+        "peak_method": (
+            "live tensor storages tracked per aten op (meta networks + CPU render), weights and Adam state included"
+        ),
         "parameters": {
             "unet": sum(p.numel() for p in prior.unet.parameters()),
             "encoder": sum(p.numel() for p in prior.vae.parameters()),

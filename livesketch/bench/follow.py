@@ -151,12 +151,13 @@ def follow(
     progress: bool = False,
 ) -> dict:
     """Animate every (sketch, motion) pair with the prior and classify each result; the report."""
+    from tqdm import tqdm
+
     import livesketch
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
     from livesketch.prior.toy import vocabulary
-    from tqdm import tqdm
 
     phrases = vocabulary()
     config = AnimateConfig.for_prior(prior, **(overrides or {}))
@@ -181,9 +182,18 @@ def follow(
             for key, values in from_input.items():
                 values.append(getattr(got, key))
             jitters.append(got.jitter)
-            results.append({"sketch": path.name, "prompt": motion, "measured": got.motion, "translation_pct": got.translation_pct,
-                            "rotation_deg": got.rotation_deg, "scale": got.scale, "residual_pct": round(got.residual_pct, 3),
-                            **{key: round(getattr(got, key), places) for key, places in FROM_INPUT.items()}})
+            results.append(
+                {
+                    "sketch": path.name,
+                    "prompt": motion,
+                    "measured": got.motion,
+                    "translation_pct": got.translation_pct,
+                    "rotation_deg": got.rotation_deg,
+                    "scale": got.scale,
+                    "residual_pct": round(got.residual_pct, 3),
+                    **{key: round(getattr(got, key), places) for key, places in FROM_INPUT.items()},
+                }
+            )
     correct = sum(confusion[m][m] for m in motions)
     still = confusion.get("still")
     return {
@@ -198,9 +208,35 @@ def follow(
         "still": {n: c for n, c in still.items() if c} if still is not None else None,
         "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
         "residual_pct": round(float(np.mean(residuals)), 3) if residuals else None,
-        **{key: round(float(np.mean(values)), FROM_INPUT[key]) if values else None for key, values in from_input.items()},
+        **{
+            key: round(float(np.mean(values)), FROM_INPUT[key]) if values else None
+            for key, values in from_input.items()
+        },
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
-        "settings": {k: v for k, v in vars(config).items() if k in ("recipe", "steps", "frames", "size", "guidance_local", "guidance_global", "lr_global", "local", "global_path", "net", "augment", "translation", "rotation", "scale", "shear", "uniform_scale", "anchor")}
+        "settings": {
+            k: v
+            for k, v in vars(config).items()
+            if k
+            in (
+                "recipe",
+                "steps",
+                "frames",
+                "size",
+                "guidance_local",
+                "guidance_global",
+                "lr_global",
+                "local",
+                "global_path",
+                "net",
+                "augment",
+                "translation",
+                "rotation",
+                "scale",
+                "shear",
+                "uniform_scale",
+                "anchor",
+            )
+        }
         | {"lr_local": config.local_lr()},
         "results": results,
     }
@@ -208,19 +244,36 @@ def follow(
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench follow``."""
-    p = subparsers.add_parser("follow", help="animate every sketch x motion with the toy prior and check the motion follows the prompt")
-    p.add_argument("--sketches", type=Path, default=None, help="folder of SVG sketches (default: the paper's 20 when present, else the examples)")
+    p = subparsers.add_parser(
+        "follow", help="animate every sketch x motion with the toy prior and check the motion follows the prompt"
+    )
+    p.add_argument(
+        "--sketches",
+        type=Path,
+        default=None,
+        help="folder of SVG sketches (default: the paper's 20 when present, else the examples)",
+    )
     p.add_argument("--limit", type=int, default=None, help="use only the first N sketches (sorted by name)")
     p.add_argument("--motions", default=None, help="comma-separated motions (default: the whole vocabulary)")
     p.add_argument("--prior", default="toy", help="the prior (default toy: the vocabulary is the toy prior's)")
     p.add_argument("--recipe", default=None, help="optimisation recipe: paper or fast (default paper)")
     p.add_argument("--steps", type=int, default=None, help="optimisation steps (default: the prior's recommended)")
     p.add_argument("--seed", type=int, default=None, help="seed of every animation (default the animator's)")
-    p.add_argument("--lr-local", type=float, default=None, help="local learning rate (default: the prior's recommended)")
-    p.add_argument("--lr-global", type=float, default=None, help="global learning rate (default: the prior's recommended)")
+    p.add_argument(
+        "--lr-local", type=float, default=None, help="local learning rate (default: the prior's recommended)"
+    )
+    p.add_argument(
+        "--lr-global", type=float, default=None, help="global learning rate (default: the prior's recommended)"
+    )
     add_field_flags(p)
-    p.add_argument("--affine-global", action="store_true",
-                   help="the paper's global path: shear (weight 0.1) and separate x / y scales (ablation; the toy prior's is a similarity)")
+    p.add_argument(
+        "--affine-global",
+        action="store_true",
+        help=(
+            "the paper's global path: shear (weight 0.1) and separate x / y scales "
+            "(ablation; the toy prior's is a similarity)"
+        ),
+    )
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.set_defaults(func=run)
@@ -228,8 +281,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def overrides(args: argparse.Namespace) -> dict:
     """The ``AnimateConfig`` fields the flags set (the rest stay the prior's recommended)."""
-    given = (("recipe", args.recipe), ("steps", args.steps), ("seed", args.seed), ("lr_local", args.lr_local),
-             ("lr_global", args.lr_global))
+    given = (
+        ("recipe", args.recipe),
+        ("steps", args.steps),
+        ("seed", args.seed),
+        ("lr_local", args.lr_local),
+        ("lr_global", args.lr_global),
+    )
     out = {k: v for k, v in given if v is not None} | field_settings(args)
     if args.affine_global:
         out.update(shear=0.1, uniform_scale=False)

@@ -27,7 +27,9 @@ from livesketch.optim.recipes import RECIPES
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench gpu``."""
-    p = subparsers.add_parser("gpu", help="run every GPU check (rasterizer, SDS per recipe, animate) and print one JSON line")
+    p = subparsers.add_parser(
+        "gpu", help="run every GPU check (rasterizer, SDS per recipe, animate) and print one JSON line"
+    )
     p.add_argument("--steps", type=int, default=20, help="animate steps timed per recipe (default 20)")
     p.add_argument("--device", default="cuda", help="cuda or cuda:N (default cuda)")
     p.set_defaults(func=run)
@@ -43,7 +45,9 @@ def raster_agreement(device) -> dict:
     sketch = bench_sketch()
     rasterizer = Rasterizer(sketch, size=256)
     gen = torch.Generator().manual_seed(0)
-    points = torch.as_tensor(sketch.points, dtype=torch.float32)[None] + torch.randn((24, sketch.num_points, 2), generator=gen)
+    points = torch.as_tensor(sketch.points, dtype=torch.float32)[None] + torch.randn(
+        (24, sketch.num_points, 2), generator=gen
+    )
     weight = torch.rand((24, 3, 256, 256), generator=gen)
     out = {}
     for where in ("cpu", device):
@@ -70,17 +74,18 @@ def animate_steps(recipe: str, steps: int, device) -> dict:
     """``steps`` steps of animate on random-weight ModelScope; ms per step and the extrapolation."""
     import torch
 
-    from livesketch.optim.animate import animate
-
-    from livesketch.optim.config import AnimateConfig
     from livesketch.bench.random_prior import random_prior
     from livesketch.bench.sds import bench_sketch
+    from livesketch.optim.animate import animate
+    from livesketch.optim.config import AnimateConfig
 
     torch.cuda.empty_cache()
     torch.cuda.reset_peak_memory_stats(device)
     plan = RECIPES[recipe]
     t0 = time.perf_counter()
-    prior = random_prior("modelscope", device=device, dtype=torch.float16, frames=24, chunk_size=plan.encoder_chunk, text_encoder=True)
+    prior = random_prior(
+        "modelscope", device=device, dtype=torch.float16, frames=24, chunk_size=plan.encoder_chunk, text_encoder=True
+    )
     build_s = time.perf_counter() - t0
     config = AnimateConfig(recipe=recipe, steps=steps, device=str(device), checkpoint_every=10**9)
     animation = animate(bench_sketch(), "A cat is dancing.", prior=prior, config=config)
@@ -107,7 +112,10 @@ def run(args: argparse.Namespace) -> int:
     from livesketch.devices import resolve_device
 
     if not torch.cuda.is_available():
-        raise LiveSketchError("bench gpu needs a CUDA GPU and a CUDA build of torch; this machine has none (bench flops counts the costs without one)")
+        raise LiveSketchError(
+            "bench gpu needs a CUDA GPU and a CUDA build of torch; this machine has none "
+            "(bench flops counts the costs without one)"
+        )
     device = resolve_device(args.device)
     t0 = time.perf_counter()
     result = {

@@ -131,7 +131,9 @@ def format_sizes(animation: Animation, size: int = 512) -> dict[str, int]:
     with tempfile.TemporaryDirectory() as tmp:
         written = outputs.save(animation, tmp, set(outputs.NAMES) - {"svg"}, size)
         return {
-            name: sum(f.stat().st_size for f in Path(path).glob("*.svg")) if name == "frames" else Path(path).stat().st_size
+            name: sum(f.stat().st_size for f in Path(path).glob("*.svg"))
+            if name == "frames"
+            else Path(path).stat().st_size
             for name, path in written.items()
         }
 
@@ -152,7 +154,10 @@ def run(args: argparse.Namespace) -> int:
     load_ms = _median_ms(lambda: load_svg(text), args.repeats)
     write_ms = _median_ms(animation.to_svg, args.repeats)
     heavy = {name: make() for name, make in (("arcs_150k", arc_sketch), ("circles_19k", circle_sketch))}
-    heavy_ms = {f"load_{name}_ms": round(_median_ms(lambda t=t: load_svg(t), min(args.repeats, 3)), 1) for name, t in heavy.items()}
+    heavy_ms = {
+        f"load_{name}_ms": round(_median_ms(lambda t=t: load_svg(t), min(args.repeats, 3)), 1)
+        for name, t in heavy.items()
+    }
     lottie_ms = _median_ms(lambda: lottie.to_json(animation), args.repeats)
     lottie_cpu_ms = _median_ms(lambda: lottie.to_json(animation), args.repeats, time.process_time)
     print(
@@ -171,7 +176,10 @@ def run(args: argparse.Namespace) -> int:
                 **{f"{name}_bytes": len(t.encode()) for name, t in heavy.items()},
                 "refuse_gif_bomb_ms": round(_refuse_gif_bomb_ms(), 1),
                 "bytes": format_sizes(animation),
-                **{f"refuse_{name}_ms": round(_refusal_ms(text, args.repeats), 1) for name, text in over_the_caps().items()},
+                **{
+                    f"refuse_{name}_ms": round(_refusal_ms(text, args.repeats), 1)
+                    for name, text in over_the_caps().items()
+                },
             }
         )
     )

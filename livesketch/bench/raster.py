@@ -34,9 +34,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--frames", type=int, default=24)
     p.add_argument("--size", type=int, default=256)
-    p.add_argument("--sketch", type=Path, default=None, help="SVG to render (default: a shared paper sketch, else a project example)")
+    p.add_argument(
+        "--sketch",
+        type=Path,
+        default=None,
+        help="SVG to render (default: a shared paper sketch, else a project example)",
+    )
     p.add_argument("--repeat", type=int, default=5, help="timed repetitions; the median is reported")
-    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1: cairosvg renders on one core too)")
+    p.add_argument(
+        "--threads", type=int, default=1, help="torch CPU threads (default 1: cairosvg renders on one core too)"
+    )
     p.set_defaults(func=run)
 
 
@@ -71,7 +78,7 @@ def _rss() -> int:
 class _PeakRSS:
     """Samples the RSS in a thread (torch kernels release the GIL, so sampling keeps running)."""
 
-    def __enter__(self) -> "_PeakRSS":
+    def __enter__(self) -> _PeakRSS:
         self.base = _rss()
         self.peak = self.base
         self._stop = threading.Event()

@@ -80,12 +80,22 @@ def measure(
     torch_dtype = resolve_dtype(dtype, device)
     if device.type == "cuda":
         torch.cuda.reset_peak_memory_stats(device)
-    prior = random_prior(arch, device=device, dtype=torch_dtype, frames=frames, encoder=encoder,
-                         chunk_size=chunk or plan.encoder_chunk, checkpointing=checkpointing)
+    prior = random_prior(
+        arch,
+        device=device,
+        dtype=torch_dtype,
+        frames=frames,
+        encoder=encoder,
+        chunk_size=chunk or plan.encoder_chunk,
+        checkpointing=checkpointing,
+    )
     unet = prior.unet
     # The text encoder runs once per prompt, not per step: random embeddings of its shape suffice.
     shape = (1, 77, unet.config.cross_attention_dim)
-    embedding = PromptEmbedding(cond=torch.randn(shape, device=device, dtype=torch_dtype), uncond=torch.randn(shape, device=device, dtype=torch_dtype))
+    embedding = PromptEmbedding(
+        cond=torch.randn(shape, device=device, dtype=torch_dtype),
+        uncond=torch.randn(shape, device=device, dtype=torch_dtype),
+    )
     sketch = bench_sketch()
     rasterizer = Rasterizer(sketch, size=size)
     base = torch.as_tensor(sketch.points, dtype=torch.float32, device=device).expand(frames, -1, -1)

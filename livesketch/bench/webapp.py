@@ -45,7 +45,9 @@ def run(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="livesketch-bench-") as tmp:
         config = AppConfig(prior=TINY, results_dir=Path(tmp), steps=args.steps, frames=2, size=32, device="cpu")
         services = create_services(config)
-        form = RunForm(svg, "a line waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, args.steps, 2, 8.0, 7, False)
+        form = RunForm(
+            svg, "a line waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, args.steps, 2, 8.0, 7, False
+        )
         rss, start = [], time.perf_counter()
         try:
             for _ in range(args.runs):

@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from livesketch.errors import LiveSketchError
 from livesketch.cli import animate, batch, bench, evaluate, export, prior, render, sketch
+from livesketch.errors import LiveSketchError
 
 _COMMANDS = (sketch, render, prior, animate, export, batch, evaluate, bench)
 

@@ -23,24 +23,51 @@ from livesketch.optim.recipes import RECIPES
 def _add_common(p: argparse.ArgumentParser, steps_default: int | str, frames_default: str) -> None:
     p.add_argument("sketch", type=Path, help="the SVG sketch to animate")
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT_DIR", help="folder for every output")
-    p.add_argument("--steps", type=int, default=None, help=f"optimisation steps, at most {LIMITS.steps} (default {steps_default})")
-    p.add_argument("--frames", type=int, default=None, help=f"frames of the animation, at most {LIMITS.frames} ({frames_default})")
-    p.add_argument("--fps", type=float, default=RunSettings.fps, help=f"playback frames per second (default {RunSettings.fps:g})")
-    p.add_argument("--size", type=int, default=None, help=f"render size in pixels the loss sees, 8 to {LIMITS.size} (default {RunSettings.size}, or the prior's recommended)")
-    p.add_argument("--seed", type=int, default=RunSettings.seed, help=f"random seed, a whole number from 0 to {LIMITS.seed} (default {RunSettings.seed})")
+    p.add_argument(
+        "--steps", type=int, default=None, help=f"optimisation steps, at most {LIMITS.steps} (default {steps_default})"
+    )
+    p.add_argument(
+        "--frames", type=int, default=None, help=f"frames of the animation, at most {LIMITS.frames} ({frames_default})"
+    )
+    p.add_argument(
+        "--fps", type=float, default=RunSettings.fps, help=f"playback frames per second (default {RunSettings.fps:g})"
+    )
+    p.add_argument(
+        "--size",
+        type=int,
+        default=None,
+        help=(
+            f"render size in pixels the loss sees, 8 to {LIMITS.size} "
+            f"(default {RunSettings.size}, or the prior's recommended)"
+        ),
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=RunSettings.seed,
+        help=f"random seed, a whole number from 0 to {LIMITS.seed} (default {RunSettings.seed})",
+    )
     add_field_flags(p)
     p.add_argument("--loop", action="store_true", help="make the last frame lead seamlessly back into the first")
     p.add_argument("--device", default="auto", help="where to run: auto, cpu, cuda or cuda:N (default auto)")
-    p.add_argument("--profile", action="store_true", help="time every part of every step into run.json (synchronises the GPU)")
+    p.add_argument(
+        "--profile", action="store_true", help="time every part of every step into run.json (synchronises the GPU)"
+    )
     p.add_argument("--resume", action="store_true", help="continue from OUT_DIR/checkpoint.pt when it exists")
-    p.add_argument("--checkpoint-every", type=int, default=RunSettings.checkpoint_every,
-                   help=f"steps between checkpoints (default {RunSettings.checkpoint_every})")
+    p.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=RunSettings.checkpoint_every,
+        help=f"steps between checkpoints (default {RunSettings.checkpoint_every})",
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``animate`` and ``fit``."""
     a = subparsers.add_parser("animate", help="animate a sketch from a text prompt (text-to-video SDS)")
-    _add_common(a, "the recipe's, or the prior's recommended", f"default {RunSettings.frames}, or the prior's recommended")
+    _add_common(
+        a, "the recipe's, or the prior's recommended", f"default {RunSettings.frames}, or the prior's recommended"
+    )
     a.add_argument("--prompt", required=True, help="what should happen, e.g. 'The cat is playing.'")
     a.add_argument(
         "--prior",
@@ -48,15 +75,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="model id, local diffusers folder, or toy (the small offline prior shipped with livesketch; its settings "
         "become the defaults) (default $LIVESKETCH_PRIOR or ModelScope 1.7B)",
     )
-    a.add_argument("--recipe", choices=tuple(RECIPES), default="paper",
-                   help="paper: 2 SDS passes x 1000 steps; fast: 1 joint pass x 400 steps, a fifth of the FLOPs (default paper)")
-    a.add_argument("--encoder", default="vae", help="SDS encoder: vae (the prior's), taesd, or an AutoencoderTiny id/folder (default vae)")
-    a.add_argument("--checkpointing", choices=("auto", "on", "off"), default="auto",
-                   help="recompute the encoder in the backward pass: auto = only when memory is short (default auto)")
-    a.add_argument("--dtype", choices=("auto", "float16", "bfloat16", "float32"), default="auto",
-                   help="prior precision: auto = float16 on CUDA, float32 on CPU; bfloat16 on GPUs that have it")
     a.add_argument(
-        "--motion", type=float, default=None, help="motion vs fidelity in [0, 1] (local learning rate; default 0.5, or the prior's own rate)"
+        "--recipe",
+        choices=tuple(RECIPES),
+        default="paper",
+        help="paper: 2 SDS passes x 1000 steps; fast: 1 joint pass x 400 steps, a fifth of the FLOPs (default paper)",
+    )
+    a.add_argument(
+        "--encoder",
+        default="vae",
+        help="SDS encoder: vae (the prior's), taesd, or an AutoencoderTiny id/folder (default vae)",
+    )
+    a.add_argument(
+        "--checkpointing",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="recompute the encoder in the backward pass: auto = only when memory is short (default auto)",
+    )
+    a.add_argument(
+        "--dtype",
+        choices=("auto", "float16", "bfloat16", "float32"),
+        default="auto",
+        help="prior precision: auto = float16 on CUDA, float32 on CPU; bfloat16 on GPUs that have it",
+    )
+    a.add_argument(
+        "--motion",
+        type=float,
+        default=None,
+        help="motion vs fidelity in [0, 1] (local learning rate; default 0.5, or the prior's own rate)",
     )
     a.add_argument("--no-augment", action="store_true", help="score unwarped renderings (for studies)")
     a.set_defaults(func=_animate)
@@ -155,7 +201,14 @@ def _animate(args: argparse.Namespace) -> int:
     bar = _Bar(config.steps, "animate")
     animation = bar.run(
         lambda cb, cancel: animate(
-            args.sketch, args.prompt, prior=args.prior, config=config, callback=cb, cancel=cancel, out_dir=args.out, resume=args.resume
+            args.sketch,
+            args.prompt,
+            prior=args.prior,
+            config=config,
+            callback=cb,
+            cancel=cancel,
+            out_dir=args.out,
+            resume=args.resume,
         )
     )
     return _finish(animation, args.out)
@@ -170,7 +223,10 @@ def _fit(args: argparse.Namespace) -> int:
     config = FitConfig(**settings)
     if config.frames is None:
         config = config.for_reference(args.reference)
-        print(f"fit: {config.frames} frames, the reference's own count (at most {LIMITS.frames}; --frames sets another)", file=sys.stderr)
+        print(
+            f"fit: {config.frames} frames, the reference's own count (at most {LIMITS.frames}; --frames sets another)",
+            file=sys.stderr,
+        )
     _check(config, args.out)
     bar = _Bar(config.steps, "fit")
     animation = bar.run(

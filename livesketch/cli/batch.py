@@ -14,10 +14,19 @@ from pathlib import Path
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``batch``."""
-    p = subparsers.add_parser("batch", help="animate (or fit) every job of a JSON-lines file, resumably, optionally on Ray")
-    p.add_argument("jobs", type=Path, help="one JSON object per line: sketch, prompt, optional prior / reference, config fields")
+    p = subparsers.add_parser(
+        "batch", help="animate (or fit) every job of a JSON-lines file, resumably, optionally on Ray"
+    )
+    p.add_argument(
+        "jobs", type=Path, help="one JSON object per line: sketch, prompt, optional prior / reference, config fields"
+    )
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT_DIR", help="job i writes OUT_DIR/i/")
-    p.add_argument("--ray", default=None, metavar="auto|ADDRESS", help="one Ray task per job: auto (running or new local cluster) or a cluster address")
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="auto|ADDRESS",
+        help="one Ray task per job: auto (running or new local cluster) or a cluster address",
+    )
     p.add_argument("--gpus-per-job", type=float, default=1.0, help="GPUs per job on a cluster with GPUs (default 1)")
     p.set_defaults(func=_batch)
 

@@ -29,17 +29,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--clip", default=DEFAULT_CLIP, help=f"CLIP model id or local folder (default {DEFAULT_CLIP})")
     p.add_argument("--xclip", default=DEFAULT_XCLIP, help=f"X-CLIP model id or local folder (default {DEFAULT_XCLIP})")
     p.add_argument("--no-models", action="store_true", help="only the weight-free motion metrics")
-    p.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto", help="where the models run (default auto)")
+    p.add_argument(
+        "--device", choices=("auto", "cpu", "cuda"), default="auto", help="where the models run (default auto)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
     p.add_argument("--plot", action="store_true", help="write motion.svg and onion.svg beside each animation")
     suite = p.add_argument_group("suite", "animate and evaluate a whole benchmark")
     suite.add_argument("--suite", choices=SUITES, default=None, help="run the paper's protocol over its sketches")
-    suite.add_argument("--sketches", type=Path, default=Path("../shared/sketches/livesketch"), help="folder with the sketches and prompts.json")
-    suite.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these sketches (file names without .svg)")
-    suite.add_argument("-o", "--out", type=Path, default=None, help="results folder of the suite (required with --suite)")
-    suite.add_argument("--prior", default=None, help="prior for the suite's animate runs (default $LIVESKETCH_PRIOR or ModelScope)")
-    suite.add_argument("--recipe", choices=tuple(RECIPES), default="paper", help="optimisation recipe of the suite's runs (default paper)")
-    suite.add_argument("--steps", type=int, default=None, help="optimisation steps of the suite's runs (default: the recipe's)")
+    suite.add_argument(
+        "--sketches",
+        type=Path,
+        default=Path("../shared/sketches/livesketch"),
+        help="folder with the sketches and prompts.json",
+    )
+    suite.add_argument(
+        "--only", nargs="+", default=None, metavar="NAME", help="only these sketches (file names without .svg)"
+    )
+    suite.add_argument(
+        "-o", "--out", type=Path, default=None, help="results folder of the suite (required with --suite)"
+    )
+    suite.add_argument(
+        "--prior", default=None, help="prior for the suite's animate runs (default $LIVESKETCH_PRIOR or ModelScope)"
+    )
+    suite.add_argument(
+        "--recipe",
+        choices=tuple(RECIPES),
+        default="paper",
+        help="optimisation recipe of the suite's runs (default paper)",
+    )
+    suite.add_argument(
+        "--steps", type=int, default=None, help="optimisation steps of the suite's runs (default: the recipe's)"
+    )
     p.set_defaults(func=run)
 
 
@@ -91,7 +111,9 @@ def _evaluate_inputs(args: argparse.Namespace, loaded: list, clip, xclip) -> tup
             rows.append(evaluate(item.animation, item.prompt, clip=clip, xclip=xclip))
             if args.plot:
                 prefix = "" if item.path.is_dir() or item.path.name == "animation.svg" else f"{item.path.stem}."
-                rows[-1]["pictures"] = {k: str(v) for k, v in write_pictures(item.animation, item.folder, prefix).items()}
+                rows[-1]["pictures"] = {
+                    k: str(v) for k, v in write_pictures(item.animation, item.folder, prefix).items()
+                }
             bar.update()
     return rows, [str(item.path) for item in loaded]
 
@@ -133,7 +155,11 @@ def run(args: argparse.Namespace) -> int:
     rows, names = _run_suite(args, work, clip, xclip) if args.suite else _evaluate_inputs(args, work, clip, xclip)
     if args.json:
         mean, stderr = mean_and_stderr(rows)
-        print(json.dumps(rows[0] if len(rows) == 1 else {"rows": rows, "mean": mean, "stderr": stderr, "count": len(rows)}))
+        print(
+            json.dumps(
+                rows[0] if len(rows) == 1 else {"rows": rows, "mean": mean, "stderr": stderr, "count": len(rows)}
+            )
+        )
     else:
         print(format_table(rows, names))
         for name, row in zip(names, rows):

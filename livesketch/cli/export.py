@@ -15,11 +15,18 @@ FORMATS = ("lottie", "dotlottie", "css", "svg", "gif", "mp4", "frames")
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``export``."""
-    p = subparsers.add_parser("export", help="convert an animated SVG to Lottie, dotLottie, CSS SVG, GIF, MP4 or frames")
+    p = subparsers.add_parser(
+        "export", help="convert an animated SVG to Lottie, dotLottie, CSS SVG, GIF, MP4 or frames"
+    )
     p.add_argument("animation", type=Path, help="an animated SVG written by livesketch")
     p.add_argument("--to", required=True, choices=FORMATS, help="the format to write")
     p.add_argument("-o", "--out", type=Path, required=True, help="the file to write (a folder for --to frames)")
-    p.add_argument("--calc-mode", choices=("linear", "discrete"), default=None, help="interpolate or hold frames (default: as the input)")
+    p.add_argument(
+        "--calc-mode",
+        choices=("linear", "discrete"),
+        default=None,
+        help="interpolate or hold frames (default: as the input)",
+    )
     p.add_argument("--precision", type=int, default=2, help="decimals of canvas pixels in vector outputs (default 2)")
     p.add_argument("--size", type=int, default=512, help="longer side of GIF/MP4 frames in pixels (default 512)")
     p.set_defaults(func=run)

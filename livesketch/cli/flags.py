@@ -23,7 +23,9 @@ def add_field_flags(p: argparse.ArgumentParser) -> None:
     """The four global weights, the three path ablations and the anchor."""
     for name, what in _WEIGHTS.items():
         default = getattr(GlobalWeights, name)
-        p.add_argument(f"--{name}", type=float, default=None, help=f"{what} (default {default:g}, or the prior's recommended)")
+        p.add_argument(
+            f"--{name}", type=float, default=None, help=f"{what} (default {default:g}, or the prior's recommended)"
+        )
     ablation = p.add_mutually_exclusive_group()
     ablation.add_argument("--no-local", action="store_true", help="global transforms only (ablation)")
     ablation.add_argument("--no-global", action="store_true", help="local offsets only (ablation)")

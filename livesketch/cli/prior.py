@@ -27,8 +27,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     toy.add_argument("directory", help="folder to write the checkpoint, its settings, times and loss curve into")
     toy.add_argument("--steps", type=int, default=None, help="UNet training steps (default: the shipped prior's)")
-    toy.add_argument("--seed", type=int, default=None, help="seed of the world and the training (default 0, or the --config file's)")
-    toy.add_argument("--threads", type=int, default=None, help="torch CPU threads (default torch's; 1 is faster on a busy machine)")
+    toy.add_argument(
+        "--seed", type=int, default=None, help="seed of the world and the training (default 0, or the --config file's)"
+    )
+    toy.add_argument(
+        "--threads", type=int, default=None, help="torch CPU threads (default torch's; 1 is faster on a busy machine)"
+    )
     toy.add_argument(
         "--init",
         default=None,
@@ -40,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="JSON of the training settings (TrainConfig's fields, or a stage file with them under \"config\"; "
+        help='JSON of the training settings (TrainConfig\'s fields, or a stage file with them under "config"; '
         "the shipped prior's six are research/toy_stages/stage*.json)",
     )
     toy.set_defaults(func=_train_toy)
@@ -50,7 +54,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "prior",
         nargs="?",
         default=None,
-        help="Hugging Face model id or local diffusers folder (default: $LIVESKETCH_PRIOR or the paper's ModelScope model)",
+        help=(
+            "Hugging Face model id or local diffusers folder "
+            "(default: $LIVESKETCH_PRIOR or the paper's ModelScope model)"
+        ),
     )
     check.add_argument("--device", default="auto", help="auto, cpu, cuda, cuda:N (default auto)")
     check.add_argument("--dtype", default="auto", choices=("auto", "float16", "bfloat16", "float32"))
@@ -77,7 +84,9 @@ def _train_toy(args: argparse.Namespace) -> int:
         try:
             data = json.loads(args.config.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, ValueError) as exc:
-            raise PriorError(f"cannot read {args.config} as JSON ({type(exc).__name__}); pass a training settings file") from None
+            raise PriorError(
+                f"cannot read {args.config} as JSON ({type(exc).__name__}); pass a training settings file"
+            ) from None
         settings = data.get("config", data) if isinstance(data, dict) else None
         if not isinstance(settings, dict):
             raise PriorError(f"{args.config} holds no JSON object of training settings; pass a TrainConfig file")

@@ -43,7 +43,9 @@ def css_svg(animation: Animated, precision: int = 2, calc_mode: str = "linear") 
     for s in range(sketch.num_strokes):
         name = f"{prefix}-{s}"
         steps = "".join(f'{offset}%{{d:path("{per_frame[k][s]}")}}' for offset, k in zip(offsets, shown))
-        rules.append(f"@keyframes {name}{{{steps}}}\n#{name}{{animation:{name} {dur}s {_TIMING[calc_mode]} infinite}}\n")
+        rules.append(
+            f"@keyframes {name}{{{steps}}}\n#{name}{{animation:{name} {dur}s {_TIMING[calc_mode]} infinite}}\n"
+        )
         body.append(f'<path id="{name}" d="{per_frame[0][s]}" {style(sketch, s)}/>\n')
     return header(sketch, "<style>\n" + "".join(rules) + "</style>\n") + "".join(body) + FOOTER
 

@@ -67,7 +67,13 @@ def _value(k) -> dict:
 
 
 def _transform(position=(0.0, 0.0), scale=(100.0, 100.0)) -> dict:
-    return {"a": _value([0, 0]), "p": _value(list(position)), "s": _value(list(scale)), "r": _value(0), "o": _value(100)}
+    return {
+        "a": _value([0, 0]),
+        "p": _value(list(position)),
+        "s": _value(list(scale)),
+        "r": _value(0),
+        "o": _value(100),
+    }
 
 
 def _colour(rgb: np.ndarray) -> list[float]:
@@ -120,11 +126,26 @@ def _style(sketch: Sketch, s: int) -> list[dict]:
     if sketch.stroked[s]:
         width = float(sketch.widths[s] * sketch.viewbox.scale)
         items.append(
-            {"ty": "st", "nm": "stroke", "c": _value(_colour(sketch.colors[s])), "o": _value(_opacity(sketch.opacities[s])),
-             "w": _value(round(width, 4)), "lc": 2, "lj": 2}
+            {
+                "ty": "st",
+                "nm": "stroke",
+                "c": _value(_colour(sketch.colors[s])),
+                "o": _value(_opacity(sketch.opacities[s])),
+                "w": _value(round(width, 4)),
+                "lc": 2,
+                "lj": 2,
+            }
         )
     if sketch.filled[s]:
-        items.append({"ty": "fl", "nm": "fill", "c": _value(_colour(sketch.fills[s])), "o": _value(_opacity(sketch.fill_opacities[s])), "r": 1})
+        items.append(
+            {
+                "ty": "fl",
+                "nm": "fill",
+                "c": _value(_colour(sketch.fills[s])),
+                "o": _value(_opacity(sketch.fill_opacities[s])),
+                "r": 1,
+            }
+        )
     return items
 
 
@@ -149,16 +170,42 @@ def lottie(animation: Animated, precision: int = 2, calc_mode: str = "linear") -
         groups = _groups(sketch, beziers, offsets, moves, keyframe_indices(count, calc_mode), calc_mode)
     w, h, transform = _canvas(sketch)
     layer = {
-        "ddd": 0, "ind": 1, "ty": 4, "nm": "sketch", "sr": 1, "ks": transform, "ao": 0,
-        "shapes": groups[::-1], "ip": 0, "op": count, "st": 0, "bm": 0,
+        "ddd": 0,
+        "ind": 1,
+        "ty": 4,
+        "nm": "sketch",
+        "sr": 1,
+        "ks": transform,
+        "ao": 0,
+        "shapes": groups[::-1],
+        "ip": 0,
+        "op": count,
+        "st": 0,
+        "bm": 0,
     }
     return {
-        "v": BODYMOVIN_VERSION, "ver": SPEC_VERSION, "nm": "livesketch", "fr": float(animation.fps),
-        "ip": 0, "op": count, "w": w, "h": h, "ddd": 0, "assets": [], "layers": [layer],
+        "v": BODYMOVIN_VERSION,
+        "ver": SPEC_VERSION,
+        "nm": "livesketch",
+        "fr": float(animation.fps),
+        "ip": 0,
+        "op": count,
+        "w": w,
+        "h": h,
+        "ddd": 0,
+        "assets": [],
+        "layers": [layer],
     }
 
 
-def _groups(sketch: Sketch, beziers: tuple[list, list, list], offsets: np.ndarray, moves: np.ndarray, shown: list[int], calc_mode: str) -> list[dict]:
+def _groups(
+    sketch: Sketch,
+    beziers: tuple[list, list, list],
+    offsets: np.ndarray,
+    moves: np.ndarray,
+    shown: list[int],
+    calc_mode: str,
+) -> list[dict]:
     """One group per stroke, in stroke order: its path (keyframed when it moves), styles, transform.
 
     ``beziers`` holds the (F, V, 2) vertices, in and out tangents as nested lists; the vertices of
@@ -170,7 +217,7 @@ def _groups(sketch: Sketch, beziers: tuple[list, list, list], offsets: np.ndarra
         a, b = int(offsets[s]), int(offsets[s + 1])
         closed = bool(sketch.closed[s])
 
-        def bezier(f: int, copy: bool = False) -> dict:
+        def bezier(f: int, copy: bool = False, a: int = a, b: int = b, closed: bool = closed) -> dict:
             v, i, o = v_list[f][a:b], i_list[f][a:b], o_list[f][a:b]
             if copy:  # no list is shared: players such as lottie-web rewrite the data in place
                 v, i, o = ([p[:] for p in q] for q in (v, i, o))
@@ -179,7 +226,10 @@ def _groups(sketch: Sketch, beziers: tuple[list, list, list], offsets: np.ndarra
         if not moves[a:b].any():
             shape = _value(bezier(0))
         elif calc_mode == "linear":
-            keys = [{"t": t, "s": [bezier(f)], "o": dict(_LINEAR_OUT), "i": dict(_LINEAR_IN)} for t, f in enumerate(shown[:-1])]
+            keys = [
+                {"t": t, "s": [bezier(f)], "o": dict(_LINEAR_OUT), "i": dict(_LINEAR_IN)}
+                for t, f in enumerate(shown[:-1])
+            ]
             shape = {"a": 1, "k": keys + [{"t": len(shown) - 1, "s": [bezier(shown[-1], copy=True)]}]}
         else:
             shape = {"a": 1, "k": [{"t": t, "s": [bezier(f)], "h": 1} for t, f in enumerate(shown)]}

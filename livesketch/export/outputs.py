@@ -24,7 +24,9 @@ NAMES = {
 }
 
 
-def save(animation: Animated, out_dir: str | Path, formats: set[str] | frozenset[str], size: int = 512) -> dict[str, Path]:
+def save(
+    animation: Animated, out_dir: str | Path, formats: set[str] | frozenset[str], size: int = 512
+) -> dict[str, Path]:
     """Write ``animation.svg`` and every format named in ``formats`` (keys of :data:`NAMES`).
 
     Returns the written paths keyed by format (``frames`` is the folder).

@@ -98,7 +98,9 @@ def style(sketch: Sketch, s: int) -> str:
     """The attributes of stroke ``s``: stroke paint, width, opacity and fill."""
     parts = []
     if sketch.stroked[s]:
-        parts.append(f'stroke="{hex_colour(sketch.colors[s])}" stroke-width="{num(sketch.widths[s] * sketch.viewbox.scale)}"')
+        parts.append(
+            f'stroke="{hex_colour(sketch.colors[s])}" stroke-width="{num(sketch.widths[s] * sketch.viewbox.scale)}"'
+        )
         if sketch.opacities[s] < 1:
             parts.append(f'stroke-opacity="{num(min(max(sketch.opacities[s], 0.0), 1.0))}"')
     if sketch.filled[s]:

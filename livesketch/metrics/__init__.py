@@ -11,5 +11,14 @@ from livesketch.metrics.geometry import relative_drift, stroke_areas, stroke_len
 from livesketch.metrics.motion import Similarity, displacement, jitter, loop_error, similarity_to_first, step_size
 from livesketch.metrics.report import describe_motion, evaluate, mean_and_stderr, motion_row, summary
 
-__all__ = ["Similarity", "describe_motion", "displacement", "evaluate", "jitter", "loop_error", "mean_and_stderr", "motion_row"]
+__all__ = [
+    "Similarity",
+    "describe_motion",
+    "displacement",
+    "evaluate",
+    "jitter",
+    "loop_error",
+    "mean_and_stderr",
+    "motion_row",
+]
 __all__ += ["relative_drift", "similarity_to_first", "step_size", "stroke_areas", "stroke_lengths", "summary"]

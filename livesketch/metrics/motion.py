@@ -63,7 +63,9 @@ def similarity_to_first(frames: np.ndarray) -> Similarity:
     angle = np.arctan2(b, a)
     scale = np.sqrt(a * a + b * b) / spread if spread > 0 else np.ones(len(frames))
     cos, sin = np.cos(angle), np.sin(angle)
-    rotated = np.stack([cos[:, None] * p[:, 0] - sin[:, None] * p[:, 1], sin[:, None] * p[:, 0] + cos[:, None] * p[:, 1]], axis=-1)
+    rotated = np.stack(
+        [cos[:, None] * p[:, 0] - sin[:, None] * p[:, 1], sin[:, None] * p[:, 0] + cos[:, None] * p[:, 1]], axis=-1
+    )
     fitted = scale[:, None, None] * rotated + means[:, None, :]
     residual = np.sqrt(np.mean(np.sum((fitted - frames) ** 2, axis=-1), axis=-1))
     return Similarity(means - base_mean, np.degrees(angle), scale, residual)

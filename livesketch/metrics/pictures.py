@@ -23,7 +23,12 @@ from livesketch.metrics.motion import similarity_to_first
 MOTION_SVG = "motion.svg"
 ONION_SVG = "onion.svg"
 #: the fixed names the animator gives its passes; any other series is drawn as "loss N"
-LOSS_LABELS = {"local": "loss, local pass", "global": "loss, global pass", "joint": "loss, joint pass", "image": "loss, image"}
+LOSS_LABELS = {
+    "local": "loss, local pass",
+    "global": "loss, global pass",
+    "joint": "loss, joint pass",
+    "image": "loss, image",
+}
 _W, _H, _PAD, _GAP = 360, 64, 44, 26
 _COLOURS = ("#1f77b4", "#d62728", "#2ca02c")
 
@@ -73,7 +78,8 @@ def motion_chart_svg(frames: np.ndarray, losses: dict | None = None) -> str:
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{_W}" height="{height}" viewBox="0 0 {_W} {height}" '
         'font-family="sans-serif">\n<rect width="100%" height="100%" fill="white"/>\n'
         f"{body}\n"
-        f'<text x="{_W - 8}" y="{height - 6}" font-size="9" text-anchor="end">frames 1 to {len(sim.scale)}</text>\n</svg>\n'
+        f'<text x="{_W - 8}" y="{height - 6}" font-size="9" text-anchor="end">'
+        f"frames 1 to {len(sim.scale)}</text>\n</svg>\n"
     )
 
 

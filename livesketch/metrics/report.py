@@ -28,9 +28,22 @@ from livesketch.metrics.motion import displacement, jitter, loop_error, similari
 JITTER_WORDS = ((0.5, "low"), (4.0, "moderate"))
 #: keys of a row that are numbers to average over many animations (lists are averaged per entry)
 NUMERIC_KEYS = (
-    "translation_px", "rotation_deg", "scale", "residual_px", "translation_max_px", "rotation_max_deg",
-    "residual_mean_px", "displacement_mean_px", "displacement_max_px", "jitter_px2", "loop_error_px",
-    "step_px", "length_drift", "area_drift", "clip_consistency", "xclip_alignment",
+    "translation_px",
+    "rotation_deg",
+    "scale",
+    "residual_px",
+    "translation_max_px",
+    "rotation_max_deg",
+    "residual_mean_px",
+    "displacement_mean_px",
+    "displacement_max_px",
+    "jitter_px2",
+    "loop_error_px",
+    "step_px",
+    "length_drift",
+    "area_drift",
+    "clip_consistency",
+    "xclip_alignment",
 )
 
 
@@ -71,7 +84,16 @@ def motion_row(sketch, frames: np.ndarray) -> dict[str, Any]:
 
 def _direction(dx: float, dy: float) -> str:
     """One of 8 compass words for a canvas vector (y down)."""
-    names = ("to the right", "down and to the right", "down", "down and to the left", "to the left", "up and to the left", "up", "up and to the right")
+    names = (
+        "to the right",
+        "down and to the right",
+        "down",
+        "down and to the left",
+        "to the left",
+        "up and to the left",
+        "up",
+        "up and to the right",
+    )
     return names[int(round(math.degrees(math.atan2(dy, dx)) / 45.0)) % 8]
 
 
@@ -128,7 +150,10 @@ def evaluate(animation, prompt: str | None = None, *, reference=None, clip=None,
         from livesketch.metrics.semantic import raster
 
         drawing = raster(static_animation(reference, 1))[0]
-        for target, images in ((row, raster(animation)), (still_row, np.repeat(drawing[None], len(still.frames), axis=0))):
+        for target, images in (
+            (row, raster(animation)),
+            (still_row, np.repeat(drawing[None], len(still.frames), axis=0)),
+        ):
             if clip is not None:
                 target["clip_consistency"] = _r(clip.consistency(images, drawing))
             if xclip is not None and prompt:

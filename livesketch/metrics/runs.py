@@ -56,7 +56,9 @@ def read_input(path: str | Path, prompt: str | None = None) -> EvalInput:
     folder = path if path.is_dir() else path.parent
     svg = path / ANIMATION_SVG if path.is_dir() else path
     if not svg.is_file():
-        raise AnimationError(f"{path} is neither an animated SVG nor a folder with {ANIMATION_SVG}; give the file or animate's OUT_DIR")
+        raise AnimationError(
+            f"{path} is neither an animated SVG nor a folder with {ANIMATION_SVG}; give the file or animate's OUT_DIR"
+        )
     run = _read_run(folder) if svg.name == ANIMATION_SVG else {}
     animation = load_animation(svg)
     animation.info["loss"] = _losses(run)

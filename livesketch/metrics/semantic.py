@@ -57,10 +57,14 @@ def locate(spec: ModelSpec) -> str:
     folder = Path(spec.name).expanduser()
     if folder.is_dir():
         if not (folder / "config.json").is_file():
-            raise MetricModelError(f"{spec.name} is not a transformers {spec.what} folder (no config.json); {_how(spec)}")
+            raise MetricModelError(
+                f"{spec.name} is not a transformers {spec.what} folder (no config.json); {_how(spec)}"
+            )
         return str(folder)
     if folder.exists() or spec.name.startswith((".", "/", "~")) or spec.name.count("/") > 1:
-        raise MetricModelError(f"{spec.what} model folder {spec.name} does not exist; give an existing folder or a Hugging Face model id")
+        raise MetricModelError(
+            f"{spec.what} model folder {spec.name} does not exist; give an existing folder or a Hugging Face model id"
+        )
     try:
         cached = try_to_load_from_cache(spec.name, "config.json")
     except ValueError:
@@ -70,7 +74,8 @@ def locate(spec: ModelSpec) -> str:
     where = f"the Hugging Face cache ({constants.HF_HUB_CACHE})"
     if is_offline_mode():
         raise MetricModelError(
-            f"the {spec.what} model {spec.name} is not in {where} and HF_HUB_OFFLINE is set; download it once online, or {_how(spec)}"
+            f"the {spec.what} model {spec.name} is not in {where} and HF_HUB_OFFLINE is set; "
+            f"download it once online, or {_how(spec)}"
         )
     return _download(spec, where)
 
@@ -85,24 +90,31 @@ def _download(spec: ModelSpec, where: str) -> str:
     try:
         files = [s.rfilename for s in HfApi().model_info(spec.name, timeout=HUB_TIMEOUT_S).siblings or []]
     except RepositoryNotFoundError:
-        raise MetricModelError(f"{spec.what} model {spec.name} is not on the Hugging Face Hub (or it is private); check the id, or {_how(spec)}") from None
+        raise MetricModelError(
+            f"{spec.what} model {spec.name} is not on the Hugging Face Hub (or it is private); "
+            f"check the id, or {_how(spec)}"
+        ) from None
     except Exception as exc:  # noqa: BLE001 - whatever broke the connection, the user's options are the same
         raise MetricModelError(
-            f"cannot reach the Hugging Face Hub for the {spec.what} model {spec.name} ({_why(exc)}) and it is not in {where}; "
-            f"connect to the internet, or {_how(spec)}"
+            f"cannot reach the Hugging Face Hub for the {spec.what} model {spec.name} ({_why(exc)}) "
+            f"and it is not in {where}; connect to the internet, or {_how(spec)}"
         ) from None
     weights = "*.safetensors" if any(f.endswith(".safetensors") for f in files) else "*.bin"
     try:
         return snapshot_download(spec.name, allow_patterns=["*.json", "*.txt", weights])
     except Exception as exc:  # noqa: BLE001 - interrupted or refused downloads
-        raise MetricModelError(f"downloading the {spec.what} model {spec.name} failed ({_why(exc)}); retry, or {_how(spec)}") from None
+        raise MetricModelError(
+            f"downloading the {spec.what} model {spec.name} failed ({_why(exc)}); retry, or {_how(spec)}"
+        ) from None
 
 
 def _load(spec: ModelSpec, load):
     try:
         return load()
     except (OSError, ValueError, KeyError) as exc:
-        raise MetricModelError(f"cannot load the {spec.what} model {spec.name} ({_why(exc)}); its files look damaged: {_how(spec)}") from None
+        raise MetricModelError(
+            f"cannot load the {spec.what} model {spec.name} ({_why(exc)}); its files look damaged: {_how(spec)}"
+        ) from None
 
 
 def _unit(x):
@@ -134,7 +146,9 @@ class _Scorer:
         self.name = spec.name
         self.device = device
         self.processor = _load(spec, lambda: transformers.AutoImageProcessor.from_pretrained(where))
-        self.model = _load(spec, lambda: getattr(transformers, self.model_class).from_pretrained(where)).to(device).eval()
+        self.model = (
+            _load(spec, lambda: getattr(transformers, self.model_class).from_pretrained(where)).to(device).eval()
+        )
         self.setup(spec, where)
 
     def setup(self, spec: ModelSpec, where: str) -> None:
@@ -182,7 +196,11 @@ class XClipScorer(_Scorer):
 
         tokens = self.tokenizer([prompt], padding=True, truncation=True, return_tensors="pt").to(self.device)
         with torch.no_grad():
-            out = self.model(input_ids=tokens["input_ids"], attention_mask=tokens["attention_mask"], pixel_values=self.pixel_values(frames))
+            out = self.model(
+                input_ids=tokens["input_ids"],
+                attention_mask=tokens["attention_mask"],
+                pixel_values=self.pixel_values(frames),
+            )
         return float((_unit(out.video_embeds.float())[0] * _unit(out.text_embeds.float())[0, 0]).sum())
 
 

@@ -32,12 +32,18 @@ def paper_sketches(folder: str | Path, only: list[str] | None = None) -> list[tu
     folder = Path(folder)
     index = folder / PROMPTS_JSON
     if not index.is_file():
-        raise AnimationError(f"there is no {PROMPTS_JSON} in {folder}; give the folder of the paper's sketches with --sketches DIR")
+        raise AnimationError(
+            f"there is no {PROMPTS_JSON} in {folder}; give the folder of the paper's sketches with --sketches DIR"
+        )
     try:
         prompts = json.loads(index.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         raise AnimationError(f"{index} is not readable JSON mapping sketch files to prompts") from None
-    pairs = [(folder / name, text) for name, text in sorted(prompts.items()) if isinstance(text, str) and (folder / name).is_file()]
+    pairs = [
+        (folder / name, text)
+        for name, text in sorted(prompts.items())
+        if isinstance(text, str) and (folder / name).is_file()
+    ]
     if only:
         pairs = [p for p in pairs if p[0].stem in set(only)]
         if not pairs:
@@ -78,7 +84,9 @@ class Suite:
         if not _finished(folder):
             self.animate(sketch, prompt, folder)
         loaded = read_input(folder, prompt)
-        row = evaluate(loaded.animation, prompt, reference=livesketch.load_svg(sketch), clip=self.clip, xclip=self.xclip)
+        row = evaluate(
+            loaded.animation, prompt, reference=livesketch.load_svg(sketch), clip=self.clip, xclip=self.xclip
+        )
         row["models"] = self.models()
         cached.write_text(json.dumps(row, indent=1) + "\n", encoding="utf-8")
         return row
@@ -98,7 +106,9 @@ class Suite:
         return results
 
 
-def paper_animate(prior: str | None, steps: int | None, device: str = "auto", **settings: Any) -> Callable[[Path, str, Path], Any]:
+def paper_animate(
+    prior: str | None, steps: int | None, device: str = "auto", **settings: Any
+) -> Callable[[Path, str, Path], Any]:
     """``animate`` with AnimateConfig's recipe (``steps`` and other ``settings`` if given) and ``prior``.
 
     The prior is loaded by animate for each sketch, exactly as ``livesketch animate`` loads it (a

@@ -26,7 +26,11 @@ COLUMNS = (
 
 def _cell(row: dict[str, Any], key: str, places: int) -> str:
     if key == "move_pct":
-        value = None if row.get("translation_max_px") is None else 100.0 * row["translation_max_px"] / row.get("canvas", 256)
+        value = (
+            None
+            if row.get("translation_max_px") is None
+            else 100.0 * row["translation_max_px"] / row.get("canvas", 256)
+        )
     else:
         value = row.get(key)
     return "-" if value is None else f"{value:.{places}f}"
@@ -44,5 +48,7 @@ def format_table(rows: list[dict[str, Any]], names: list[str]) -> str:
             stats = {**stats, "canvas": rows[0].get("canvas", 256), "frames": None}
             lines.append([label] + [_cell(stats, k, p) for _, k, p in COLUMNS])
     widths = [max(len(line[i]) for line in lines) for i in range(len(lines[0]))]
-    out = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(line, widths))) for line in lines]
+    out = [
+        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(line, widths))) for line in lines
+    ]
     return "\n".join(out)

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from livesketch.sketch import Sketch
 
 
-def load_sketch(sketch: "Sketch | str | Path") -> "Sketch":
+def load_sketch(sketch: Sketch | str | Path) -> Sketch:
     """``sketch`` itself, or the SVG at that path / in that text (:func:`livesketch.load_svg`)."""
     import livesketch
 
@@ -37,10 +37,10 @@ def load_sketch(sketch: "Sketch | str | Path") -> "Sketch":
 
 
 def animate(
-    sketch: "Sketch | str | Path",
+    sketch: Sketch | str | Path,
     prompt: str,
     *,
-    prior: "Prior | str | None" = None,
+    prior: Prior | str | None = None,
     config: AnimateConfig | None = None,
     callback: Callable[[Progress], None] | None = None,
     cancel: threading.Event | None = None,
@@ -103,7 +103,14 @@ def animate(
     guidance = {"local": config.guidance_local, "global": config.guidance_global}
     clock = StepClock(device, config.profile)
     passes = [
-        Pass(plan.name, groups[plan.name], sds(guidance[plan.guidance]), augment=config.augment, roll=config.loop, timing="prior")
+        Pass(
+            plan.name,
+            groups[plan.name],
+            sds(guidance[plan.guidance]),
+            augment=config.augment,
+            roll=config.loop,
+            timing="prior",
+        )
         for plan in recipe.passes
         if groups[plan.name]
     ]
@@ -127,4 +134,3 @@ def animate(
             generators=generators,
             clock=clock,
         )
-

@@ -31,7 +31,9 @@ def writing(folder: Path):
         yield
     except OSError as exc:
         why = os.strerror(exc.errno) if exc.errno else type(exc).__name__
-        raise AnimationError(f"cannot write into {folder} ({why}); free some space or choose another output folder") from None
+        raise AnimationError(
+            f"cannot write into {folder} ({why}); free some space or choose another output folder"
+        ) from None
 
 
 def prepare_out_dir(out: Path) -> None:
@@ -53,7 +55,9 @@ def save_checkpoint(path: Path, state: dict) -> None:
 
 
 #: what a checkpoint holds; anything else was not written by livesketch
-_CHECKPOINT_KEYS = frozenset(("version", "fingerprint", "steps_done", "field", "optimizers", "generators", "losses", "timings"))
+_CHECKPOINT_KEYS = frozenset(
+    ("version", "fingerprint", "steps_done", "field", "optimizers", "generators", "losses", "timings")
+)
 
 
 def not_a_checkpoint(path: Path) -> AnimationError:
@@ -64,11 +68,18 @@ def load_checkpoint(path: Path, fingerprint: dict) -> dict:
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # any unreadable file is the same problem for the user
-        raise AnimationError(f"cannot read {path} ({type(exc).__name__}); delete it or rerun without --resume") from None
+        raise AnimationError(
+            f"cannot read {path} ({type(exc).__name__}); delete it or rerun without --resume"
+        ) from None
     if not isinstance(state, dict) or not _CHECKPOINT_KEYS <= set(state):
         raise not_a_checkpoint(path)
     steps = state["steps_done"]
-    if not isinstance(steps, int) or isinstance(steps, bool) or not 0 <= steps <= LIMITS.steps or not isinstance(state["fingerprint"], dict):
+    if (
+        not isinstance(steps, int)
+        or isinstance(steps, bool)
+        or not 0 <= steps <= LIMITS.steps
+        or not isinstance(state["fingerprint"], dict)
+    ):
         raise not_a_checkpoint(path)
     if state.get("version") != CHECKPOINT_VERSION:
         raise AnimationError(f"{path} is from another livesketch version; rerun without --resume")
@@ -76,6 +87,7 @@ def load_checkpoint(path: Path, fingerprint: dict) -> dict:
     differ = sorted(k for k in set(saved) | set(fingerprint) if saved.get(k) != fingerprint.get(k))
     if differ:
         raise AnimationError(
-            f"{path} was made with different settings ({', '.join(differ)}); rerun with the same settings or without --resume"
+            f"{path} was made with different settings ({', '.join(differ)}); "
+            "rerun with the same settings or without --resume"
         )
     return state

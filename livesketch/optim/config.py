@@ -21,9 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from livesketch.defaults import ANCHORS, GlobalWeights
 from livesketch.errors import AnimationError
@@ -96,7 +94,9 @@ class RunSettings:
             raise AnimationError("steps and frames must be at least 1 and size at least 8; pass sensible values")
         for name in ("steps", "frames", "size"):
             if getattr(self, name) > getattr(LIMITS, name):
-                raise AnimationError(f"{name} must be at most {getattr(LIMITS, name)}, not {getattr(self, name)}; pass a smaller value")
+                raise AnimationError(
+                    f"{name} must be at most {getattr(LIMITS, name)}, not {getattr(self, name)}; pass a smaller value"
+                )
         if not 0 <= self.seed <= LIMITS.seed:
             raise AnimationError(f"the seed must be a whole number from 0 to {LIMITS.seed}; pass another seed")
         if not (math.isfinite(self.fps) and self.fps > 0):
@@ -163,7 +163,7 @@ class AnimateConfig(RunSettings):
             self.steps = get_recipe(self.recipe).steps
 
     @classmethod
-    def for_prior(cls, prior: Any, **overrides: Any) -> "AnimateConfig":
+    def for_prior(cls, prior: Any, **overrides: Any) -> AnimateConfig:
         """The settings ``prior`` (a name, folder or loaded prior) recommends next to its weights
         (``livesketch.json``; the toy prior's), under ``overrides``; the class defaults otherwise.
         """

@@ -28,13 +28,13 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from livesketch.errors import AnimationError
+from livesketch.limits import LIMITS
 from livesketch.optim.animate import load_sketch
 from livesketch.optim.config import RunSettings
 from livesketch.optim.loop import Control, Progress, run_passes
 from livesketch.optim.passes import Pass, build_field, field_groups
 from livesketch.optim.provenance import base_info, fingerprint
-from livesketch.errors import AnimationError
-from livesketch.limits import LIMITS
 from livesketch.optim.reference import frame_count, load_reference
 
 if TYPE_CHECKING:
@@ -58,7 +58,7 @@ class FitConfig(RunSettings):
     lr_global: float = 1e-2
     levels: int = 5
 
-    def for_reference(self, reference: "str | Path | np.ndarray") -> "FitConfig":
+    def for_reference(self, reference: str | Path | np.ndarray) -> FitConfig:
         """These settings with ``frames`` set: the reference's own frame count when None (at most
         LIMITS.frames: a longer reference is sampled at that many evenly spaced times)."""
         if self.frames is not None:
@@ -90,7 +90,7 @@ def pyramid_loss(frames: torch.Tensor, target: torch.Tensor, levels: int, coarse
 
 
 def fit(
-    sketch: "Sketch | str | Path",
+    sketch: Sketch | str | Path,
     reference: str | Path | np.ndarray,
     *,
     config: FitConfig | None = None,

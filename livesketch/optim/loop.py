@@ -80,9 +80,18 @@ class Progress:
 class Run:
     """The state of one optimisation run: field, optimisers, generators, curves, checkpoint."""
 
-    def __init__(self, sketch: "Sketch", field_: torch.nn.Module, passes: list[Pass], settings: RunSettings,
-                 fingerprint: dict, info: dict, generators: dict[str, torch.Generator], out: Path | None,
-                 clock: StepClock | None = None) -> None:
+    def __init__(
+        self,
+        sketch: Sketch,
+        field_: torch.nn.Module,
+        passes: list[Pass],
+        settings: RunSettings,
+        fingerprint: dict,
+        info: dict,
+        generators: dict[str, torch.Generator],
+        out: Path | None,
+        clock: StepClock | None = None,
+    ) -> None:
         from livesketch.raster import Rasterizer
 
         self.sketch, self.field, self.passes, self.settings = sketch, field_, passes, settings
@@ -160,7 +169,8 @@ class Run:
             else "no checkpoint was saved yet"
         )
         return AnimationError(
-            f"step {step}: {what} is not finite (NaN or inf); {kept}; lower the learning rates (--motion) or try another --seed"
+            f"step {step}: {what} is not finite (NaN or inf); {kept}; "
+            "lower the learning rates (--motion) or try another --seed"
         )
 
     def step(self, step: int) -> float:
@@ -228,7 +238,7 @@ class Control:
 
 
 def run_passes(
-    sketch: "Sketch",
+    sketch: Sketch,
     field_: torch.nn.Module,
     passes: list[Pass],
     settings: RunSettings,
@@ -248,7 +258,11 @@ def run_passes(
     """
     control = control or Control()
     callback, cancel, out_dir, resume, pause_at = (
-        control.callback, control.cancel, control.out_dir, control.resume, control.pause_at
+        control.callback,
+        control.cancel,
+        control.out_dir,
+        control.resume,
+        control.pause_at,
     )
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
@@ -291,7 +305,10 @@ def _global_transforms(field_: torch.nn.Module) -> dict[str, list] | None:
     if not isinstance(field_, DisplacementField) or field_.heads is None:
         return None
     t = field_.transforms()
-    return {k: np.round(t[k].detach().cpu().double().numpy(), 6).tolist() for k in ("translation", "rotation", "scale", "shear")}
+    return {
+        k: np.round(t[k].detach().cpu().double().numpy(), 6).tolist()
+        for k in ("translation", "rotation", "scale", "shear")
+    }
 
 
 def _timing_summary(timings: dict[str, list[float]]) -> dict[str, Any]:

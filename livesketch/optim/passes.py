@@ -48,7 +48,7 @@ class Pass:
     optimizer: torch.optim.Optimizer | None = field(default=None, repr=False)
 
 
-def build_field(sketch: "Sketch", settings: RunSettings) -> torch.nn.Module:
+def build_field(sketch: Sketch, settings: RunSettings) -> torch.nn.Module:
     """The field for these settings, initialised from ``settings.seed`` (the same on every device)."""
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(settings.seed)

@@ -37,7 +37,7 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def sketch_digest(sketch: "Sketch") -> str:
+def sketch_digest(sketch: Sketch) -> str:
     """A short hash of the sketch's geometry and structure (checkpoints must match it)."""
     h = hashlib.sha256()
     for arr in (sketch.points, sketch.offsets, sketch.closed, sketch.widths):
@@ -45,9 +45,7 @@ def sketch_digest(sketch: "Sketch") -> str:
     return h.hexdigest()[:16]
 
 
-
-
-def base_info(kind: str, sketch: "Sketch", settings: RunSettings, field_: torch.nn.Module) -> dict:
+def base_info(kind: str, sketch: Sketch, settings: RunSettings, field_: torch.nn.Module) -> dict:
     """The run description common to animate and fit (the start of run.json)."""
     device = settings.resolved_device()
     return {
@@ -61,7 +59,7 @@ def base_info(kind: str, sketch: "Sketch", settings: RunSettings, field_: torch.
     }
 
 
-def fingerprint(kind: str, sketch: "Sketch", settings: RunSettings, extra: dict) -> dict:
+def fingerprint(kind: str, sketch: Sketch, settings: RunSettings, extra: dict) -> dict:
     # Everything that changes the optimisation; steps may grow on resume (the schedule follows).
     cfg = asdict(settings)
     for key in ("steps", "preview_every", "checkpoint_every"):

@@ -62,7 +62,9 @@ class Recipe:
 
 
 RECIPES: dict[str, Recipe] = {
-    "paper": Recipe("paper", steps=1000, passes=(PassPlan("local", "local"), PassPlan("global", "global")), encoder_chunk=4),
+    "paper": Recipe(
+        "paper", steps=1000, passes=(PassPlan("local", "local"), PassPlan("global", "global")), encoder_chunk=4
+    ),
     "fast": Recipe("fast", steps=400, passes=(PassPlan("joint", "local"),), encoder_chunk=1),
 }
 

@@ -73,11 +73,16 @@ def _array_images(frames: np.ndarray) -> list[Image.Image]:
 def _check_pixels(width: int, height: int, count: int) -> None:
     """Refuse, before decoding, a reference whose frames or whole decode are too large."""
     if width * height > MAX_FRAME_PIXELS:
-        raise AnimationError(f"the reference's frames are {width} x {height} pixels, over {MAX_FRAME_PIXELS} each; scale it down first")
+        raise AnimationError(
+            f"the reference's frames are {width} x {height} pixels, over {MAX_FRAME_PIXELS} each; scale it down first"
+        )
     if count > MAX_FRAMES:
         raise AnimationError(f"the reference video has more than {MAX_FRAMES} frames; trim it first")
     if count * width * height > MAX_TOTAL_PIXELS:
-        raise AnimationError(f"the reference has {count} frames of {width} x {height} pixels, over {MAX_TOTAL_PIXELS} pixels to decode; trim or scale it down first")
+        raise AnimationError(
+            f"the reference has {count} frames of {width} x {height} pixels, over {MAX_TOTAL_PIXELS} pixels to decode; "
+            "trim or scale it down first"
+        )
 
 
 def _pillow_frames(path: Path, frames: int, size: int) -> np.ndarray:

@@ -77,7 +77,11 @@ def build_component(
     config = component_config(arch, component) | (overrides or {})
     if component == "scheduler":
         return DDIMScheduler.from_config(config)
-    classes = {"unet": UNet3DConditionModel.from_config, "vae": AutoencoderKL.from_config, "tiny_encoder": AutoencoderTiny.from_config}
+    classes = {
+        "unet": UNet3DConditionModel.from_config,
+        "vae": AutoencoderKL.from_config,
+        "tiny_encoder": AutoencoderTiny.from_config,
+    }
     previous = torch.get_default_dtype()
     torch.set_default_dtype(dtype)  # parameters are created in the run dtype, on the device
     try:
@@ -101,6 +105,8 @@ def build_components(
     return Components(
         unet=build_component(arch, "unet", device=device, dtype=dtype),
         vae=build_component(arch, "vae", device=device, dtype=dtype),
-        text_encoder=build_component(arch, "text_encoder", device=device, dtype=dtype, overrides=text_encoder_overrides),
+        text_encoder=build_component(
+            arch, "text_encoder", device=device, dtype=dtype, overrides=text_encoder_overrides
+        ),
         scheduler=build_component(arch, "scheduler"),
     )

@@ -56,7 +56,7 @@ class Checkpoint:
     formats: dict[str, str]
 
     @classmethod
-    def chosen(cls, name: str, folder: Path, chosen: dict[str, tuple[str | None, str, list[str]]]) -> "Checkpoint":
+    def chosen(cls, name: str, folder: Path, chosen: dict[str, tuple[str | None, str, list[str]]]) -> Checkpoint:
         """From :func:`choose_weights`' answer."""
         return cls(name, folder, {k: v for k, (v, _, _) in chosen.items()}, {k: f for k, (_, f, _) in chosen.items()})
 
@@ -147,7 +147,10 @@ def _toy_checkpoint(prefer_fp16: bool) -> Checkpoint:
     """The toy prior shipped in the package (``--prior toy``)."""
     checkpoint = _from_folder(TOY, toy_folder(), prefer_fp16)
     if checkpoint is None:
-        raise PriorError("the toy prior's weights are missing from this installation; reinstall livesketch or retrain them with `livesketch prior train-toy DIR`")
+        raise PriorError(
+            "the toy prior's weights are missing from this installation; "
+            "reinstall livesketch or retrain them with `livesketch prior train-toy DIR`"
+        )
     return checkpoint
 
 
@@ -180,7 +183,9 @@ def _cached(repo_id: str, prefer_fp16: bool) -> Checkpoint | None:
         try:
             index = try_to_load_from_cache(cache_id, "model_index.json")
         except ValueError as exc:  # not a valid repo id
-            raise PriorError(f"{repo_id!r} is neither a folder nor a Hugging Face model id ({_first_line(exc)}); {_HOW_TO_POINT}") from None
+            raise PriorError(
+                f"{repo_id!r} is neither a folder nor a Hugging Face model id ({_first_line(exc)}); {_HOW_TO_POINT}"
+            ) from None
         found = _from_folder(repo_id, Path(index).parent, prefer_fp16) if isinstance(index, str) else None
         if found is not None:
             return found
@@ -194,16 +199,18 @@ def _from_hub(repo_id: str, prefer_fp16: bool) -> Checkpoint:
     where = f"the Hugging Face cache ({constants.HF_HUB_CACHE})"
     if is_offline_mode():
         raise PriorError(
-            f"prior {repo_id} is not in {where} and HF_HUB_OFFLINE is set; "
-            f"download it once online, or {_HOW_TO_POINT}"
+            f"prior {repo_id} is not in {where} and HF_HUB_OFFLINE is set; download it once online, or {_HOW_TO_POINT}"
         )
     try:
         files = [s.rfilename for s in HfApi().model_info(repo_id, timeout=HUB_TIMEOUT_S).siblings or []]
     except GatedRepoError:
-        raise PriorError(f"prior {repo_id} is gated on the Hub; accept its licence and log in (hf auth login), or {_HOW_TO_POINT}") from None
+        raise PriorError(
+            f"prior {repo_id} is gated on the Hub; accept its licence and log in (hf auth login), or {_HOW_TO_POINT}"
+        ) from None
     except RepositoryNotFoundError:
         raise PriorError(
-            f"prior {repo_id} is not a model on the Hugging Face Hub (or it is private); check the id, or {_HOW_TO_POINT}"
+            f"prior {repo_id} is not a model on the Hugging Face Hub (or it is private); "
+            f"check the id, or {_HOW_TO_POINT}"
         ) from None
     except Exception as exc:  # noqa: BLE001 - whatever broke the connection, the user's options are the same
         raise PriorError(
@@ -217,7 +224,9 @@ def _from_hub(repo_id: str, prefer_fp16: bool) -> Checkpoint:
     try:
         folder = Path(snapshot_download(repo_id, allow_patterns=wanted))
     except Exception as exc:  # noqa: BLE001 - interrupted or refused downloads
-        raise PriorError(f"downloading prior {repo_id} failed ({_first_line(exc)}); retry, or {_HOW_TO_POINT}") from None
+        raise PriorError(
+            f"downloading prior {repo_id} failed ({_first_line(exc)}); retry, or {_HOW_TO_POINT}"
+        ) from None
     return Checkpoint.chosen(repo_id, folder, chosen)
 
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import gc
-from collections.abc import Iterator
-from typing import Any, Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import torch
 from diffusers import AutoencoderKL, AutoencoderTiny, DDIMScheduler, UNet3DConditionModel
@@ -24,8 +24,8 @@ from livesketch.errors import PriorError
 from livesketch.prior.base import PromptEmbedding, SDSConfig
 from livesketch.prior.frames import fit_frames
 from livesketch.prior.latents import encode_latents
-from livesketch.prior.prompts import read_prompt
 from livesketch.prior.memory import free_bytes, saved_bytes_per_frame, should_checkpoint
+from livesketch.prior.prompts import read_prompt
 from livesketch.prior.sds import SDSStep, check_config, score_distillation
 
 TextEncoderLoader = Callable[[], tuple[CLIPTokenizer, CLIPTextModel]]
@@ -111,7 +111,9 @@ class DiffusersPrior:
             gc.collect()
             if self.device.type == "cuda":
                 torch.cuda.empty_cache()
-            self._prompts[key] = PromptEmbedding(cond=hidden[1:2], uncond=hidden[0:1], read=read_prompt(tokenizer, prompt))
+            self._prompts[key] = PromptEmbedding(
+                cond=hidden[1:2], uncond=hidden[0:1], read=read_prompt(tokenizer, prompt)
+            )
         return self._prompts[key]
 
     @property
@@ -166,7 +168,9 @@ class DiffusersPrior:
             )
         with self._clock.part("encode") if self._clock is not None else contextlib.nullcontext():
             latents = self.encode_frames(frames, generator)
-        return score_distillation(latents, self.predict_noise, prompt, guidance_scale, self.scheduler, self.sds, generator)
+        return score_distillation(
+            latents, self.predict_noise, prompt, guidance_scale, self.scheduler, self.sds, generator
+        )
 
     @contextlib.contextmanager
     def clocked(self, clock: Any) -> Iterator[None]:

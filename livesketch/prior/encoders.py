@@ -35,9 +35,13 @@ def load_tiny_encoder(name: str, *, device: torch.device, dtype: torch.dtype):
     source = TAESD if name == "taesd" else str(name)
     folder = Path(source).expanduser()
     if not folder.is_dir() and (folder.exists() or _looks_like_path(source)):
-        raise PriorError(f"encoder folder {source} does not exist; give a diffusers AutoencoderTiny folder, a Hub id or taesd")
+        raise PriorError(
+            f"encoder folder {source} does not exist; give a diffusers AutoencoderTiny folder, a Hub id or taesd"
+        )
     try:
-        model = AutoencoderTiny.from_pretrained(source, torch_dtype=dtype, local_files_only=folder.is_dir() or is_offline_mode())
+        model = AutoencoderTiny.from_pretrained(
+            source, torch_dtype=dtype, local_files_only=folder.is_dir() or is_offline_mode()
+        )
     except (OSError, ValueError, RuntimeError, KeyError) as exc:
         raise PriorError(
             f"cannot load the tiny encoder {source} ({_first_line(exc)}); download it once online, "

@@ -8,8 +8,9 @@ on CUDA, fp32 on CPU, PyTorch SDPA attention.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import torch
 from safetensors import SafetensorError
@@ -140,7 +141,11 @@ def load_prior(
     scheduler = _load(checkpoint, "scheduler", lambda: DDIMScheduler.from_pretrained(folder, subfolder="scheduler"))
 
     def text_encoder() -> tuple[CLIPTokenizer, CLIPTextModel]:
-        tokenizer = _load(checkpoint, "tokenizer", lambda: CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer", local_files_only=True))
+        tokenizer = _load(
+            checkpoint,
+            "tokenizer",
+            lambda: CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer", local_files_only=True),
+        )
         encoder = _load(
             checkpoint,
             "text_encoder",

@@ -31,7 +31,8 @@ class PromptRead:
     def notice(self) -> str:
         """One line for the user about a cut prompt."""
         return (
-            f'The prompt is {self.tokens} tokens and the text encoder reads {self.max_tokens}, so the animation follows only: "{self.used}"'
+            f"The prompt is {self.tokens} tokens and the text encoder reads {self.max_tokens}, "
+            f'so the animation follows only: "{self.used}"'
         )
 
 

@@ -11,8 +11,9 @@ gradient continues into whatever produced z (the VAE encoder, the renderer, the 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 import torch
 
@@ -53,7 +54,9 @@ class SDSStep:
 def check_config(config: SDSConfig, num_train_timesteps: int) -> None:
     """Raise ValueError unless the timestep range and weighting are usable."""
     if not 0 <= config.t_min < config.t_max <= num_train_timesteps:
-        raise ValueError(f"SDS timesteps need 0 <= t_min < t_max <= {num_train_timesteps}, got [{config.t_min}, {config.t_max})")
+        raise ValueError(
+            f"SDS timesteps need 0 <= t_min < t_max <= {num_train_timesteps}, got [{config.t_min}, {config.t_max})"
+        )
     if config.weighting not in WEIGHTINGS:
         raise ValueError(f"unknown SDS weighting {config.weighting!r}; choose one of {', '.join(WEIGHTINGS)}")
 

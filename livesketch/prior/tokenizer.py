@@ -77,7 +77,9 @@ def learn_merges(words: list[str], num_merges: int) -> list[tuple[str, str]]:
     return merges
 
 
-def write_tiny_tokenizer(directory: str | Path, num_merges: int = 200, corpus: tuple[str, ...] | list[str] = _CORPUS) -> int:
+def write_tiny_tokenizer(
+    directory: str | Path, num_merges: int = 200, corpus: tuple[str, ...] | list[str] = _CORPUS
+) -> int:
     """Write ``vocab.json``, ``merges.txt`` and ``tokenizer_config.json``; return the vocab size.
 
     The merges are learnt from ``corpus`` (a word list; default: typical sketch-animation words).

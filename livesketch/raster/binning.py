@@ -25,7 +25,9 @@ class Pairs:
     ty: torch.Tensor
 
 
-def box_tiles(a: torch.Tensor, b: torch.Tensor, reach: torch.Tensor, tile: int, grid: int) -> tuple[torch.Tensor, torch.Tensor]:
+def box_tiles(
+    a: torch.Tensor, b: torch.Tensor, reach: torch.Tensor, tile: int, grid: int
+) -> tuple[torch.Tensor, torch.Tensor]:
     """``(lo, span)`` (P, 2) long: first tile and tile count (x, y) of each piece's box grown by ``reach``."""
     with torch.no_grad():
         lo = torch.floor((torch.minimum(a, b) - reach[:, None]) / tile).clamp(min=0, max=grid)

@@ -31,7 +31,9 @@ FILL_SHARE = 16
 IMAGE = 4
 
 
-def frame_bytes(a, b, frame, layer, reach, frames: int, layers: int, tile: int, grid: int, channels: int, budget: int) -> torch.Tensor:
+def frame_bytes(
+    a, b, frame, layer, reach, frames: int, layers: int, tile: int, grid: int, channels: int, budget: int
+) -> torch.Tensor:
     """(F,) estimate in bytes of each frame's working memory (see the module docstring).
 
     ``a -> b`` (P, 2) are every piece (stroke pieces and fill boundary edges) with its ``frame``,
@@ -49,8 +51,12 @@ def frame_bytes(a, b, frame, layer, reach, frames: int, layers: int, tile: int, 
             return coarse
         # The box around all of a layer's pieces.
         key = (frame * layers + layer)[:, None].expand(-1, 2)
-        first = torch.full((frames * layers, 2), grid, dtype=torch.long, device=a.device).scatter_reduce_(0, key, lo, reduce="amin")
-        last = torch.full((frames * layers, 2), -1, dtype=torch.long, device=a.device).scatter_reduce_(0, key, lo + span - 1, reduce="amax")
+        first = torch.full((frames * layers, 2), grid, dtype=torch.long, device=a.device).scatter_reduce_(
+            0, key, lo, reduce="amin"
+        )
+        last = torch.full((frames * layers, 2), -1, dtype=torch.long, device=a.device).scatter_reduce_(
+            0, key, lo + span - 1, reduce="amax"
+        )
         box = (last - first + 1).clamp(min=0).prod(dim=1).double()
         layer_pairs = torch.zeros(frames * layers, dtype=torch.float64, device=a.device).index_add_(0, key[:, 0], count)
         # A fill's slots lie in its box; a stroke's are at most its pairs, and measured about a
@@ -65,7 +71,9 @@ def chunks(need: list[float], budget: int, most: int, grad: bool) -> list[tuple[
 
     Raises :class:`SketchError` when even one frame (or, with ``grad``, the whole call) does not fit.
     """
-    refuse = "the sketch is too complex to render at this size within the memory budget; simplify it or render it smaller"
+    refuse = (
+        "the sketch is too complex to render at this size within the memory budget; simplify it or render it smaller"
+    )
     if grad and sum(need) > budget:
         raise SketchError(refuse)
     out, lo, total = [], 0, 0.0

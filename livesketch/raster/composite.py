@@ -35,7 +35,9 @@ class Stacks:
 
 def stack_slots(keys: torch.Tensor, layers: int) -> Stacks:
     """Lay out sorted slot keys ``(frame, tile) * layers + layer`` as stacks, bottom layer first."""
-    group, slot_group, counts = torch.unique_consecutive(torch.div(keys, layers, rounding_mode="floor"), return_inverse=True, return_counts=True)
+    group, slot_group, counts = torch.unique_consecutive(
+        torch.div(keys, layers, rounding_mode="floor"), return_inverse=True, return_counts=True
+    )
     start = torch.cumsum(counts, 0) - counts
     depth = torch.arange(len(keys), device=keys.device) - start[slot_group]
     by_height = torch.argsort(counts, descending=True, stable=True)
@@ -50,7 +52,7 @@ def stack_slots(keys: torch.Tensor, layers: int) -> Stacks:
 
 
 def _spans(stacks: Stacks) -> list[tuple[int, int]]:
-    return [(stacks.starts[l], stacks.starts[l + 1]) for l in range(len(stacks.starts) - 1)]
+    return [(stacks.starts[k], stacks.starts[k + 1]) for k in range(len(stacks.starts) - 1)]
 
 
 def transmittance_above(alpha: torch.Tensor, stacks: Stacks) -> tuple[torch.Tensor, torch.Tensor]:
@@ -63,7 +65,14 @@ def transmittance_above(alpha: torch.Tensor, stacks: Stacks) -> tuple[torch.Tens
     return above, keep
 
 
-def over(alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor, total: torch.Tensor, stacks: Stacks) -> torch.Tensor:
+def over(
+    alpha: torch.Tensor,
+    colour: torch.Tensor,
+    background: torch.Tensor,
+    above: torch.Tensor,
+    total: torch.Tensor,
+    stacks: Stacks,
+) -> torch.Tensor:
     """(G, C, T) image of the stacks: ``alpha`` (Z, T) and ``colour`` (Z, C) in layout order."""
     out = total[:, None, :] * background[None, :, None]
     weight = alpha * above
@@ -72,7 +81,14 @@ def over(alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, ab
     return out
 
 
-def over_backward(grad: torch.Tensor, alpha: torch.Tensor, colour: torch.Tensor, background: torch.Tensor, above: torch.Tensor, stacks: Stacks) -> torch.Tensor:
+def over_backward(
+    grad: torch.Tensor,
+    alpha: torch.Tensor,
+    colour: torch.Tensor,
+    background: torch.Tensor,
+    above: torch.Tensor,
+    stacks: Stacks,
+) -> torch.Tensor:
     """(Z, T) gradient wrt ``alpha`` (layout order) given the gradient (G, C, T) of :func:`over`."""
     # run = grad . (what lies under the current layer, background included).
     run = (grad * background[None, :, None]).sum(dim=1)

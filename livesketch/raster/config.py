@@ -49,4 +49,3 @@ class RasterConfig:
             raise ValueError("tolerance must be > 0")
         if int(self.memory) != self.memory or self.memory < 1 << 20:
             raise ValueError("memory must be a whole number of bytes >= 1 MiB")
-

@@ -54,7 +54,9 @@ def flatten(ctrl: torch.Tensor, counts: torch.Tensor) -> tuple[torch.Tensor, tor
         w = _bernstein(k, ctrl)[None, :, :, None]
         c = ctrl[f, m][:, None]
         # Elementwise and end-symmetric, so a reversed curve and a lone frame round the same way.
-        verts = (w[:, :, 0] * c[:, :, 0] + w[:, :, 3] * c[:, :, 3]) + (w[:, :, 1] * c[:, :, 1] + w[:, :, 2] * c[:, :, 2])
+        verts = (w[:, :, 0] * c[:, :, 0] + w[:, :, 3] * c[:, :, 3]) + (
+            w[:, :, 1] * c[:, :, 1] + w[:, :, 2] * c[:, :, 2]
+        )
         parts_a.append(verts[:, :-1].reshape(-1, 2))
         parts_b.append(verts[:, 1:].reshape(-1, 2))
         parts_f.append(f.repeat_interleave(k))
@@ -64,4 +66,3 @@ def flatten(ctrl: torch.Tensor, counts: torch.Tensor) -> tuple[torch.Tensor, tor
         none = torch.zeros(0, dtype=torch.long, device=ctrl.device)
         return empty, empty, none, none
     return torch.cat(parts_a), torch.cat(parts_b), torch.cat(parts_f), torch.cat(parts_m)
-

@@ -17,7 +17,15 @@ import torch
 
 from livesketch.raster.binning import bin_pieces
 from livesketch.raster.composite import over, over_backward, stack_slots, transmittance_above
-from livesketch.raster.coverage import nearest_on_piece, piece_columns, ramp, ramp_slope, stroke_coverage, stroke_coverage_grads, tile_offsets
+from livesketch.raster.coverage import (
+    nearest_on_piece,
+    piece_columns,
+    ramp,
+    ramp_slope,
+    stroke_coverage,
+    stroke_coverage_grads,
+    tile_offsets,
+)
 from livesketch.raster.winding import inside_tiles
 
 # Squared distance standing for "no piece of this layer nearby" (a fill's interior tiles).
@@ -119,7 +127,9 @@ class RasterFunction(torch.autograd.Function):
         if any(ctx.needs_input_grad[:2]):
             # The nearest pair of every slot pixel (lowest index on ties); len(pairs) = none.
             npairs = len(pairs.piece)
-            candidate = torch.where(d2 == d2min.gather(0, index), torch.arange(npairs, device=a.device, dtype=torch.int32)[:, None], npairs)
+            candidate = torch.where(
+                d2 == d2min.gather(0, index), torch.arange(npairs, device=a.device, dtype=torch.int32)[:, None], npairs
+            )
             nearest = torch.full(d2min.shape, npairs, dtype=torch.int32, device=a.device)
             nearest.scatter_reduce_(0, index, candidate, reduce="amin")
         d = d2min.sqrt()
@@ -148,7 +158,9 @@ class RasterFunction(torch.autograd.Function):
         # Write the active tiles straight into the (F, C, H, W) image through a tiled view.
         tiled = out.view(scene.frames, channels, grid, tile, grid, tile)
         gf, gy, gx = _tile_coords(stacks.group, grid)
-        tiled[gf, :, gy, :, gx, :] = over(alpha_s, colour_s, scene.background, above, total, stacks).view(-1, channels, tile, tile)
+        tiled[gf, :, gy, :, gx, :] = over(alpha_s, colour_s, scene.background, above, total, stacks).view(
+            -1, channels, tile, tile
+        )
 
         ctx.save_for_backward(a, b, radii)
         ctx.scene, ctx.pairs, ctx.nearest = scene, pairs, nearest
@@ -165,7 +177,9 @@ class RasterFunction(torch.autograd.Function):
 
         channels = len(scene.background)
         gf, gy, gx = _tile_coords(stacks.group, grid)
-        g = grad.reshape(scene.frames, channels, grid, tile, grid, tile)[gf, :, gy, :, gx, :].reshape(-1, channels, tile * tile)
+        g = grad.reshape(scene.frames, channels, grid, tile, grid, tile)[gf, :, gy, :, gx, :].reshape(
+            -1, channels, tile * tile
+        )
         g_alpha = torch.empty_like(d)
         g_alpha[stacks.order] = over_backward(g, ctx.alpha_s, ctx.colour_s, scene.background, ctx.above, stacks)
         g_cov = g_alpha * opacity
@@ -189,7 +203,11 @@ class RasterFunction(torch.autograd.Function):
         cx, cy = (pairs.tx[pair] * tile).to(a.dtype)[:, None], (pairs.ty[pair] * tile).to(a.dtype)[:, None]
         _, dx, dy, t = nearest_on_piece(piece_columns(a, b, piece), ox[pixel][:, None], oy[pixel][:, None], cx, cy)
         dist = d[slot, pixel][:, None]
-        coef = torch.where(dist > 0, g_d[slot, pixel][:, None] / torch.where(dist > 0, dist, torch.ones_like(dist)), torch.zeros_like(dist))
+        coef = torch.where(
+            dist > 0,
+            g_d[slot, pixel][:, None] / torch.where(dist > 0, dist, torch.ones_like(dist)),
+            torch.zeros_like(dist),
+        )
         # d dist / d a = -(1 - t) (p - q) / dist, d dist / d b = -t (p - q) / dist.
         step = torch.cat([dx, dy], dim=1) * coef
         g_b_entry = -t * step

@@ -44,7 +44,7 @@ class Layout:
         return int((self.fill_of_stroke >= 0).sum())
 
     @classmethod
-    def from_sketch(cls, sketch: Sketch) -> "Layout":
+    def from_sketch(cls, sketch: Sketch) -> Layout:
         """Build the layout of ``sketch`` on the CPU."""
         s = sketch.num_strokes
         colours = np.ones((2 * s, 4))
@@ -56,7 +56,11 @@ class Layout:
         filled = np.asarray(sketch.fill_opacities) > 0
         fill_of_stroke = np.where(filled, np.cumsum(filled) - 1, -1)
         open_filled = np.nonzero(filled & ~np.asarray(sketch.closed, dtype=bool))[0]
-        closing = np.stack([sketch.offsets[open_filled], sketch.offsets[open_filled + 1] - 1], axis=1) if len(open_filled) else np.zeros((0, 2))
+        closing = (
+            np.stack([sketch.offsets[open_filled], sketch.offsets[open_filled + 1] - 1], axis=1)
+            if len(open_filled)
+            else np.zeros((0, 2))
+        )
         return cls(
             segments=torch.as_tensor(sketch.segment_index(), dtype=torch.long),
             segment_stroke=torch.as_tensor(sketch.segment_stroke(), dtype=torch.long),
@@ -68,7 +72,7 @@ class Layout:
             widths=torch.as_tensor(np.asarray(sketch.widths, dtype=np.float64)),
         )
 
-    def to(self, device: torch.device, dtype: torch.dtype) -> "Layout":
+    def to(self, device: torch.device, dtype: torch.dtype) -> Layout:
         """This layout with float tensors in ``dtype`` and everything on ``device``."""
         return Layout(
             segments=self.segments.to(device),

@@ -49,7 +49,9 @@ class Rasterizer:
             self._cache[key] = self._layout.to(device, dtype)
         return self._cache[key]
 
-    def __call__(self, points: torch.Tensor | np.ndarray, widths: torch.Tensor | np.ndarray | None = None, *, alpha: bool = False) -> torch.Tensor:
+    def __call__(
+        self, points: torch.Tensor | np.ndarray, widths: torch.Tensor | np.ndarray | None = None, *, alpha: bool = False
+    ) -> torch.Tensor:
         """Render frames; see the class docstring for shapes and units.
 
         ``widths`` is (S,) or (F, S) full stroke widths in canvas px (default: the sketch's own).
@@ -59,7 +61,10 @@ class Rasterizer:
         if points.dim() == 2:
             points = points[None]
         if points.dim() != 3 or points.shape[1:] != (self.sketch.num_points, 2):
-            raise ValueError(f"points must be (F, {self.sketch.num_points}, 2) or ({self.sketch.num_points}, 2), got {tuple(points.shape)}")
+            raise ValueError(
+                f"points must be (F, {self.sketch.num_points}, 2) or ({self.sketch.num_points}, 2), "
+                f"got {tuple(points.shape)}"
+            )
         dtype = torch.float64 if points.dtype == torch.float64 else torch.float32
         points = points.to(dtype)
         layout = self._layout_on(points.device, dtype)
@@ -118,17 +123,27 @@ class Rasterizer:
             parts[3] += [2 * stroke[filled], (2 * layout.closing_stroke).repeat(frames)]
         return tuple(torch.cat(p) for p in parts)
 
-    def _frame_bytes(self, pieces: tuple[torch.Tensor, ...], widths: torch.Tensor, layout: Layout, channels: int) -> torch.Tensor:
+    def _frame_bytes(
+        self, pieces: tuple[torch.Tensor, ...], widths: torch.Tensor, layout: Layout, channels: int
+    ) -> torch.Tensor:
         """(F,) the budget's estimate of each frame's working memory (:mod:`livesketch.raster.budget`)."""
         a, b, frame, layer = (p.detach() for p in pieces)
         grid, tile, frames = self._grid, self.config.tile, widths.shape[0]
         stroke = torch.div(layer, 2, rounding_mode="floor")
         is_stroke = layer % 2 == 1
         radii = widths * (self.scale / 2)
-        reach = torch.where(is_stroke, radii[frame, stroke].clamp(min=0), torch.zeros_like(a[:, 0])) + 0.5 + self.config.softness * self.config.supersample
-        return frame_bytes(a, b, frame, layer, reach, frames, len(layout.opacities), tile, grid, channels, self.config.memory)
+        reach = (
+            torch.where(is_stroke, radii[frame, stroke].clamp(min=0), torch.zeros_like(a[:, 0]))
+            + 0.5
+            + self.config.softness * self.config.supersample
+        )
+        return frame_bytes(
+            a, b, frame, layer, reach, frames, len(layout.opacities), tile, grid, channels, self.config.memory
+        )
 
-    def _render(self, pieces: tuple[torch.Tensor, ...], widths: torch.Tensor, layout: Layout, alpha: bool) -> torch.Tensor:
+    def _render(
+        self, pieces: tuple[torch.Tensor, ...], widths: torch.Tensor, layout: Layout, alpha: bool
+    ) -> torch.Tensor:
         """RGB on white (F, 3, size, size), or premultiplied RGBA with ``alpha``, of one chunk of
         ``widths.shape[0]`` frames whose ``pieces`` are numbered from frame 0."""
         cfg = self.config
@@ -156,7 +171,9 @@ class Rasterizer:
         return image
 
 
-def render(sketch: Sketch, points: torch.Tensor | np.ndarray | None = None, size: int = 256, *, alpha: bool = False, **options) -> torch.Tensor:
+def render(
+    sketch: Sketch, points: torch.Tensor | np.ndarray | None = None, size: int = 256, *, alpha: bool = False, **options
+) -> torch.Tensor:
     """Render ``sketch`` (or its strokes at ``points``, (F, N, 2) or (N, 2) canvas px) to frames.
 
     Returns (F, 3, size, size) RGB in [0, 1] on white, or (F, 4, size, size) premultiplied RGBA
@@ -166,7 +183,9 @@ def render(sketch: Sketch, points: torch.Tensor | np.ndarray | None = None, size
     """
     unknown = set(options) - set(RasterConfig.__dataclass_fields__)
     if unknown:
-        raise TypeError(f"unknown render option {sorted(unknown)[0]!r}; use one of {sorted(RasterConfig.__dataclass_fields__)}")
+        raise TypeError(
+            f"unknown render option {sorted(unknown)[0]!r}; use one of {sorted(RasterConfig.__dataclass_fields__)}"
+        )
     if points is None:
         points = torch.as_tensor(sketch.points, dtype=torch.float32)
     return Rasterizer(sketch, size, RasterConfig(**options))(points, alpha=alpha)

@@ -31,15 +31,27 @@ def sketch_svg(sketch: Sketch, points: np.ndarray | None = None, precision: int 
         closed = bool(sketch.closed[s])
         ring = np.concatenate([p, p[:1]]) if closed else p
         coords = [f"{x:.{precision}f} {y:.{precision}f}" for x, y in ring]
-        d = "M " + coords[0] + "".join(f" C {coords[i]} {coords[i + 1]} {coords[i + 2]}" for i in range(1, len(coords) - 1, 3))
+        d = (
+            "M "
+            + coords[0]
+            + "".join(f" C {coords[i]} {coords[i + 1]} {coords[i + 2]}" for i in range(1, len(coords) - 1, 3))
+        )
         if closed:
             d += " Z"
-        fill = f'fill="{_rgb(sketch.fills[s])}" fill-opacity="{float(sketch.fill_opacities[s]):.4f}" fill-rule="nonzero"' if sketch.fill_opacities[s] > 0 else 'fill="none"'
+        fill = (
+            f'fill="{_rgb(sketch.fills[s])}" fill-opacity="{float(sketch.fill_opacities[s]):.4f}" fill-rule="nonzero"'
+            if sketch.fill_opacities[s] > 0
+            else 'fill="none"'
+        )
         paths.append(
             f'<path d="{d}" {fill} stroke="{_rgb(sketch.colors[s])}" stroke-opacity="{float(sketch.opacities[s]):.4f}" '
             f'stroke-width="{float(sketch.widths[s]):.4f}" stroke-linecap="round" stroke-linejoin="round"/>'
         )
-    return f'<svg xmlns="http://www.w3.org/2000/svg" width="{c}" height="{c}" viewBox="0 0 {c} {c}">' + "".join(paths) + "</svg>"
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{c}" height="{c}" viewBox="0 0 {c} {c}">'
+        + "".join(paths)
+        + "</svg>"
+    )
 
 
 def cairo_render(svg: str | bytes, size: int) -> np.ndarray:

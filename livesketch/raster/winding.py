@@ -44,7 +44,9 @@ class InsideTiles:
         return self.bits[at] & (self.key[at] == key)[:, None]
 
 
-def _boxes(a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: int, tile: int, grid: int) -> tuple[torch.Tensor, torch.Tensor]:
+def _boxes(
+    a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: int, tile: int, grid: int
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Tile bounding boxes (polygons, 2) ``lo`` and ``hi`` (inclusive, x then y); empty where hi < lo."""
     lo = torch.full((polygons, 2), float("inf"), dtype=a.dtype, device=a.device)
     hi = torch.full((polygons, 2), -float("inf"), dtype=a.dtype, device=a.device)
@@ -61,7 +63,9 @@ def _boxes(a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: in
     return tlo, thi
 
 
-def inside_tiles(a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: int, grid: int, tile: int, budget: int) -> InsideTiles:
+def inside_tiles(
+    a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: int, grid: int, tile: int, budget: int
+) -> InsideTiles:
     """The inside pixels of closed polygons, per tile of a ``grid`` x ``grid`` raster of tiles.
 
     ``a -> b`` (E, 2) are the directed edges of closed polygons, ``polygon`` (E,) which of the
@@ -85,12 +89,17 @@ def inside_tiles(a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygo
                 total += area_host[last] * BYTES_PER_BOX_PIXEL
                 last += 1
             if total:
-                key, bit = _batch(a, b, polygon, order[edge_start[first] : edge_start[last]], first, last, tlo, span, area, tile, grid)
+                key, bit = _batch(
+                    a, b, polygon, order[edge_start[first] : edge_start[last]], first, last, tlo, span, area, tile, grid
+                )
                 keys.append(key)
                 bits.append(bit)
             first = last
         if not keys:
-            return InsideTiles(torch.zeros(0, dtype=torch.long, device=device), torch.zeros((0, tile * tile), dtype=torch.bool, device=device))
+            return InsideTiles(
+                torch.zeros(0, dtype=torch.long, device=device),
+                torch.zeros((0, tile * tile), dtype=torch.bool, device=device),
+            )
         return InsideTiles(torch.cat(keys), torch.cat(bits))
 
 

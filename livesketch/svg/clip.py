@@ -109,7 +109,9 @@ def _cut(segs: np.ndarray, lines: list[tuple[int, float]]) -> np.ndarray:
     cut = np.flatnonzero(counts[source] > 1)
     if len(cut):
         s, a, b = segs[source[cut]], lo[cut], hi[cut]
-        out[cut] = np.stack([_blossom(s, a, a, a), _blossom(s, a, a, b), _blossom(s, a, b, b), _blossom(s, b, b, b)], axis=1)
+        out[cut] = np.stack(
+            [_blossom(s, a, a, a), _blossom(s, a, a, b), _blossom(s, a, b, b), _blossom(s, b, b, b)], axis=1
+        )
     return out
 
 
@@ -179,4 +181,6 @@ def clip_fill(points: np.ndarray, box: Box) -> np.ndarray | None:
 def crosses(points: np.ndarray, box: Box, margin: float) -> bool:
     """Whether the stroke may reach ``margin`` beyond ``box`` (its control points' box does)."""
     lo, hi = points.min(axis=0), points.max(axis=0)  # the control polygon's box holds the curve
-    return bool(lo[0] < box[0] - margin or lo[1] < box[1] - margin or hi[0] > box[2] + margin or hi[1] > box[3] + margin)
+    return bool(
+        lo[0] < box[0] - margin or lo[1] < box[1] - margin or hi[0] > box[2] + margin or hi[1] > box[3] + margin
+    )

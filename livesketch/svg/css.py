@@ -77,7 +77,11 @@ class StyleSheet:
                 continue
             if rule.type == "at-rule":
                 name = rule.lower_at_keyword if rule.lower_at_keyword in KNOWN_AT_RULES else None
-                warnings[f"the <style> sheet's @{name} rule was ignored" if name else "the <style> sheet's other @-rules were ignored"] += 1
+                warnings[
+                    f"the <style> sheet's @{name} rule was ignored"
+                    if name
+                    else "the <style> sheet's other @-rules were ignored"
+                ] += 1
                 continue
             if rule.type != "qualified-rule":
                 warnings["the <style> sheet has {n} part(s) that are not CSS rules; ignored them"] += 1
@@ -98,7 +102,9 @@ class StyleSheet:
                 continue  # sets nothing the loader reads (fonts, dashes, ...)
             for selector in selectors:
                 if self._count >= MAX_SELECTORS:
-                    warnings[f"the <style> sheet has more than {MAX_SELECTORS} selectors; ignored {{n}} after those"] += 1
+                    warnings[
+                        f"the <style> sheet has more than {MAX_SELECTORS} selectors; ignored {{n}} after those"
+                    ] += 1
                     continue
                 self._count += 1
                 self._matcher.add_selector(cssselect2.compiler.CompiledSelector(selector), (normal, important))

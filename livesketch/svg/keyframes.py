@@ -23,7 +23,13 @@ _NUMBER = r"\d+(?:\.\d+)?"
 _BLOCK = re.compile(r"@keyframes\s+(" + _NAME + r")\s*\{((?:\s*" + _NUMBER + r"%\s*\{[^{}]*\})*)\s*\}")
 _STEP = re.compile(r"(" + _NUMBER + r")%\s*\{\s*d\s*:\s*path\(\s*\"([^\"]*)\"\s*\)\s*\}")
 _RULE = re.compile(
-    r"#(" + _NAME + r")\s*\{\s*animation\s*:\s*(" + _NAME + r")\s+(" + _NUMBER + r")s\s+(linear|step-end)\s+infinite\s*\}"
+    r"#("
+    + _NAME
+    + r")\s*\{\s*animation\s*:\s*("
+    + _NAME
+    + r")\s+("
+    + _NUMBER
+    + r")s\s+(linear|step-end)\s+infinite\s*\}"
 )
 
 
@@ -45,7 +51,9 @@ def keyframes_as_smil(root: etree._Element) -> None:
         offsets = [float(offset) for offset, _ in steps]
         count = len(steps) - 1
         if count < 1 or any(abs(offset - 100.0 * k / count) > 1e-3 for k, offset in enumerate(offsets)):
-            raise SketchError("the SVG's CSS keyframes are not evenly spaced from 0% to 100%; export the animation again")
+            raise SketchError(
+                "the SVG's CSS keyframes are not evenly spaced from 0% to 100%; export the animation again"
+            )
         values = [d for _, d in steps]
         discrete = timing == "step-end"
         etree.SubElement(

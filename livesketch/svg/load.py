@@ -22,8 +22,8 @@ from lxml import etree
 from svgpathtools.parser import parse_transform
 
 from livesketch.errors import SketchError
-from livesketch.svg import clip
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
+from livesketch.svg import clip
 from livesketch.svg.css import StyleSheet
 from livesketch.svg.path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
 from livesketch.svg.style import Style, cascade, parse_length, parse_numbers
@@ -49,18 +49,37 @@ _IGNORED = {
     "foreign": "ignored {n} element(s) from other XML namespaces (editor data)",
 }
 _IGNORED_KIND = {
-    "text": "text", "tspan": "text", "textPath": "text", "image": "image", "script": "script",
-    "foreignObject": "foreignObject", "use": "use",
-    "defs": "defs", "symbol": "defs", "clipPath": "defs", "mask": "defs", "marker": "defs", "pattern": "defs",
-    "linearGradient": "defs", "radialGradient": "defs", "filter": "defs",
-    "title": "title", "desc": "title", "metadata": "title",
-    "animate": "animate", "animateTransform": "animate", "animateMotion": "animate", "set": "animate",
+    "text": "text",
+    "tspan": "text",
+    "textPath": "text",
+    "image": "image",
+    "script": "script",
+    "foreignObject": "foreignObject",
+    "use": "use",
+    "defs": "defs",
+    "symbol": "defs",
+    "clipPath": "defs",
+    "mask": "defs",
+    "marker": "defs",
+    "pattern": "defs",
+    "linearGradient": "defs",
+    "radialGradient": "defs",
+    "filter": "defs",
+    "title": "title",
+    "desc": "title",
+    "metadata": "title",
+    "animate": "animate",
+    "animateTransform": "animate",
+    "animateMotion": "animate",
+    "set": "animate",
 }
 
 
 def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
     """The raw bytes of ``source`` (SVG text when a str starts with ``<``, else a file path)."""
-    too_big = f"the SVG is larger than {max_bytes / 1e6:.1f} MB; simplify the drawing (fewer points or shapes) or split it"
+    too_big = (
+        f"the SVG is larger than {max_bytes / 1e6:.1f} MB; simplify the drawing (fewer points or shapes) or split it"
+    )
     if isinstance(source, (bytes, bytearray)):
         data = bytes(source)
     elif isinstance(source, str) and source.removeprefix("\ufeff").lstrip().startswith("<"):
@@ -70,7 +89,9 @@ def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
         try:
             is_file = path.is_file()
         except (OSError, ValueError):  # a name too long for the OS or with a NUL: SVG text, not a path
-            raise SketchError("the source is neither SVG text starting with '<' nor an existing file; give SVG text or a path") from None
+            raise SketchError(
+                "the source is neither SVG text starting with '<' nor an existing file; give SVG text or a path"
+            ) from None
         if not is_file:
             raise SketchError(f"cannot read {str(path)!r}: no such file; give the path of an SVG file")
         try:
@@ -84,7 +105,9 @@ def read_source(source: str | Path | bytes, max_bytes: int) -> bytes:
     return data
 
 
-def parse_document(source: str | Path | bytes, *, max_bytes: int = 5_000_000, max_elements: int = 20_000) -> etree._Element:
+def parse_document(
+    source: str | Path | bytes, *, max_bytes: int = 5_000_000, max_elements: int = 20_000
+) -> etree._Element:
     """Parse ``source`` with the hardened parser and return its ``<svg>`` root element."""
     data = read_source(source, max_bytes)
     if not data.strip():
@@ -107,7 +130,10 @@ def parse_document(source: str | Path | bytes, *, max_bytes: int = 5_000_000, ma
         for _, element in events:
             count += 1
             if count > max_elements:
-                raise SketchError(f"the SVG has more than {max_elements} elements; simplify the drawing (merge shapes, drop empty groups)")
+                raise SketchError(
+                    f"the SVG has more than {max_elements} elements; "
+                    "simplify the drawing (merge shapes, drop empty groups)"
+                )
             if root is None:
                 root = element
     except etree.XMLSyntaxError as exc:
@@ -150,7 +176,9 @@ def _check_size(*values: float) -> None:
 def _check_extent(*sizes: float) -> None:
     # Below this a drawing has no scale the canvas can represent (5e-324 / 256 is 0).
     if any(not size >= MIN_EXTENT for size in sizes):
-        raise SketchError(f"the SVG's width, height or viewBox size is below {MIN_EXTENT:g} units; fix the <svg> attributes")
+        raise SketchError(
+            f"the SVG's width, height or viewBox size is below {MIN_EXTENT:g} units; fix the <svg> attributes"
+        )
 
 
 def root_viewbox(root: etree._Element, canvas: int, warnings: Counter) -> ViewBox:
@@ -166,7 +194,7 @@ def root_viewbox(root: etree._Element, canvas: int, warnings: Counter) -> ViewBo
         raise SketchError("the SVG's viewBox has zero or negative size, so nothing is drawn; fix the viewBox")
     if vb is None:
         if width is None and height is None:
-            warnings["the SVG sets no width, height or viewBox; assumed a {c} x {c} drawing".format(c=canvas)] += 1
+            warnings[f"the SVG sets no width, height or viewBox; assumed a {canvas} x {canvas} drawing"] += 1
         w = width or height or float(canvas)
         h = height or width or float(canvas)
         vb = [0.0, 0.0, w, h]
@@ -387,8 +415,12 @@ class _Reader:
                     frame = PathBuilder(tol_scale=tol_scale)
                     parse_path_data(value, frame)
                     frame_subpaths = frame.finish()
-                    if [(len(s.points), s.closed) for s in frame_subpaths] != [(len(s.points), s.closed) for s in subpaths]:
-                        raise SketchError(f"keyframe {k} of an animated path has a different structure from its d; export it again")
+                    if [(len(s.points), s.closed) for s in frame_subpaths] != [
+                        (len(s.points), s.closed) for s in subpaths
+                    ]:
+                        raise SketchError(
+                            f"keyframe {k} of an animated path has a different structure from its d; export it again"
+                        )
                     frames.append([self._to_canvas(s.points, matrix) for s in frame_subpaths])
                 calc = (child.get("calcMode") or "linear").strip().lower()
                 return frames, Keyframes(child.get("dur"), "discrete" if calc == "discrete" else "linear")
@@ -433,7 +465,11 @@ def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> lis
             parts.append(replace(stroke, fill_opacity=0.0))
         else:
             parts += [replace(stroke, points=r, closed=False, fill_opacity=0.0) for r in runs]
-        warnings["cut {n} stroke(s) at the edge of the drawing" if parts else "dropped {n} stroke(s) lying wholly outside the drawing"] += 1
+        warnings[
+            "cut {n} stroke(s) at the edge of the drawing"
+            if parts
+            else "dropped {n} stroke(s) lying wholly outside the drawing"
+        ] += 1
         out += parts
     return out
 

@@ -116,7 +116,9 @@ class PathBuilder:
             return
         self.elliptic(centre, rx, ry, turn, start, delta, end)
 
-    def elliptic(self, centre: complex, rx: float, ry: float, turn: complex, start: float, delta: float, end: complex) -> None:
+    def elliptic(
+        self, centre: complex, rx: float, ry: float, turn: complex, start: float, delta: float, end: complex
+    ) -> None:
         """Append the arc ``centre + turn * (rx cos t + i ry sin t)``, t from ``start`` by ``delta``.
 
         Its control points are filled in when the subpath ends; ``end`` is its exact last point.

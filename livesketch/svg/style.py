@@ -2,7 +2,8 @@
 
 Presentation attributes, ``<style>`` sheet rules (matched in svg_css) and the ``style`` attribute
 are read for a fixed set of properties and cascaded from groups to their children the way SVG does
-(``opacity`` multiplies down instead of inheriting). Everything is reduced to numbers here, so no input string ever reaches an output.
+(``opacity`` multiplies down instead of inheriting). Everything is reduced to numbers here, so no input string
+ever reaches an output.
 """
 
 from __future__ import annotations
@@ -25,7 +26,17 @@ PROPERTIES = frozenset(
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(px|pt|pc|mm|cm|in|em|ex|%)?\s*", re.I)
 # CSS absolute units in px (96 dpi); em/ex assume the browser's default 16 px font.
-_UNIT_PX = {"": 1.0, "px": 1.0, "pt": 4 / 3, "pc": 16.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "em": 16.0, "ex": 8.0}
+_UNIT_PX = {
+    "": 1.0,
+    "px": 1.0,
+    "pt": 4 / 3,
+    "pc": 16.0,
+    "mm": 96 / 25.4,
+    "cm": 96 / 2.54,
+    "in": 96.0,
+    "em": 16.0,
+    "ex": 8.0,
+}
 _HEX = re.compile(r"#([0-9a-f]{3,8})")
 _FUNC = re.compile(r"(rgba?)\(\s*([^)]*)\)")
 # One or more url(...) references and the fallback after them (a hostile chain is one match).

@@ -8,7 +8,18 @@ import numpy as np
 #: preserveAspectRatio alignments, by their lower-case spelling
 _ALIGNS = {
     a.lower(): a
-    for a in ("none", "xMinYMin", "xMidYMin", "xMaxYMin", "xMinYMid", "xMidYMid", "xMaxYMid", "xMinYMax", "xMidYMax", "xMaxYMax")
+    for a in (
+        "none",
+        "xMinYMin",
+        "xMidYMin",
+        "xMaxYMin",
+        "xMinYMid",
+        "xMidYMid",
+        "xMaxYMid",
+        "xMinYMax",
+        "xMidYMax",
+        "xMaxYMax",
+    )
 }
 
 

@@ -1,4 +1,5 @@
-"""``python -m livesketch.webapp [--port P] [--host H] [--results-dir DIR] ...``: serve the web app (flags: ``--help``)."""
+"""``python -m livesketch.webapp [--port P] [--host H] [--results-dir DIR] ...``: serve the web app
+(flags: ``--help``)."""
 
 from livesketch.webapp.launch import main
 

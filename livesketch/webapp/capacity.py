@@ -96,7 +96,10 @@ class StepTimes:
         with self._lock:
             old, old_weight = self._table.get(self.key(prior, size), (0.0, 0))
             old_weight = min(old_weight, max(MEMORY_STEPS - weight, 0))
-            self._table[self.key(prior, size)] = [(old * old_weight + value * weight) / (old_weight + weight), old_weight + weight]
+            self._table[self.key(prior, size)] = [
+                (old * old_weight + value * weight) / (old_weight + weight),
+                old_weight + weight,
+            ]
             tmp = self.path.with_name(self.path.name + ".tmp")
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)

@@ -110,12 +110,17 @@ class AppConfig:
         self.trusted_proxies = tuple(self.trusted_proxies)
         url = self.public_url.strip().rstrip("/")
         if url and not PUBLIC_URL.fullmatch(url):
-            raise SetupError(f"the public URL {url!r} is not an http(s)://host[:port][/path] address; fix --public-url or ${ENV_PUBLIC_URL}")
+            raise SetupError(
+                f"the public URL {url!r} is not an http(s)://host[:port][/path] address; "
+                f"fix --public-url or ${ENV_PUBLIC_URL}"
+            )
         self.public_url = url
         cpu = self.cpu_limits
-        if not all(s <= LIMITS.steps and f <= LIMITS.frames and 8 <= z <= LIMITS.size
-                   for s, f, z in ((self.max_steps, self.max_frames, self.size), (cpu.steps, cpu.frames, cpu.size))):
+        if not all(
+            s <= LIMITS.steps and f <= LIMITS.frames and 8 <= z <= LIMITS.size
+            for s, f, z in ((self.max_steps, self.max_frames, self.size), (cpu.steps, cpu.frames, cpu.size))
+        ):
             raise SetupError(
-                f"the page's limits must stay within the library's: steps <= {LIMITS.steps}, frames <= {LIMITS.frames}, "
-                f"size 8 to {LIMITS.size}"
+                f"the page's limits must stay within the library's: steps <= {LIMITS.steps}, "
+                f"frames <= {LIMITS.frames}, size 8 to {LIMITS.size}"
             )

@@ -122,7 +122,9 @@ class RunForm:
         name = choice_prior(config, self.prior)
         why = capacity.unavailable(config, name) if name != FIT else None
         if why:
-            raise FormError(f"The text-to-video prior is unavailable: {why}; choose the toy prior or fit to a reference video.")
+            raise FormError(
+                f"The text-to-video prior is unavailable: {why}; choose the toy prior or fit to a reference video."
+            )
         return name
 
     def prompt_text(self, config: AppConfig, needed: bool) -> str:
@@ -134,7 +136,8 @@ class RunForm:
             raise FormError("The prompt is empty: describe the motion, e.g. 'The cat is playing.'")
         if len(prompt) > config.max_prompt_chars:
             raise FormError(
-                f"The prompt is {len(prompt)} characters, over the {config.max_prompt_chars} limit: describe the motion in a sentence."
+                f"The prompt is {len(prompt)} characters, over the {config.max_prompt_chars} limit: "
+                "describe the motion in a sentence."
             )
         return prompt
 
@@ -155,7 +158,10 @@ class RunForm:
         except OSError:  # uploads expire (AppConfig.upload_ttl_s)
             raise FormError("The reference video is no longer on the server: upload it again.") from None
         if size > config.max_video_bytes:
-            raise FormError(f"The reference video is over the {config.max_video_bytes / 1e6:.0f} MB limit: upload a shorter or smaller one.")
+            raise FormError(
+                f"The reference video is over the {config.max_video_bytes / 1e6:.0f} MB limit: "
+                "upload a shorter or smaller one."
+            )
         return path
 
     def loop_flag(self) -> bool:
@@ -164,7 +170,7 @@ class RunForm:
             raise FormError("Loop must be true or false.")
         return self.loop
 
-    def request(self, config: AppConfig, sketch: "object") -> RunRequest:
+    def request(self, config: AppConfig, sketch: object) -> RunRequest:
         """Check everything but the sketch (parsed by the caller) into a RunRequest."""
         name = self.prior_name(config)
         numbers = self.numbers(config)

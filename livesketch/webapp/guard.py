@@ -153,7 +153,11 @@ async def _refuse(send: Send, status: int, text: str) -> None:
         {
             "type": "http.response.start",
             "status": status,
-            "headers": [(b"content-type", b"text/plain; charset=utf-8"), (b"content-length", str(len(body)).encode()), *ALWAYS.items()],
+            "headers": [
+                (b"content-type", b"text/plain; charset=utf-8"),
+                (b"content-length", str(len(body)).encode()),
+                *ALWAYS.items(),
+            ],
         }
     )
     await send({"type": "http.response.body", "body": body})

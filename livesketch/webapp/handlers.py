@@ -23,19 +23,40 @@ from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
-from livesketch.webapp.runs import FIT, NOTE, render_size
+from livesketch.webapp.runs import FIT, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.share import file_stem, share_path
-from livesketch.webapp.sketches import describe, editor_payload, editor_stem, read_upload, sketch_from_editor, warnings_line
+from livesketch.webapp.sketches import (
+    describe,
+    editor_payload,
+    editor_stem,
+    read_upload,
+    sketch_from_editor,
+    warnings_line,
+)
 
 #: the Run event's outputs, in order (the reattaching page load adds the editor and the prompt)
-OUTPUTS = ("progress", "preview", "result", "downloads", "share", "embed", "banner", "motion_view", "run_id", "run_button")
+OUTPUTS = (
+    "progress",
+    "preview",
+    "result",
+    "downloads",
+    "share",
+    "embed",
+    "banner",
+    "motion_view",
+    "run_id",
+    "run_button",
+)
 #: seconds between two looks at a watched run's record
 WATCH_POLL_S = 0.25
 #: how many of its own runs the browser keeps (and the page lists)
 MY_RUNS = 12
 BUSY_LABEL = "Run (busy: your run is going; Cancel it or wait)"
-FALLBACK = "so this page runs with the toy prior (offline; it knows nine simple motions) or fits your sketch to a reference video."
+FALLBACK = (
+    "so this page runs with the toy prior (offline; it knows nine simple motions) "
+    "or fits your sketch to a reference video."
+)
 HOST_ONLY = re.compile(HOST)
 
 
@@ -61,13 +82,17 @@ def load_upload(services: Services, path: object) -> tuple:
         with services.parse_gate:
             sketch = read_upload(path, services.config.max_upload_bytes)
     except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
-        return gr.skip(), views.message("Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error")
+        return gr.skip(), views.message(
+            "Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error"
+        )
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
         return gr.skip(), views.message(f"Upload refused: {exc}", "error")
     # downloads are named after the file (fish.svg: fish-animation.svg); the editor keeps the name
-    return editor_payload(sketch, file_stem(Path(path).name)), views.message("Loaded into the editor." + warnings_line(sketch))
+    return editor_payload(sketch, file_stem(Path(path).name)), views.message(
+        "Loaded into the editor." + warnings_line(sketch)
+    )
 
 
 def reference_frames(services: Services, path: object) -> tuple:
@@ -80,10 +105,18 @@ def reference_frames(services: Services, path: object) -> tuple:
         with services.parse_gate:
             count = frame_count(path)
     except (LiveSketchError, OSError):
-        return gr.skip(), views.message("The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error")
+        return gr.skip(), views.message(
+            "The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error"
+        )
     frames = min(max(count, 2), services.config.max_frames)
     note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
-    note += "." if frames == count else ", the most this server makes." if count > frames else ", the fewest an animation has."
+    note += (
+        "."
+        if frames == count
+        else ", the most this server makes."
+        if count > frames
+        else ", the fewest an animation has."
+    )
     return frames, views.message(note)
 
 
@@ -99,7 +132,10 @@ def prior_banner(services: Services) -> str:
     if failure:
         return views.notice(f"The prior {shown} could not be loaded, {FALLBACK}", detail=views.without_paths(failure))
     if services.priors.loading == name:
-        return views.notice(f"The prior {shown} is loading (a first use downloads it from the Hugging Face hub); runs start once it is ready.")
+        return views.notice(
+            f"The prior {shown} is loading (a first use downloads it from the Hugging Face hub); "
+            "runs start once it is ready."
+        )
     return ""
 
 
@@ -142,7 +178,11 @@ def expected_time(services: Services, choice: object, steps: object, frames: obj
     """The expected time of a run with these settings on this server, from measured step times;
     a warning above capacity.WARN_S. Empty when the inputs are not numbers yet."""
     config = services.config
-    if choice not in [value for _, value in prior_choices(config)] or isinstance(steps, bool) or isinstance(frames, bool):
+    if (
+        choice not in [value for _, value in prior_choices(config)]
+        or isinstance(steps, bool)
+        or isinstance(frames, bool)
+    ):
         return ""
     if not isinstance(steps, (int, float)) or not isinstance(frames, (int, float)) or steps < 1 or frames < 1:
         return ""
@@ -205,11 +245,15 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
     except LiveSketchError as exc:
         yield _updates(progress=views.message(str(exc), "error"))
         return
-    yield _updates(progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="", run_id=run_id)
+    yield _updates(
+        progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="", run_id=run_id
+    )
     yield from watch_run(services, run_id, request)
 
 
-def watch_run(services: Services, run_id: str, request: gr.Request | None = None, poll_s: float = WATCH_POLL_S) -> Iterator[tuple]:
+def watch_run(
+    services: Services, run_id: str, request: gr.Request | None = None, poll_s: float = WATCH_POLL_S
+) -> Iterator[tuple]:
     """The page's view of the run ``run_id``, from its record, until the run ends.
 
     Progress, the latest preview, then the result (a cancelled run's last state, marked partial).
@@ -220,7 +264,10 @@ def watch_run(services: Services, run_id: str, request: gr.Request | None = None
     while True:
         status = services.records.status(run_id)
         if status is None:
-            yield _updates(progress=views.message("There is no run with this id on this server: start a new one.", "error"), run_id="")
+            yield _updates(
+                progress=views.message("There is no run with this id on this server: start a new one.", "error"),
+                run_id="",
+            )
             return
         seen = (status.state, status.step, status.position, status.message, status.preview, status.result)
         if seen != shown:
@@ -235,17 +282,28 @@ def watch_run(services: Services, run_id: str, request: gr.Request | None = None
         if status.final:
             return
         if services.runner.stopping:  # open event streams must end for the server to stop
-            note = "The server is restarting; your run continues from its checkpoint when it is back: reload this page in a minute."
-            yield _updates(progress=views.message(note), run_id=run_id, run_button=gr.update(interactive=True, value="Run"))
+            note = (
+                "The server is restarting; your run continues from its checkpoint when it is back: "
+                "reload this page in a minute."
+            )
+            yield _updates(
+                progress=views.message(note), run_id=run_id, run_button=gr.update(interactive=True, value="Run")
+            )
             return
         time.sleep(poll_s)
 
 
-def _status_view(services: Services, request: gr.Request | None, run_id: str, status: RunStatus, changed: dict) -> tuple:
+def _status_view(
+    services: Services, request: gr.Request | None, run_id: str, status: RunStatus, changed: dict
+) -> tuple:
     """The page's outputs for one state of a run."""
     busy = gr.update(interactive=False, value=BUSY_LABEL)
     if status.state == "queued":
-        line = f"Waiting for the GPU: {status.position} run(s) ahead." if status.position else (status.message or "Queued.")
+        line = (
+            f"Waiting for the GPU: {status.position} run(s) ahead."
+            if status.position
+            else (status.message or "Queued.")
+        )
         return _updates(progress=views.message(line), run_id=run_id, run_button=busy, **changed)
     if status.state in ("running", "interrupted", "cancelling"):
         if status.step and status.state == "running":
@@ -256,10 +314,16 @@ def _status_view(services: Services, request: gr.Request | None, run_id: str, st
     ready = gr.update(interactive=True, value="Run")
     stored = services.store.get(status.result) if status.result else None
     if status.state == "failed" or (status.state == "done" and stored is None):
-        text = views.without_paths(status.message or "The run stopped unexpectedly; the server log has the details. Try again.")
-        return _updates(progress=views.message(text, "error"), banner=prior_banner(services), run_id=run_id, run_button=ready)
+        text = views.without_paths(
+            status.message or "The run stopped unexpectedly; the server log has the details. Try again."
+        )
+        return _updates(
+            progress=views.message(text, "error"), banner=prior_banner(services), run_id=run_id, run_button=ready
+        )
     if stored is None:  # cancelled before it started, or while its last state is being saved
-        note = status.message or (f"Cancelled at step {status.step} of {status.total}." if status.step else "Cancelled before it started.")
+        note = status.message or (
+            f"Cancelled at step {status.step} of {status.total}." if status.step else "Cancelled before it started."
+        )
         return _updates(progress=views.message(note), run_id=run_id, run_button=ready)
     if status.partial:
         note = f"cancelled at step {status.step} of {status.total}: the result below is its last state (partial)"
@@ -272,8 +336,9 @@ def _status_view(services: Services, request: gr.Request | None, run_id: str, st
     return _finish(services, request, stored, status.step, status.total, note, stem, run_id=run_id, run_button=ready)
 
 
-def _finish(services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, stem: str,
-            **more) -> tuple:
+def _finish(
+    services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, stem: str, **more
+) -> tuple:
     """The result (its downloads named ``stem``-..., sketches.editor_stem) with ``note`` beside the bar."""
     url = share_url(services.config, request, stored.id)
     animation = load_animation(stored.svg)  # the stored SVG: a Ray worker hands back only the stored result
@@ -287,7 +352,11 @@ def _finish(services: Services, request: gr.Request | None, stored: Result, step
         share=url,
         embed=views.embed_snippet(url, vb.doc_width, vb.doc_height),
         banner=prior_banner(services),
-        motion_view=views.motion_panel(describe_motion(animation), stored.motion.read_text(encoding="utf-8"), stored.onion.read_text(encoding="utf-8")),
+        motion_view=views.motion_panel(
+            describe_motion(animation),
+            stored.motion.read_text(encoding="utf-8"),
+            stored.onion.read_text(encoding="utf-8"),
+        ),
     )
 
 
@@ -299,7 +368,11 @@ def reattach(services: Services, request: gr.Request | None) -> Iterator[tuple]:
     run_id = request.query_params.get("run") if request is not None else None
     data = services.records.request(run_id) if run_id else None
     if data is None:
-        message = views.message("There is no run with this id on this server: start a new one.", "error") if run_id else gr.skip()
+        message = (
+            views.message("There is no run with this id on this server: start a new one.", "error")
+            if run_id
+            else gr.skip()
+        )
         yield (*_updates(progress=message), gr.skip(), gr.skip())
         return
     try:
@@ -328,15 +401,17 @@ def my_runs(services: Services, ids_json: object, request: gr.Request | None = N
         if status is None:
             continue
         stored = services.store.get(status.result) if status.result else None
-        rows.append(views.RunRow(
-            run_id=run_id,
-            state="partial" if status.partial else status.state,
-            step=status.step,
-            total=status.total,
-            prompt=str((services.records.request(run_id) or {}).get("prompt", "")),
-            share=share_url(services.config, request, stored.id) if stored else "",
-            thumbnail=share_path(stored.id) if stored else "",
-        ))
+        rows.append(
+            views.RunRow(
+                run_id=run_id,
+                state="partial" if status.partial else status.state,
+                step=status.step,
+                total=status.total,
+                prompt=str((services.records.request(run_id) or {}).get("prompt", "")),
+                share=share_url(services.config, request, stored.id) if stored else "",
+                thumbnail=share_path(stored.id) if stored else "",
+            )
+        )
     return views.runs_list(rows)
 
 

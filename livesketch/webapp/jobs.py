@@ -49,7 +49,7 @@ class JobEvent:
 class JobContext:
     """What a task sees: a way to report, and the cancel flag to pass to the optimiser."""
 
-    def __init__(self, job: "Job", runner: "JobRunner") -> None:
+    def __init__(self, job: Job, runner: JobRunner) -> None:
         self._job = job
         self._runner = runner
         self.cancel: threading.Event = job.cancel
@@ -105,7 +105,9 @@ class Job:
             except queue.Empty:
                 if self.finished.is_set() and self.events.empty():
                     # The final event is put before finished is set, so the worker ended without one.
-                    yield JobEvent("failed", message="The run stopped unexpectedly; the server log has the details. Try again.")
+                    yield JobEvent(
+                        "failed", message="The run stopped unexpectedly; the server log has the details. Try again."
+                    )
                     return
                 if not self.finished.is_set() and self.position != last_position and self.position > 0:
                     last_position = self.position

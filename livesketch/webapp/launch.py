@@ -30,22 +30,50 @@ APP_MISSING = "the web app needs gradio, {what}: pip install livesketch[app]"
 def parse_args(argv: list[str] | None = None, prog: str | None = None) -> AppConfig:
     """The server's settings from the command line (prior, public URL and proxies also from the environment)."""
     defaults = AppConfig()  # its prior defaults to $LIVESKETCH_PRIOR, else ModelScope
-    parser = argparse.ArgumentParser(prog=prog, description="The livesketch web app: draw or upload a sketch, animate it, share the animated SVG.")
-    parser.add_argument("--prior", default=defaults.prior, help=f"hub id, local diffusers folder, or 'tiny' (default: ${ENV_PRIOR} or {defaults.prior})")
+    parser = argparse.ArgumentParser(
+        prog=prog, description="The livesketch web app: draw or upload a sketch, animate it, share the animated SVG."
+    )
+    parser.add_argument(
+        "--prior",
+        default=defaults.prior,
+        help=f"hub id, local diffusers folder, or 'tiny' (default: ${ENV_PRIOR} or {defaults.prior})",
+    )
     # A Hugging Face Space names the address and port in Gradio's variables.
     host = os.environ.get("GRADIO_SERVER_NAME", defaults.host)
     port = int(os.environ.get("GRADIO_SERVER_PORT", defaults.port))
-    parser.add_argument("--host", default=host, help="address to listen on (0.0.0.0 for every interface; default: $GRADIO_SERVER_NAME or 127.0.0.1)")
-    parser.add_argument("--port", type=int, default=port, help="port to listen on (default: $GRADIO_SERVER_PORT or 7860)")
-    parser.add_argument("--results-dir", default=str(defaults.results_dir), help="where results, share links, uploads and caches are kept")
-    parser.add_argument("--ray", default=None, metavar="auto|ADDRESS", help="run on a pool of Ray workers, one per GPU of that cluster")
     parser.add_argument(
-        "--public-url", default=defaults.public_url,
-        help=f"the address visitors use, e.g. https://sketch.example.org; share links are built on it (default: ${ENV_PUBLIC_URL}, else the request's host)",
+        "--host",
+        default=host,
+        help="address to listen on (0.0.0.0 for every interface; default: $GRADIO_SERVER_NAME or 127.0.0.1)",
     )
     parser.add_argument(
-        "--trusted-proxy", action="append", default=None, metavar="ADDRESS",
-        help=f"a reverse proxy whose X-Forwarded-* headers are believed (repeatable; default: ${ENV_TRUSTED_PROXIES}, comma-separated)",
+        "--port", type=int, default=port, help="port to listen on (default: $GRADIO_SERVER_PORT or 7860)"
+    )
+    parser.add_argument(
+        "--results-dir",
+        default=str(defaults.results_dir),
+        help="where results, share links, uploads and caches are kept",
+    )
+    parser.add_argument(
+        "--ray", default=None, metavar="auto|ADDRESS", help="run on a pool of Ray workers, one per GPU of that cluster"
+    )
+    parser.add_argument(
+        "--public-url",
+        default=defaults.public_url,
+        help=(
+            "the address visitors use, e.g. https://sketch.example.org; share links are built on it "
+            f"(default: ${ENV_PUBLIC_URL}, else the request's host)"
+        ),
+    )
+    parser.add_argument(
+        "--trusted-proxy",
+        action="append",
+        default=None,
+        metavar="ADDRESS",
+        help=(
+            "a reverse proxy whose X-Forwarded-* headers are believed "
+            f"(repeatable; default: ${ENV_TRUSTED_PROXIES}, comma-separated)"
+        ),
     )
     args = parser.parse_args(argv)
     return AppConfig(
@@ -103,7 +131,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     import uvicorn
 
     server = _server(
-        uvicorn.Config(app, host=config.host, port=config.port, proxy_headers=False, timeout_graceful_shutdown=GRACEFUL_S),
+        uvicorn.Config(
+            app, host=config.host, port=config.port, proxy_headers=False, timeout_graceful_shutdown=GRACEFUL_S
+        ),
         services.runner.stop,
     )
     # uvicorn re-raises the stop signal once it has shut down; by then it only has to end main().

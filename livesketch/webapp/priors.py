@@ -53,7 +53,10 @@ def watch_download(folder: Path, report: Callable[[str], None], stop: threading.
     while not stop.wait(interval_s):
         size = folder_bytes(folder)
         if size > last:
-            report(f"Downloading the prior: {(size - start) / 1e9:.2f} GB so far (ModelScope is about 5 GB; only the first use downloads).")
+            report(
+                f"Downloading the prior: {(size - start) / 1e9:.2f} GB so far "
+                "(ModelScope is about 5 GB; only the first use downloads)."
+            )
             last = size
 
 
@@ -109,7 +112,10 @@ class PriorProvider:
                 self._failures[name] = str(exc)
                 raise
             except (OSError, RuntimeError) as exc:  # e.g. CUDA out of memory while moving weights
-                message = f"The prior {name} could not be loaded ({type(exc).__name__}: {(str(exc).splitlines() or [''])[0][:200]})."
+                message = (
+                    f"The prior {name} could not be loaded "
+                    f"({type(exc).__name__}: {(str(exc).splitlines() or [''])[0][:200]})."
+                )
                 self._failures[name] = message
                 raise PriorError(message) from exc
             finally:

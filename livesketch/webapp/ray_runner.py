@@ -223,10 +223,20 @@ class RayJobRunner(JobRunner):
                 job.events.put(JobEvent("failed", message="The run stopped unexpectedly; try again."))
         except ray.exceptions.RayActorError:
             log.exception("a Ray worker died during a run")
-            job.events.put(JobEvent("failed", message="The worker stopped during the run (it is being restarted); try again."))
+            job.events.put(
+                JobEvent("failed", message="The worker stopped during the run (it is being restarted); try again.")
+            )
         except Exception as exc:
             log.exception("a run on the Ray pool failed")
-            job.events.put(JobEvent("failed", message=f"The run failed unexpectedly ({type(exc).__name__}); the server log has the details. Try again."))
+            job.events.put(
+                JobEvent(
+                    "failed",
+                    message=(
+                        f"The run failed unexpectedly ({type(exc).__name__}); "
+                        "the server log has the details. Try again."
+                    ),
+                )
+            )
         finally:
             done.set()
             with self._lock:

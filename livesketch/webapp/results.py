@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from livesketch import Animation
+from livesketch.export import dotlottie
 from livesketch.metrics.pictures import MOTION_SVG, ONION_SVG, write_pictures
 from livesketch.optim.checkpoint import CHECKPOINT, RUN_JSON
-from livesketch.export import dotlottie
 from livesketch.webapp.config import SetupError
 
 log = logging.getLogger(__name__)

@@ -19,10 +19,10 @@ import numpy as np
 
 from livesketch import AnimateConfig, FitConfig, animate, fit
 from livesketch.defaults import GlobalWeights
+from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.optim.config import RunSettings
 from livesketch.optim.loop import Progress
 from livesketch.prior.recommended import recommended
-from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.sketch import Sketch
 from livesketch.webapp.capacity import StepTimes, limits
 from livesketch.webapp.config import AppConfig
@@ -127,15 +127,23 @@ class RunTask:
         except OSError as exc:  # writing the outputs: nearly always a full disk; the log has the rest
             log.exception("writing a run's outputs failed")
             raise AnimationError(
-                "Saving the result failed (the server log says why); check the results folder's disk space and run again."
+                "Saving the result failed (the server log says why); "
+                "check the results folder's disk space and run again."
             ) from exc
         finally:
             if not kept:
                 shutil.rmtree(run, ignore_errors=True)
 
 
-def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext, run: Path, resume: bool,
-              app: AppConfig) -> object:
+def _optimise(
+    request: RunRequest,
+    config: RunSettings,
+    priors: PriorProvider,
+    ctx: JobContext,
+    run: Path,
+    resume: bool,
+    app: AppConfig,
+) -> object:
     if request.prior == FIT:
         ctx.status("Fitting the sketch to the reference video.")
     else:
@@ -150,15 +158,37 @@ def _optimise(request: RunRequest, config: RunSettings, priors: PriorProvider, c
     if spaces is not None:  # borrowed GPU calls of bounded length, each resuming from the checkpoint
         return _in_gpu_calls(spaces, request, config, priors, ctx, run, resume, app)
     if request.prior == FIT:
-        return fit(request.sketch, request.reference, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run, resume=resume)
+        return fit(
+            request.sketch,
+            request.reference,
+            config=config,
+            callback=ctx.progress,
+            cancel=ctx.cancel,
+            out_dir=run,
+            resume=resume,
+        )
     return animate(
-        request.sketch, request.prompt, prior=prior, config=config, callback=ctx.progress, cancel=ctx.cancel, out_dir=run,
+        request.sketch,
+        request.prompt,
+        prior=prior,
+        config=config,
+        callback=ctx.progress,
+        cancel=ctx.cancel,
+        out_dir=run,
         resume=resume,
     )
 
 
-def _in_gpu_calls(spaces: object, request: RunRequest, config: RunSettings, priors: PriorProvider, ctx: JobContext,
-                  run: Path, resume: bool, app: AppConfig) -> object:
+def _in_gpu_calls(
+    spaces: object,
+    request: RunRequest,
+    config: RunSettings,
+    priors: PriorProvider,
+    ctx: JobContext,
+    run: Path,
+    resume: bool,
+    app: AppConfig,
+) -> object:
     """The run as several ZeroGPU calls (zerogpu.run_in_calls), the page hearing of each call's end."""
     PROVIDERS[str(app.results_dir)] = priors  # where a forked call finds the prior loaded here
     per_frame = StepTimes(app.results_dir).per_frame_step(request.prior, config.size)
@@ -174,8 +204,14 @@ def _in_gpu_calls(spaces: object, request: RunRequest, config: RunSettings, prio
     return run_in_calls(spaces, chunk, step_s, resume, report, ctx.cancel)
 
 
-def make_task(request: RunRequest, priors: PriorProvider, store: ResultStore, app: AppConfig,
-              run_id: str | None = None, resume: bool = False) -> Task:
+def make_task(
+    request: RunRequest,
+    priors: PriorProvider,
+    store: ResultStore,
+    app: AppConfig,
+    run_id: str | None = None,
+    resume: bool = False,
+) -> Task:
     """A task that runs ``request`` in the job worker (in the folder of ``run_id``, resuming it
     from its checkpoint with ``resume``), publishes its result and returns its Animation."""
     return RunTask(request, priors, store, app, run_id, resume)

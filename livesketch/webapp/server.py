@@ -59,7 +59,9 @@ def _calibrate(services: Services, name: str, prior: object, frames: int, ctx: J
     A one-step run goes first, untimed: a process's first run is several times slower per step
     (measured with the toy prior on the CPU: 6.8-10 s against 1.7-2.1 s per step for the next run).
     """
-    request = RunRequest(sketch=load_svg(EXAMPLES / "fish.svg"), prompt="A fish moving to the left.", prior=name, frames=frames)
+    request = RunRequest(
+        sketch=load_svg(EXAMPLES / "fish.svg"), prompt="A fish moving to the left.", prior=name, frames=frames
+    )
     try:
         for steps in (1, CALIBRATION_STEPS):
             config = settings(replace(request, steps=steps), services.config)

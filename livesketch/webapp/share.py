@@ -3,8 +3,9 @@
 ``GET /a/<id>.svg`` serves a stored animation as an image; ``GET /a/<id>/<stem>-<name>`` serves one
 of the downloads (results.DOWNLOADS) as an attachment named after the sketch (``fish-animation.svg``):
 the stem is the link's own, from :func:`file_stem`, and any other shape is a 404, so no user text ever
-reaches a header. Both answer HEAD like GET (link checkers and previews ask with HEAD). The SVGs are the project's own output, but
-they are served as if they were hostile anyway: no script, no external loads, no sniffing.
+reaches a header. Both answer HEAD like GET (link checkers and previews ask with HEAD). The SVGs are the
+project's own output, but they are served as if they were hostile anyway: no script, no external loads,
+no sniffing.
 Embedded with ``<img>``, SMIL plays and nothing else runs.
 """
 

@@ -30,7 +30,8 @@ def read_upload(path: str | Path, max_bytes: int) -> Sketch:
     size = Path(path).stat().st_size
     if size > max_bytes:
         raise SketchError(
-            f"The file is {size / 1e6:.1f} MB, over the {max_bytes / 1e6:.1f} MB limit: simplify the drawing or upload a smaller SVG."
+            f"The file is {size / 1e6:.1f} MB, over the {max_bytes / 1e6:.1f} MB limit: "
+            "simplify the drawing or upload a smaller SVG."
         )
     # Bytes, not the path: the loader's messages then cannot repeat the uploaded file's name.
     return livesketch.load_svg(Path(path).read_bytes(), max_bytes=max_bytes)
@@ -70,7 +71,13 @@ def editor_payload(sketch: Sketch, name: str = DEFAULT_STEM) -> str:
                 "fill_opacity": round(float(np.clip(sketch.fill_opacities[s], 0, 1)), 3),
             }
         )
-    payload = {"load": next(_load_counter), "canvas": int(sketch.canvas), "document": _document(sketch), "name": file_stem(name), "strokes": strokes}
+    payload = {
+        "load": next(_load_counter),
+        "canvas": int(sketch.canvas),
+        "document": _document(sketch),
+        "name": file_stem(name),
+        "strokes": strokes,
+    }
     return json.dumps(payload)
 
 
@@ -102,7 +109,9 @@ def describe(sketch: Sketch) -> str:
     lo = sketch.points.min(axis=0)
     hi = sketch.points.max(axis=0)
     segments = int(sketch.segments_per_stroke().sum())
-    widths = f"width {sketch.widths.min():.1f}" + (f" to {sketch.widths.max():.1f}" if np.ptp(sketch.widths) > 0.05 else "")
+    widths = f"width {sketch.widths.min():.1f}" + (
+        f" to {sketch.widths.max():.1f}" if np.ptp(sketch.widths) > 0.05 else ""
+    )
     return (
         f"{_plural(sketch.num_strokes, 'stroke')}, {_plural(segments, 'cubic segment')}, "
         f"{_plural(sketch.num_points, 'control point')}; "

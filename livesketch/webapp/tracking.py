@@ -55,7 +55,9 @@ def start(services: Services, request: RunRequest, svg: str, visitor: str | None
 
 
 def _follow_in_background(services: Services, run_id: str, job: Job) -> None:
-    threading.Thread(target=follow, args=(services, run_id, job), name=f"livesketch-follow-{run_id[:6]}", daemon=True).start()
+    threading.Thread(
+        target=follow, args=(services, run_id, job), name=f"livesketch-follow-{run_id[:6]}", daemon=True
+    ).start()
 
 
 def follow(services: Services, run_id: str, job: Job) -> None:
@@ -73,7 +75,7 @@ def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
     if event.kind == "queued":
         records.update(run_id, state="queued", position=event.position)
     elif event.kind == "status" and event.message.startswith(NOTE):
-        records.update(run_id, state="running", position=0, note=event.message[len(NOTE):])
+        records.update(run_id, state="running", position=0, note=event.message[len(NOTE) :])
     elif event.kind == "status":
         records.update(run_id, state="running", position=0, message=event.message)
     elif event.kind == "progress":
@@ -84,8 +86,15 @@ def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
         info = getattr(event.animation, "info", {}) or {}
         _measured(services, run_id, info)
         total = records.status(run_id).total
-        records.update(run_id, state="done", step=total, eta_s=None, result=getattr(event.result, "id", None),
-                       resumed_from=info.get("resumed_from"), message="")
+        records.update(
+            run_id,
+            state="done",
+            step=total,
+            eta_s=None,
+            result=getattr(event.result, "id", None),
+            resumed_from=info.get("resumed_from"),
+            message="",
+        )
     elif event.kind == "cancelled":
         _cancelled(services, run_id, job)
     else:
@@ -104,7 +113,11 @@ def _measured(services: Services, run_id: str, info: dict) -> None:
 def _cancelled(services: Services, run_id: str, job: Job) -> None:
     records = services.records
     if services.runner.stopping:  # the server is going down: the next start-up resumes the run
-        records.update(run_id, state="interrupted", message="The server restarted during this run; it continues from its last checkpoint.")
+        records.update(
+            run_id,
+            state="interrupted",
+            message="The server restarted during this run; it continues from its last checkpoint.",
+        )
         return
     records.update(run_id, state="cancelling", message="Cancelled; saving its last state.")
     job.finished.wait()  # the task publishes the run's last state before it returns
@@ -122,7 +135,11 @@ def resume_unfinished(services: Services) -> int:
             records.update(run_id, state="failed", message="The server restarted during this run; run it again.")
             continue
         if status.resumes >= MAX_RESUMES:
-            records.update(run_id, state="failed", message="The server stopped twice during this run; run it again with fewer frames or steps.")
+            records.update(
+                run_id,
+                state="failed",
+                message="The server stopped twice during this run; run it again with fewer frames or steps.",
+            )
             continue
         try:
             request = rebuild(records.request(run_id) or {}, services.config.max_upload_bytes)
@@ -132,8 +149,12 @@ def resume_unfinished(services: Services) -> int:
             message = str(exc) if isinstance(exc, LiveSketchError) else "This run cannot be resumed; run it again."
             records.update(run_id, state="failed", message=message)
             continue
-        records.update(run_id, state="queued", resumes=status.resumes + 1,
-                       message="The server restarted during this run; it continues from its last checkpoint.")
+        records.update(
+            run_id,
+            state="queued",
+            resumes=status.resumes + 1,
+            message="The server restarted during this run; it continues from its last checkpoint.",
+        )
         _follow_in_background(services, run_id, job)
         resumed += 1
     if resumed:

@@ -52,7 +52,10 @@ def example_rows() -> list[list[str]]:
 def copy_button(label: str, target: str) -> gr.Button:
     """A button named for what it copies: the text box ``target``'s value, copied in the browser."""
     button = gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
-    script = f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); if (box && box.value) navigator.clipboard.writeText(box.value); }}"
+    script = (
+        f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); "
+        "if (box && box.value) navigator.clipboard.writeText(box.value); }"
+    )
     button.click(None, None, None, js=script)
     return button
 
@@ -82,13 +85,20 @@ def build_page(services: Services) -> gr.Blocks:
                     js_on_load=(STATIC / "editor.js").read_text(encoding="utf-8"),
                     elem_id="sketch-editor",
                 )
-                sketch_info = gr.HTML(views.message("The editor is empty: draw, upload an SVG or pick an example."), elem_id="sketch-info")
-                upload = gr.File(label="Upload an SVG (opens in the editor)", file_types=[".svg"], type="filepath", elem_id="upload")
+                sketch_info = gr.HTML(
+                    views.message("The editor is empty: draw, upload an SVG or pick an example."), elem_id="sketch-info"
+                )
+                upload = gr.File(
+                    label="Upload an SVG (opens in the editor)", file_types=[".svg"], type="filepath", elem_id="upload"
+                )
                 upload_info = gr.HTML(elem_id="upload-info")
             with gr.Column():
                 prompt = gr.Textbox(
-                    label="Prompt", placeholder="The cat is playing.", info="What should happen, in a short sentence.",
-                    max_length=config.max_prompt_chars, elem_id="prompt",
+                    label="Prompt",
+                    placeholder="The cat is playing.",
+                    info="What should happen, in a short sentence.",
+                    max_length=config.max_prompt_chars,
+                    elem_id="prompt",
                 )
                 prior_choice = gr.Radio(prior_choices(config), value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
                 vocabulary = gr.HTML(views.toy_vocabulary(), visible=config.prior == TOY, elem_id="toy-vocabulary")
@@ -100,8 +110,15 @@ def build_page(services: Services) -> gr.Blocks:
                 )
                 reference_info = gr.HTML(elem_id="reference-info")
                 with gr.Accordion("Motion", open=False, elem_id="motion-settings"):
-                    motion = slider("motion", 0.5, 0.05, "Higher moves more; lower keeps closer to your drawing (the local learning rate).")
-                    translation = slider("translation", GlobalWeights.translation, 0.05, "How far the whole sketch may travel.")
+                    motion = slider(
+                        "motion",
+                        0.5,
+                        0.05,
+                        "Higher moves more; lower keeps closer to your drawing (the local learning rate).",
+                    )
+                    translation = slider(
+                        "translation", GlobalWeights.translation, 0.05, "How far the whole sketch may travel."
+                    )
                     rotation = slider("rotation", GlobalWeights.rotation, 0.005, "How much the whole sketch may turn.")
                     scale = slider("scale", GlobalWeights.scale, 0.01, "How much the whole sketch may grow or shrink.")
                     shear = slider("shear", GlobalWeights.shear, 0.01, "How much the whole sketch may slant.")
@@ -110,10 +127,20 @@ def build_page(services: Services) -> gr.Blocks:
                     frames = slider("frames", config.frames, 1, "Frames of the animation (24 in the paper).")
                     fps = slider("fps", config.fps, 1, "Playback speed of the result.")
                     seed = gr.Number(
-                        1000, precision=0, minimum=ranges["seed"].lo, maximum=ranges["seed"].hi,
-                        label=ranges["seed"].label, info="The same seed gives the same result.", elem_id="seed",
+                        1000,
+                        precision=0,
+                        minimum=ranges["seed"].lo,
+                        maximum=ranges["seed"].hi,
+                        label=ranges["seed"].label,
+                        info="The same seed gives the same result.",
+                        elem_id="seed",
                     )
-                    loop = gr.Checkbox(False, label="Loop", info="The last frame returns to the first, for a seamless loop.", elem_id="loop")
+                    loop = gr.Checkbox(
+                        False,
+                        label="Loop",
+                        info="The last frame returns to the first, for a seamless loop.",
+                        elem_id="loop",
+                    )
                 with gr.Row():
                     run = gr.Button("Run", variant="primary", elem_id="run")
                     cancel = gr.Button("Cancel", elem_id="cancel")
@@ -126,7 +153,9 @@ def build_page(services: Services) -> gr.Blocks:
         gr.Markdown("## Result")
         with gr.Row():
             with gr.Column():
-                gr.Markdown("Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames")
+                gr.Markdown(
+                    "Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames"
+                )
                 downloads = gr.HTML(elem_id="downloads")
             with gr.Column():
                 share = gr.Textbox(label="Share link", interactive=False, elem_id="share-link")
@@ -141,11 +170,24 @@ def build_page(services: Services) -> gr.Blocks:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
 
         # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
-        parsing = dict(concurrency_id="parse", concurrency_limit=config.parse_concurrency, show_progress="hidden", api_visibility="private")
-        editor.change(lambda svg: handlers.describe_editor(services, svg), editor, sketch_info, trigger_mode="always_last", **parsing)
+        parsing = dict(
+            concurrency_id="parse",
+            concurrency_limit=config.parse_concurrency,
+            show_progress="hidden",
+            api_visibility="private",
+        )
+        editor.change(
+            lambda svg: handlers.describe_editor(services, svg),
+            editor,
+            sketch_info,
+            trigger_mode="always_last",
+            **parsing,
+        )
         upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
         # fit makes as many frames as the reference has: the slider shows it before Run
-        reference.change(lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing)
+        reference.change(
+            lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing
+        )
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
@@ -160,13 +202,41 @@ def build_page(services: Services) -> gr.Blocks:
         def on_settings(choice, st, fr):
             return handlers.expected_time(services, choice, st, fr)
 
-        timing = dict(fn=on_settings, inputs=[prior_choice, steps, frames], outputs=estimate, preprocess=False,
-                      show_progress="hidden", api_visibility="private")
+        timing = dict(
+            fn=on_settings,
+            inputs=[prior_choice, steps, frames],
+            outputs=estimate,
+            preprocess=False,
+            show_progress="hidden",
+            api_visibility="private",
+        )
         # "Your runs": refreshed on load, when a run starts (its id arrives) and when it ends
-        list_runs = dict(fn=my_runs, inputs=run_id, outputs=runs_list, js=REMEMBER_RUN_JS, show_progress="hidden", api_visibility="private")
+        list_runs = dict(
+            fn=my_runs,
+            inputs=run_id,
+            outputs=runs_list,
+            js=REMEMBER_RUN_JS,
+            show_progress="hidden",
+            api_visibility="private",
+        )
         run.click(
             on_run,
-            [editor, prompt, prior_choice, reference, motion, translation, rotation, scale, shear, steps, frames, fps, seed, loop],
+            [
+                editor,
+                prompt,
+                prior_choice,
+                reference,
+                motion,
+                translation,
+                rotation,
+                scale,
+                shear,
+                steps,
+                frames,
+                fps,
+                seed,
+                loop,
+            ],
             run_outputs,
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
             preprocess=False,  # forms.RunForm checks the raw values, with the page's own messages
@@ -183,8 +253,14 @@ def build_page(services: Services) -> gr.Blocks:
         def on_reattach(request: gr.Request):
             yield from handlers.reattach(services, request)
 
-        page.load(on_reattach, None, [*run_outputs, editor, prompt], concurrency_limit=None, show_progress="hidden",
-                  api_visibility="private").then(**list_runs).then(**timing)
+        page.load(
+            on_reattach,
+            None,
+            [*run_outputs, editor, prompt],
+            concurrency_limit=None,
+            show_progress="hidden",
+            api_visibility="private",
+        ).then(**list_runs).then(**timing)
 
         for control in (prior_choice, steps, frames):
             control.change(**timing, trigger_mode="always_last")
@@ -194,8 +270,17 @@ def build_page(services: Services) -> gr.Blocks:
         # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
         prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(
-            lambda choice: handlers.prior_settings(services, choice), prior_choice, [vocabulary, steps, frames, motion, translation, rotation, scale, shear],
-            show_progress="hidden", api_visibility="private",
+            lambda choice: handlers.prior_settings(services, choice),
+            prior_choice,
+            [vocabulary, steps, frames, motion, translation, rotation, scale, shear],
+            show_progress="hidden",
+            api_visibility="private",
         )
-        page.load(lambda: handlers.page_state(services), None, [banner, prior_choice], show_progress="hidden", api_visibility="private")
+        page.load(
+            lambda: handlers.page_state(services),
+            None,
+            [banner, prior_choice],
+            show_progress="hidden",
+            api_visibility="private",
+        )
     return page

@@ -57,9 +57,14 @@ def expected_time(seconds: float | None, steps: int, warn_s: float) -> str:
     """The expected time of a run before Run: measured here, or said to be unmeasured; a warning above ``warn_s``."""
     if seconds is None:
         return message("Expected time: not measured on this server yet for these settings (the first run measures it).")
-    text = f"Expected time on this server: about {_duration(seconds)} ({steps} steps at {seconds / steps:.2f} s per step, measured here)."
+    text = (
+        f"Expected time on this server: about {_duration(seconds)} "
+        f"({steps} steps at {seconds / steps:.2f} s per step, measured here)."
+    )
     if seconds > warn_s:
-        return message(text + f" That is over {warn_s // 60:.0f} minutes: lower the steps or frames for a quicker result.", "error")
+        return message(
+            text + f" That is over {warn_s // 60:.0f} minutes: lower the steps or frames for a quicker result.", "error"
+        )
     return message(text)
 
 
@@ -110,7 +115,8 @@ def download_links(result_id: str, stem: str = DEFAULT_STEM) -> str:
     """Links to a result's downloads, through the share route's locked-down download path, each
     named after the sketch (``fish-animation.svg``; share.file_stem makes ``stem`` safe)."""
     links = "".join(
-        f'<li><a href="{html.escape(download_path(result_id, name, stem), quote=True)}" download="{html.escape(download_name(stem, name))}">'
+        f'<li><a href="{html.escape(download_path(result_id, name, stem), quote=True)}" '
+        f'download="{html.escape(download_name(stem, name))}">'
         f"{html.escape(download_name(stem, name))}</a></li>"
         for name in DOWNLOADS
     )
@@ -155,11 +161,15 @@ def runs_list(rows: list[RunRow]) -> str:
             words += f", step {int(row.step)} / {int(row.total)}"
         thumb = (
             f'<img src="{html.escape(row.thumbnail, quote=True)}" width="64" height="64" alt="animation of this run">'
-            if row.thumbnail else '<span class="ls-run-blank" aria-hidden="true"></span>'
+            if row.thumbnail
+            else '<span class="ls-run-blank" aria-hidden="true"></span>'
         )
-        share = f' <a class="ls-run-share" href="{html.escape(row.share, quote=True)}">share link</a>' if row.share else ""
+        share = (
+            f' <a class="ls-run-share" href="{html.escape(row.share, quote=True)}">share link</a>' if row.share else ""
+        )
         items.append(
-            f'<li class="ls-run" data-run="{html.escape(row.run_id, quote=True)}" data-state="{html.escape(row.state, quote=True)}">'
+            f'<li class="ls-run" data-run="{html.escape(row.run_id, quote=True)}" '
+            f'data-state="{html.escape(row.state, quote=True)}">'
             f'<a href="{reopen}">{thumb}</a> <a href="{reopen}">{html.escape(row.prompt[:80]) or "(fit)"}</a>'
             f' <span class="ls-run-state">{html.escape(words)}</span>{share}</li>'
         )

@@ -99,8 +99,14 @@ def _duration(chunk: Chunk, pause_at: int | None, resume: bool, stop: bool, dura
     return duration
 
 
-def run_in_calls(spaces: ModuleType, chunk: Chunk, step_s: float | None, resume: bool,
-                 report: Callable[[Any], None], cancel: threading.Event) -> Any:
+def run_in_calls(
+    spaces: ModuleType,
+    chunk: Chunk,
+    step_s: float | None,
+    resume: bool,
+    report: Callable[[Any], None],
+    cancel: threading.Event,
+) -> Any:
     """Run ``chunk`` to its end in as many ``spaces.GPU`` calls as its steps need; the Animation.
 
     ``step_s`` is the measured time per step (None: the first call measures it); ``report``

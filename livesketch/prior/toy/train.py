@@ -151,7 +151,7 @@ class TrainConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
 
     @classmethod
-    def from_dict(cls, settings: dict) -> "TrainConfig":
+    def from_dict(cls, settings: dict) -> TrainConfig:
         """The config a JSON object of these fields describes (``world`` as a dict of WorldConfig's)."""
         unknown = set(settings) - {f.name for f in fields(cls)}
         if unknown:
@@ -173,7 +173,12 @@ def _bar(total: int, desc: str, progress: bool):
 
 
 def _corpus() -> list[str]:
-    words = " ".join(list(MOTIONS.values()) + list(TEMPLATES)).replace("{subject}", "").replace("{phrase}", "").replace(".", "")
+    words = (
+        " ".join(list(MOTIONS.values()) + list(TEMPLATES))
+        .replace("{subject}", "")
+        .replace("{phrase}", "")
+        .replace(".", "")
+    )
     return words.split() * 20 + list(SUBJECTS)
 
 
@@ -227,7 +232,14 @@ def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> 
     return shape(means), shape(stds)
 
 
-def _anchor(z: torch.Tensor, noise: torch.Tensor, alpha_bar: torch.Tensor, share: float, gen: torch.Generator, held: str = "random"):
+def _anchor(
+    z: torch.Tensor,
+    noise: torch.Tensor,
+    alpha_bar: torch.Tensor,
+    share: float,
+    gen: torch.Generator,
+    held: str = "random",
+):
     """Anchored clips (see ``TrainConfig.anchor_share``): (start, target) for latents ``z`` (B, C, F, h, w).
 
     For a share of the clips, ``start`` repeats one frame of ``z`` over all frames: the frame
@@ -268,7 +280,8 @@ def _loss_svg(losses: list[float], title: str) -> str:
     pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(xs, ys))
     return (
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">'
-        f'<rect width="{w}" height="{h}" fill="white"/><text x="{pad}" y="18">{title} (log10 from {lo:.2f} to {hi:.2f})</text>'
+        f'<rect width="{w}" height="{h}" fill="white"/>'
+        f'<text x="{pad}" y="18">{title} (log10 from {lo:.2f} to {hi:.2f})</text>'
         f'<polyline points="{pts}" fill="none" stroke="black" stroke-width="1"/></svg>\n'
     )
 
@@ -281,7 +294,9 @@ def _record(folder: Path) -> dict:
     """The ``training.json`` of a folder written by ``train-toy``."""
     path = Path(folder) / "training.json"
     if not path.is_file():
-        raise PriorError(f"{folder} is not a folder written by `livesketch prior train-toy` (no training.json); pass one to --init")
+        raise PriorError(
+            f"{folder} is not a folder written by `livesketch prior train-toy` (no training.json); pass one to --init"
+        )
     return json.loads(path.read_text(encoding="utf-8"))
 
 
@@ -306,11 +321,11 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     """Train the toy prior and write it (and its records) into ``directory``; return the folder."""
     from transformers import CLIPTokenizer
 
+    from livesketch.optim.provenance import package_versions
     from livesketch.prior.architecture import build_components
     from livesketch.prior.logs import quiet_libraries
     from livesketch.prior.tiny import save_components
     from livesketch.prior.tokenizer import write_tiny_tokenizer
-    from livesketch.optim.provenance import package_versions
 
     quiet_libraries()
     directory = Path(directory)
@@ -338,7 +353,12 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     else:
         vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus())
         tokenizer = CLIPTokenizer.from_pretrained(directory / "tokenizer")
-        ids = {"vocab_size": vocab_size, "bos_token_id": vocab_size - 2, "eos_token_id": vocab_size - 1, "pad_token_id": vocab_size - 1}
+        ids = {
+            "vocab_size": vocab_size,
+            "bos_token_id": vocab_size - 2,
+            "eos_token_id": vocab_size - 1,
+            "pad_token_id": vocab_size - 1,
+        }
         parts = build_components("toy", text_encoder_overrides=ids)
 
         t = time.perf_counter()
@@ -350,7 +370,9 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     t = time.perf_counter()
     mean, std = encode_clips(parts.vae, clips, progress)
     if not cfg.init:  # a continued run keeps its first stage's latent scale
-        parts.vae.register_to_config(scaling_factor=float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2))))
+        parts.vae.register_to_config(
+            scaling_factor=float(1.0 / torch.sqrt((mean.pow(2) + std.pow(2)).mean() - mean.mean().pow(2)))
+        )
     scaling = float(parts.vae.config.scaling_factor)
     times["encode_s"] = time.perf_counter() - t
     del clips
@@ -376,7 +398,8 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             "steps_done": done,
             "scaling_factor": scaling,
             "vocabulary": MOTIONS,
-            "times_s": {k: round(v, 1) for k, v in times.items()} | {"unet_s": round(time.perf_counter() - t, 1), "total_s": round(time.perf_counter() - t0, 1)},
+            "times_s": {k: round(v, 1) for k, v in times.items()}
+            | {"unet_s": round(time.perf_counter() - t, 1), "total_s": round(time.perf_counter() - t0, 1)},
             "parameters": parts.parameter_counts(),
             "versions": package_versions(),
             "final_loss": {"vae": vae_final, "unet": round(float(np.mean(losses[-100:])), 6) if losses else None},
@@ -386,7 +409,9 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         (directory / "training.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         curves = {"vae": vae_curve, "vae_every": 10, "unet": unet_before + _smooth(losses, 25), "unet_every": 25}
         (directory / "loss.json").write_text(json.dumps(curves) + "\n", encoding="utf-8")
-        (directory / "loss.svg").write_text(_loss_svg(curves["unet"] or [1.0], "UNet loss per 25 steps"), encoding="utf-8")
+        (directory / "loss.svg").write_text(
+            _loss_svg(curves["unet"] or [1.0], "UNet loss per 25 steps"), encoding="utf-8"
+        )
         (directory / "livesketch.json").write_text(json.dumps(RECOMMENDED, indent=1) + "\n", encoding="utf-8")
 
     with _bar(cfg.steps, "toy unet", progress) as bar:
@@ -408,7 +433,13 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
                 empty.append(rng.uniform() < cfg.uncond_share)
                 prompts.append("" if empty[-1] else caption(names[labels[i]], rng, cfg.world))
-            tokens = tokenizer(prompts, padding="max_length", max_length=tokenizer.model_max_length, truncation=True, return_tensors="pt")
+            tokens = tokenizer(
+                prompts,
+                padding="max_length",
+                max_length=tokenizer.model_max_length,
+                truncation=True,
+                return_tensors="pt",
+            )
             hidden = text(tokens.input_ids)[0]
             pred = unet(noisy, timesteps, encoder_hidden_states=hidden).sample
             weight = (1.0 / alphas[timesteps]).clamp(max=cfg.max_weight)
@@ -416,7 +447,9 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             if cfg.text_probe_weight:
                 target = torch.tensor([-100 if e else int(labels[i]) for e, i in zip(empty, idx.tolist())])
                 if (target >= 0).any():
-                    loss = loss + cfg.text_probe_weight * torch.nn.functional.cross_entropy(probe(hidden.mean(dim=1)), target, ignore_index=-100)
+                    loss = loss + cfg.text_probe_weight * torch.nn.functional.cross_entropy(
+                        probe(hidden.mean(dim=1)), target, ignore_index=-100
+                    )
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(params, 1.0)
@@ -429,9 +462,11 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     times["unet_s"] = time.perf_counter() - t
     save(cfg.steps)
     (directory / "README.md").write_text(
-        "# livesketch toy prior\n\nA small TextToVideoSD checkpoint trained by `livesketch prior train-toy` on procedural "
+        "# livesketch toy prior\n\n"
+        "A small TextToVideoSD checkpoint trained by `livesketch prior train-toy` on procedural "
         "line drawings moving in nine ways (see training.json for the settings and times). Vocabulary: "
-        + "; ".join(MOTIONS.values()) + ".\n",
+        + "; ".join(MOTIONS.values())
+        + ".\n",
         encoding="utf-8",
     )
     return directory

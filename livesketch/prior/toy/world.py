@@ -111,7 +111,9 @@ def caption(motion: str, rng: np.random.Generator, config: WorldConfig = WorldCo
     """A prompt for ``motion`` with a random template and subject (``config.made_up``)."""
     template = TEMPLATES[rng.integers(len(TEMPLATES))]
     if config.made_up and rng.uniform() < config.made_up:
-        subject = " ".join(_made_up_word(rng) if rng.uniform() < 0.5 else _subject_word(rng) for _ in range(rng.integers(1, 4)))
+        subject = " ".join(
+            _made_up_word(rng) if rng.uniform() < 0.5 else _subject_word(rng) for _ in range(rng.integers(1, 4))
+        )
     else:
         subject = _subject_word(rng)
     return template.format(subject=subject, phrase=MOTIONS[motion])
@@ -138,7 +140,10 @@ def _polygon(vertices: np.ndarray) -> np.ndarray:
 def _ellipse(rx: float, ry: float, angle: float) -> np.ndarray:
     """A closed 4-cubic ellipse around the origin (kappa = 0.5523 tangent handles)."""
     k = 0.5523
-    unit = np.array([[1, 0], [1, k], [k, 1], [0, 1], [-k, 1], [-1, k], [-1, 0], [-1, -k], [-k, -1], [0, -1], [k, -1], [1, -k]], dtype=float)
+    unit = np.array(
+        [[1, 0], [1, k], [k, 1], [0, 1], [-k, 1], [-1, k], [-1, 0], [-1, -k], [-k, -1], [0, -1], [k, -1], [1, -k]],
+        dtype=float,
+    )
     pts = unit * [rx, ry]
     c, s = math.cos(angle), math.sin(angle)
     return pts @ np.array([[c, s], [-s, c]])
@@ -185,7 +190,9 @@ def _examples() -> list[Sketch]:
     import livesketch
 
     folder = resources.files("livesketch").joinpath("examples")
-    return [livesketch.load_svg(str(p)) for p in sorted(folder.iterdir(), key=lambda p: p.name) if p.name.endswith(".svg")]
+    return [
+        livesketch.load_svg(str(p)) for p in sorted(folder.iterdir(), key=lambda p: p.name) if p.name.endswith(".svg")
+    ]
 
 
 class SubjectMaker:
@@ -235,7 +242,9 @@ class SubjectMaker:
         )
 
 
-def motion_points(points: np.ndarray, motion: str, frames: int, rng: np.random.Generator, config: WorldConfig = WorldConfig()) -> np.ndarray:
+def motion_points(
+    points: np.ndarray, motion: str, frames: int, rng: np.random.Generator, config: WorldConfig = WorldConfig()
+) -> np.ndarray:
     """(frames, N, 2) control points of ``points`` (N, 2) moving by ``motion`` linearly in time,
     ``points`` at the first frame or halfway (``config.posed_at``)."""
     u = np.linspace(0.0, 1.0, frames)[:, None, None] - (0.5 if config.posed_at == "middle" else 0.0)
