@@ -21,7 +21,7 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   growing with strokes x frames); here the parameter count is independent of N and F.
 * Global path: per frame, the mean of its tokens' features -> MLP -> four heads (scale has its own
   head, unlike the reference's bug): scale (2), shear (2), rotation (1), translation (2), each
-  multiplied by its user weight (defaults 0.05, 0.1, 0.01 rad, 1.0 px). The frame's transform
+  multiplied by its user weight (:class:`livesketch.defaults.GlobalWeights`). The frame's transform
   ``M = R(theta) Sh(shear) S(1 + scale)`` acts about the sketch's centre, plus the translation.
   With ``uniform_scale`` (one factor, the mean of the scale head's two) and a shear weight of 0,
   M is a similarity: the global path can move, turn and scale the drawing but not squash or slant

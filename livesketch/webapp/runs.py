@@ -65,7 +65,7 @@ class RunRequest:
 
 def render_size(prior: str, app: AppConfig) -> int:
     """The side in pixels a run with ``prior`` renders at here: the prior's own recommendation
-    (the toy prior's 64), else the page's, within this server's device's limit."""
+    (as the toy prior's), else the page's, within this server's device's limit."""
     own = recommended(prior)["animate"].get("size") if prior != FIT else None
     return min(int(own or app.size), limits(app).size)
 
