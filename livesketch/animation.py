@@ -8,19 +8,21 @@ smooth and vector-native.
 
 from __future__ import annotations
 
-import math
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from livesketch.errors import AnimationError, SketchError
+from livesketch import checks
+from livesketch.errors import AnimationError, SketchError, one_line
 from livesketch.export import css, lottie, outputs, smil, svg, video
 from livesketch.export import frames as frame_files
+from livesketch.limits import EXPORT_LIMITS, LIMITS
 from livesketch.sketch import DEFAULT_CANVAS, Sketch
 from livesketch.svg.keyframes import keyframes_as_smil
-from livesketch.svg.load import parse_document, read_strokes, sketch_from_strokes
+from livesketch.svg.load import check_load_arguments, parse_document, read_strokes, sketch_from_strokes
 
 
 @dataclass
@@ -40,10 +42,17 @@ class Animation:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.sketch, Sketch):
+            raise AnimationError(f"sketch must be a livesketch.Sketch, not {checks.shown(self.sketch)}")
         frames = self.frames
         if hasattr(frames, "detach"):  # a torch tensor straight from the optimiser
             frames = frames.detach().cpu().numpy()
-        frames = np.asarray(frames, dtype=np.float64)
+        try:
+            frames = np.asarray(frames, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):  # text, None in a list, ragged lists
+            raise AnimationError(
+                f"frames must be an array of numbers of shape (F, {self.sketch.num_points}, 2) for this sketch"
+            ) from None
         if frames.ndim != 3 or frames.shape[0] < 1 or frames.shape[1:] != self.sketch.points.shape:
             raise AnimationError(
                 f"frames must have shape (F, {self.sketch.num_points}, 2) for this sketch; got {frames.shape}"
@@ -52,10 +61,11 @@ class Animation:
             raise AnimationError(
                 "frames contain NaN or infinite coordinates; the optimisation diverged, lower the learning rate"
             )
-        if not (isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and self.fps > 0):
-            raise AnimationError("fps must be a positive number")
+        fps = checks.positive(self.fps, "fps", error=AnimationError)
+        if not isinstance(self.info, dict):
+            raise AnimationError(f"info must be a dict, not {checks.shown(self.info)}")
         self.frames = frames
-        self.fps = float(self.fps)
+        self.fps = fps
 
     @property
     def num_frames(self) -> int:
@@ -74,8 +84,7 @@ class Animation:
         (the loop's last frame leads back to its first), so the motion stays smooth and passes
         through every original frame that falls on the new time grid.
         """
-        if not isinstance(num_frames, (int, np.integer)) or num_frames < 1:
-            raise AnimationError("num_frames must be a positive whole number")
+        num_frames = frame_count(num_frames, self.sketch)
         f = self.num_frames
         t = np.arange(num_frames) * (f / num_frames)
         k = np.floor(t).astype(np.int64)
@@ -88,7 +97,13 @@ class Animation:
 
     def frame_sketch(self, i: int) -> Sketch:
         """Frame ``i`` as a still :class:`Sketch`."""
-        return self.sketch.with_points(self.frames[i])
+        return self.sketch.with_points(self.frames[self._index(i)])
+
+    def _index(self, i: object) -> int:
+        """``i`` when it is the index of a frame (negative ones count from the end)."""
+        if not (checks.is_whole(i) and -self.num_frames <= i < self.num_frames):
+            raise AnimationError(f"frame {checks.shown(i)} does not exist; the animation has {self.num_frames} frames")
+        return int(i)
 
     def to_svg(self, precision: int = 2, calc_mode: str = "linear") -> str:
         """The animated SVG text, SMIL (see :func:`livesketch.export.smil.animated_svg`)."""
@@ -104,25 +119,27 @@ class Animation:
 
     def frame_svg(self, i: int, precision: int = 2) -> str:
         """Static SVG text of frame ``i``."""
-        if not -self.num_frames <= i < self.num_frames:
-            raise AnimationError(f"frame {i} does not exist; the animation has {self.num_frames} frames")
-        return svg.frame_svg(self.sketch, self.frames[i], precision)
+        return svg.frame_svg(self.sketch, self.frames[self._index(i)], precision)
 
     def write_svg(self, path: str | Path, precision: int = 2, calc_mode: str = "linear") -> Path:
         """Write the animated SVG to ``path``."""
-        return smil.write(self, path, precision, calc_mode)
+        with writes(path, "path") as target:
+            return smil.write(self, target, precision, calc_mode)
 
     def write_frames(self, directory: str | Path, precision: int = 2) -> list[Path]:
         """Write ``directory/frame_000.svg`` ... one static SVG per frame."""
-        return frame_files.write(self, directory, precision)
+        with writes(directory, "directory") as target:
+            return frame_files.write(self, target, precision)
 
     def write_gif(self, path: str | Path, size: int = 512) -> Path:
         """Write a looping GIF, frames rasterised at ``size`` px on white."""
-        return video.write_gif(self, path, size)
+        with writes(path, "path") as target:
+            return video.write_gif(self, target, size)
 
     def write_mp4(self, path: str | Path, size: int = 512) -> Path:
         """Write an H.264 MP4, frames rasterised at ``size`` px on white."""
-        return video.write_mp4(self, path, size)
+        with writes(path, "path") as target:
+            return video.write_mp4(self, target, size)
 
     def save(
         self,
@@ -143,13 +160,44 @@ class Animation:
         (the folder), ``gif``, ``mp4`` (see :mod:`livesketch.export.outputs`).
         """
         asked = {"frames": frames, "gif": gif, "mp4": mp4, "lottie": lottie, "dotlottie": dotlottie, "css": css}
-        return outputs.save(self, out_dir, {name for name, wanted in asked.items() if wanted}, size)
+        for name, wanted in asked.items():
+            checks.flag(wanted, name, error=AnimationError)
+        video.frame_size(self, size)  # the size refused before any file is written, asked for videos or not
+        with writes(out_dir, "out_dir") as target:
+            return outputs.save(self, target, {name for name, wanted in asked.items() if wanted}, size)
+
+
+@contextmanager
+def writes(path: object, name: str):
+    """``path`` checked to be one (a str or os.PathLike), and a failed write under it as one line
+    naming only the file (a full disk, a folder where the file goes, no permission)."""
+    target = checks.path(path, name, error=AnimationError)
+    try:
+        yield target
+    except OSError as exc:
+        why = one_line(exc.strerror or str(exc) or type(exc).__name__, 160)
+        raise AnimationError(
+            f"cannot write {target.name or target} ({why}); choose another path or free some space"
+        ) from None
+
+
+def frame_count(num_frames: object, sketch: Sketch) -> int:
+    """``num_frames`` for an animation made here of ``sketch``, once it is a whole number that an
+    export writes (:data:`EXPORT_LIMITS`) and whose points fit :data:`LIMITS` (never a MemoryError)."""
+    count = checks.whole(num_frames, "num_frames", 1, EXPORT_LIMITS.frames, error=AnimationError)
+    if count * max(sketch.num_points, 1) > LIMITS.frame_points:
+        raise AnimationError(
+            f"{count} frames of {sketch.num_points} points are over the {LIMITS.frame_points} points an animation "
+            "is made with; ask for fewer frames"
+        )
+    return count
 
 
 def static_animation(sketch: Sketch, num_frames: int = 24) -> Animation:
     """An animation whose ``num_frames`` frames all equal the sketch (8 fps)."""
-    if not isinstance(num_frames, (int, np.integer)) or num_frames < 1:
-        raise AnimationError("num_frames must be a positive whole number")
+    if not isinstance(sketch, Sketch):
+        raise AnimationError(f"sketch must be a livesketch.Sketch, not {checks.shown(sketch)}")
+    num_frames = frame_count(num_frames, sketch)
     return Animation(sketch, np.repeat(sketch.points[None], num_frames, axis=0))
 
 
@@ -185,6 +233,7 @@ def load_animation(
     the first frame is dropped; paths without keyframes stay still. fps is derived from ``dur``
     (8 when absent). Raises :class:`SketchError` when keyframes disagree with each other.
     """
+    check_load_arguments(source, canvas, max_bytes, max_elements)
     root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
     keyframes_as_smil(root)
     strokes, viewbox, warnings, timings = read_strokes(root, canvas, animated=True)

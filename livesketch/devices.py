@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from livesketch.checks import shown
 from livesketch.errors import LiveSketchError
 
 
@@ -12,12 +13,14 @@ def resolve_device(device: str | torch.device, error: type[LiveSketchError] = Li
 
     Raises ``error`` (one line) for an unknown name, a missing GPU or a GPU index out of range.
     """
+    if not isinstance(device, (str, torch.device)):  # torch.device(0) is a GPU, torch.device(2**70) overflows
+        raise error(f"device must be a name such as auto, cpu, cuda or cuda:N, not {shown(device)}")
     if str(device) == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     try:
         device = torch.device(device)
-    except RuntimeError:
-        raise error(f"unknown device {device!r}; use auto, cpu, cuda or cuda:N") from None
+    except (RuntimeError, ValueError):
+        raise error(f"unknown device {shown(device)}; use auto, cpu, cuda or cuda:N") from None
     if device.type not in ("cpu", "cuda"):
         raise error(f"device {device} is not supported; use auto, cpu, cuda or cuda:N")
     if device.type == "cuda" and not torch.cuda.is_available():

@@ -12,7 +12,17 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from livesketch import checks
+from livesketch.errors import SketchError
+from livesketch.limits import LIMITS
+
 DEFAULT_CANVAS = 256
+#: the widest stroke :meth:`Sketch.from_strokes` draws, in canvas pixels
+MAX_WIDTH = 1e6
+#: the line caps, line joins and fill rules a stroke can have (SVG's keywords, the only ones written back)
+LINECAPS = ("butt", "round", "square")
+LINEJOINS = ("miter", "round", "bevel")
+FILL_RULES = ("nonzero", "evenodd")
 
 
 @dataclass(frozen=True)
@@ -66,6 +76,16 @@ class Sketch:
         canvas: side of the square working canvas in pixels.
         viewbox: how canvas pixels map back to the source document.
         warnings: what the loader skipped or changed, for the user.
+        linecaps, linejoins: (S,) str, each stroke's :data:`LINECAPS` / :data:`LINEJOINS` keyword
+            (default round, what the rasterizer draws).
+        miter_limits: (S,) stroke-miterlimit of each stroke (default 4, SVG's).
+        dashes: one tuple per stroke of dash and gap lengths in canvas pixels, an even count;
+            ``()`` is solid (the default). The rasterizer draws every stroke solid.
+        dash_offsets: (S,) stroke-dashoffset in canvas pixels (default 0).
+        fill_rules: (S,) str, each stroke's :data:`FILL_RULES` keyword (default nonzero).
+
+    The line styles default when not given, so a sketch built from points alone draws and exports
+    round, solid and by the non-zero rule.
     """
 
     points: np.ndarray
@@ -79,6 +99,27 @@ class Sketch:
     canvas: int = DEFAULT_CANVAS
     viewbox: ViewBox = field(default_factory=ViewBox.identity)
     warnings: list[str] = field(default_factory=list)
+    linecaps: np.ndarray | None = None
+    linejoins: np.ndarray | None = None
+    miter_limits: np.ndarray | None = None
+    dashes: tuple[tuple[float, ...], ...] | None = None
+    dash_offsets: np.ndarray | None = None
+    fill_rules: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        """Fill in the line styles left out (round, solid, non-zero), one entry per stroke."""
+        s = len(self.offsets) - 1
+        defaults = {
+            "linecaps": lambda: np.full(s, "round"),
+            "linejoins": lambda: np.full(s, "round"),
+            "miter_limits": lambda: np.full(s, 4.0),
+            "dashes": lambda: ((),) * s,
+            "dash_offsets": lambda: np.zeros(s),
+            "fill_rules": lambda: np.full(s, "nonzero"),
+        }
+        for name, default in defaults.items():
+            if getattr(self, name) is None:
+                setattr(self, name, default())
 
     @classmethod
     def from_strokes(
@@ -92,20 +133,24 @@ class Sketch:
     ) -> Sketch:
         """Build a sketch from per-stroke control points in canvas pixels, all in one style.
 
-        Each array is (3n + 1, 2) for an open stroke or (3n, 2) for a closed one.
+        Each array is (3n + 1, 2) for an open stroke or (3n, 2) for a closed one. Raises
+        SketchError (one line) for anything else, or a style or canvas out of range.
         """
-        s = len(strokes)
-        closed_arr = np.zeros(s, dtype=bool) if closed is None else np.asarray(closed, dtype=bool)
-        sizes = [len(p) for p in strokes]
+        arrays = _stroke_arrays(strokes)
+        s = len(arrays)
+        closed_arr = _closed_flags(closed, s)
+        width = checks.number(width, "width", 0, MAX_WIDTH, error=SketchError)
+        rgb = _colour(color)
+        opacity = checks.number(opacity, "opacity", 0, 1, error=SketchError)
+        canvas = checks.whole(canvas, "canvas", 1, LIMITS.canvas, error=SketchError)
+        sizes = [len(p) for p in arrays]
         sketch = cls(
-            points=np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in strokes])
-            if strokes
-            else np.zeros((0, 2)),
+            points=np.concatenate(arrays) if arrays else np.zeros((0, 2)),
             offsets=np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
             closed=closed_arr,
-            widths=np.full(s, float(width)),
-            colors=np.tile(np.asarray(color, dtype=np.float64), (s, 1)),
-            opacities=np.full(s, float(opacity)),
+            widths=np.full(s, width),
+            colors=np.tile(rgb, (s, 1)),
+            opacities=np.full(s, opacity),
             fills=np.zeros((s, 3)),
             fill_opacities=np.zeros(s),
             canvas=canvas,
@@ -168,28 +213,73 @@ class Sketch:
         return self.points.mean(axis=0)
 
     def with_points(self, points: np.ndarray) -> Sketch:
-        """A copy of this sketch whose control points are ``points`` (N, 2)."""
-        points = np.asarray(points, dtype=np.float64)
+        """A copy of this sketch whose control points are ``points`` (N, 2), finite numbers."""
+        try:
+            points = np.asarray(points, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):  # text, None in a list, ragged lists
+            raise SketchError(f"points must be numbers of shape {self.points.shape}") from None
         if points.shape != self.points.shape:
-            raise ValueError(f"points must have shape {self.points.shape}, got {points.shape}")
+            raise SketchError(f"points must have shape {self.points.shape}, got {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise SketchError("points must be finite")
         return replace(self, points=points, warnings=list(self.warnings))
 
     def validate(self) -> None:
-        """Check the arrays agree with each other; raise ValueError naming the first mismatch."""
+        """Check the arrays agree with each other; raise SketchError (one line) naming the first mismatch."""
         s = self.num_strokes
         if self.points.ndim != 2 or self.points.shape[1] != 2:
-            raise ValueError("points must be (N, 2)")
+            raise SketchError("points must be (N, 2)")
         if self.offsets[0] != 0 or self.offsets[-1] != len(self.points) or np.any(np.diff(self.offsets) < 1):
-            raise ValueError("offsets must rise from 0 to N")
-        for name in ("closed", "widths", "opacities", "fill_opacities"):
+            raise SketchError("offsets must rise from 0 to N")
+        for name in ("closed", "widths", "opacities", "fill_opacities", "miter_limits", "dashes", "dash_offsets"):
             if len(getattr(self, name)) != s:
-                raise ValueError(f"{name} must have one entry per stroke")
+                raise SketchError(f"{name} must have one entry per stroke")
+        for name, allowed in (("linecaps", LINECAPS), ("linejoins", LINEJOINS), ("fill_rules", FILL_RULES)):
+            values = getattr(self, name)
+            if len(values) != s or not all(str(v) in allowed for v in values):
+                raise SketchError(f"{name} must be one of {allowed} per stroke")
+        if any(len(d) % 2 or not all(np.isfinite(v) and v >= 0 for v in d) for d in self.dashes):
+            raise SketchError("dashes must be an even count of finite lengths >= 0 per stroke")
         for name in ("colors", "fills"):
             if getattr(self, name).shape != (s, 3):
-                raise ValueError(f"{name} must be (S, 3)")
+                raise SketchError(f"{name} must be (S, 3)")
         counts = np.diff(self.offsets)
         bad = np.where(self.closed, counts % 3 != 0, counts % 3 != 1)
         if np.any(bad):
-            raise ValueError(f"stroke {int(np.argmax(bad))} has a point count that is not a whole number of segments")
+            raise SketchError(f"stroke {int(np.argmax(bad))} has a point count that is not a whole number of segments")
         if not np.all(np.isfinite(self.points)):
-            raise ValueError("points must be finite")
+            raise SketchError("points must be finite")
+
+
+def _stroke_arrays(strokes: object) -> list[np.ndarray]:
+    """Each stroke's points as an (n, 2) float array (:meth:`Sketch.from_strokes`)."""
+    if not isinstance(strokes, (list, tuple)):
+        raise SketchError(f"strokes must be a list of (n, 2) point arrays, not {checks.shown(strokes)}")
+    arrays = []
+    for points in strokes:
+        try:
+            array = np.asarray(points, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):  # text, None in a list, ragged lists
+            array = None
+        if array is None or array.size == 0 or array.size % 2:
+            raise SketchError("each stroke must be an (n, 2) array of point coordinates")
+        arrays.append(array.reshape(-1, 2))
+    return arrays
+
+
+def _closed_flags(closed: object, count: int) -> np.ndarray:
+    """``closed`` as (S,) bools, one per stroke; None means every stroke is open."""
+    if closed is None:
+        return np.zeros(count, dtype=bool)
+    if not isinstance(closed, (list, tuple, np.ndarray)) or len(closed) != count:
+        raise SketchError(f"closed must be one True or False per stroke ({count}), or None")
+    if not all(isinstance(flag, (bool, np.bool_)) for flag in closed):
+        raise SketchError("closed must hold True or False for each stroke")
+    return np.asarray(closed, dtype=bool)
+
+
+def _colour(color: object) -> np.ndarray:
+    """``color`` as three numbers in [0, 1] (RGB)."""
+    if not isinstance(color, (list, tuple, np.ndarray)) or len(color) != 3:
+        raise SketchError(f"color must be three numbers from 0 to 1 (RGB), not {checks.shown(color)}")
+    return np.array([checks.number(c, "each channel of color", 0, 1, error=SketchError) for c in color])

@@ -13,6 +13,13 @@ const HIT_WIDTH = 12; // canvas px; an easy target for selecting thin strokes
 const HANDLES_ALL_MAX = 20; // strokes; edit mode shows every stroke's points up to this many
 const ZOOM_STEP = 1.5;
 const MAX_ZOOM = 16;
+// SVG's keywords for the line styles a stroke keeps; a loaded stroke's must be one of these.
+const LINECAPS = ["butt", "round", "square"];
+const LINEJOINS = ["miter", "round", "bevel"];
+const FILL_RULES = ["nonzero", "evenodd"];
+const MAX_DASHES = 64; // values of one stroke-dasharray the loader reads (svg/style.py MAX_DASHES)
+// The line style of a drawn stroke, and of a loaded one where Python sent none: what the rasterizer draws.
+const LINE_DEFAULTS = { linecap: "round", linejoin: "round", miterLimit: 4, dashes: [], dashOffset: 0, fillRule: "nonzero" };
 
 // ---------------------------------------------------------------- small vector helpers
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1]];
@@ -167,7 +174,8 @@ function fitStroke(samples, tol) {
 
 // ---------------------------------------------------------------- state
 const state = {
-  strokes: [], // {pts: [[x, y]...], closed, width, color: [r, g, b] 0-255, opacity, fill: [r,g,b]|null, fillOpacity}
+  strokes: [], // {pts: [[x, y]...], closed, width, color: [r, g, b] 0-255, opacity, fill: [r,g,b]|null, fillOpacity,
+  //              linecap, linejoin, miterLimit, dashes: [canvas px...], dashOffset, fillRule} (LINE_DEFAULTS)
   mode: "draw",
   selected: -1,
   width: 3,
@@ -257,16 +265,22 @@ function pathData(s) {
 const precise = (v) => String(+(+v).toPrecision(12)); // widths and the document's numbers: no visible rounding
 const rgb = (c) => `rgb(${c.map((v) => Math.round(v)).join(",")})`;
 function styleOf(s) {
-  return {
+  const attrs = {
     d: pathData(s),
     fill: s.fill ? rgb(s.fill) : "none",
     "fill-opacity": num(s.fill ? s.fillOpacity : 0),
     stroke: rgb(s.color),
     "stroke-opacity": num(s.opacity),
     "stroke-width": precise(s.width),
-    "stroke-linecap": "round",
-    "stroke-linejoin": "round",
+    "stroke-linecap": s.linecap,
+    "stroke-linejoin": s.linejoin,
   };
+  // Dashes and the offset in canvas px like the width: the document's map scales them back alike.
+  if (s.miterLimit !== 4) attrs["stroke-miterlimit"] = precise(s.miterLimit);
+  if (s.dashes.length) attrs["stroke-dasharray"] = s.dashes.map(precise).join(" ");
+  if (s.dashes.length && s.dashOffset) attrs["stroke-dashoffset"] = precise(s.dashOffset);
+  if (s.fillRule !== "nonzero") attrs["fill-rule"] = s.fillRule;
+  return attrs;
 }
 function toSVG() {
   const paths = state.strokes.map((s) => {
@@ -428,7 +442,7 @@ function finishGesture(ev) {
   if (g.kind === "draw") {
     live.setAttribute("points", "");
     const before = snapshot();
-    state.strokes.push({ pts: fitStroke(g.samples, FIT_TOLERANCE), closed: false, width: state.width, color: [0, 0, 0], opacity: 1, fill: null, fillOpacity: 0 });
+    state.strokes.push({ pts: fitStroke(g.samples, FIT_TOLERANCE), closed: false, width: state.width, color: [0, 0, 0], opacity: 1, fill: null, fillOpacity: 0, ...LINE_DEFAULTS });
     commit(before);
   } else if (JSON.stringify(g.before.strokes) !== JSON.stringify(state.strokes)) {
     commit(g.before);
@@ -581,6 +595,13 @@ svg.addEventListener("keydown", (ev) => {
 // ---------------------------------------------------------------- loading from Python (numbers only)
 const finite = (v, lo, hi, dflt) => (typeof v === "number" && Number.isFinite(v) ? Math.min(hi, Math.max(lo, v)) : dflt);
 const colour = (c) => (Array.isArray(c) && c.length === 3 ? c.map((v) => finite(v, 0, 255, 0)) : [0, 0, 0]);
+const keyword = (v, allowed, dflt) => (allowed.includes(v) ? v : dflt); // the set's own strings only
+// A dash list as the loader reads it back: 1 to MAX_DASHES finite lengths >= 0, not all zero; else solid.
+function dashList(d) {
+  if (!Array.isArray(d) || !d.length || d.length > MAX_DASHES) return [];
+  if (!d.every((v) => typeof v === "number" && Number.isFinite(v) && v >= 0)) return [];
+  return d.some((v) => v > 0) ? d.map((v) => Math.min(v, 1e6)) : [];
+}
 function parseStroke(s) {
   if (!s || !Array.isArray(s.points)) return null;
   const pts = s.points.filter((q) => Array.isArray(q) && q.length === 2).map((q) => [finite(q[0], -1e4, 1e4, 0), finite(q[1], -1e4, 1e4, 0)]);
@@ -594,6 +615,12 @@ function parseStroke(s) {
     opacity: finite(s.opacity, 0, 1, 1),
     fill: Array.isArray(s.fill) ? colour(s.fill) : null,
     fillOpacity: finite(s.fill_opacity, 0, 1, 0),
+    linecap: keyword(s.linecap, LINECAPS, LINE_DEFAULTS.linecap),
+    linejoin: keyword(s.linejoin, LINEJOINS, LINE_DEFAULTS.linejoin),
+    miterLimit: finite(s.miter_limit, 1, 1e6, LINE_DEFAULTS.miterLimit),
+    dashes: dashList(s.dashes),
+    dashOffset: finite(s.dash_offset, -1e6, 1e6, LINE_DEFAULTS.dashOffset),
+    fillRule: keyword(s.fill_rule, FILL_RULES, LINE_DEFAULTS.fillRule),
   };
 }
 const ALIGN = /^(none|x(Min|Mid|Max)Y(Min|Mid|Max) (meet|slice))$/;

@@ -40,7 +40,13 @@ def test_inspect_prints_the_summary(capsys, tmp_path) -> None:
         "points": 7 + 9 + 12,
         "closed": 2,
         "filled": 1,
-        "warnings": ["ignored 1 text element(s); convert text to paths to animate it"],
+        "warnings": [
+            "ignored 1 text element(s); convert text to paths to animate it",
+            "butt and square line caps are drawn round in previews, scoring, GIF and MP4; "
+            "the SVG and Lottie exports keep them",  # SVG's initial butt caps and miter joins
+            "miter and bevel line joins are drawn round in previews, scoring, GIF and MP4; "
+            "the SVG and Lottie exports keep them",
+        ],
     }
 
 

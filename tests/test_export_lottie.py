@@ -17,9 +17,10 @@ SCHEMA = "@lottie-animation-community/lottie-specs/src/data/lottie.schema.json"
 
 
 def sketch_512():
-    """An open stroke, a filled closed stroke and a faint coloured one, drawn at half size."""
+    """An open stroke, a filled closed stroke and a faint coloured one, drawn at half size, round."""
     return load_svg(
-        '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 512 512">'
+        '<svg xmlns="http://www.w3.org/2000/svg" width="256" height="256" viewBox="0 0 512 512" '
+        'stroke-linecap="round" stroke-linejoin="round">'
         '<path d="M 40 40 C 120 0 200 120 280 40 L 400 100" stroke="#ff0000" stroke-width="6" fill="none"/>'
         '<path d="M 100 300 L 200 300 L 150 400 Z" stroke="#000000" stroke-width="4" '
         'fill="#00ff00" fill-opacity="0.5"/>'

@@ -1,6 +1,12 @@
 """Batch jobs and the web app on a local Ray cluster (``ray.init(num_cpus=2)``), tiny prior, tiny settings.
 
 One cluster for the module: Ray's start-up is slow on two cores.
+
+A loaded machine: Ray starts its workers at niceness 15, so beside two CPU-bound processes they
+got almost no CPU and the tests ran past their timeout. The cluster here starts them at the
+test's own priority (``RAY_worker_niceness=0``), the two heavy tests have a timeout sized for a
+loaded two-core box, and the kill test waits on events, not on a clock, and kills only a
+worker of this test's own cluster (another test run's workers may be on the machine).
 """
 
 from __future__ import annotations
@@ -10,7 +16,6 @@ import os
 import re
 import signal
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -33,9 +38,15 @@ TINY_SETTINGS = {"steps": 4, "frames": 4, "size": 32, "device": "cpu"}
 HOSTILE_PROMPT = 'A fish <img src=x onerror="window.__pwned=1"> swimming.'
 
 
+#: the two heavy tests on a two-core box with other work beside them (they take a minute or two alone)
+LOADED_TIMEOUT_S = 900
+
+
 @pytest.fixture(scope="module")
 def cluster():
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("RAY_worker_niceness", "0")  # Ray's default, 15, starves the workers beside busy processes
+        ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
     yield
     ray.shutdown()
 
@@ -101,6 +112,7 @@ def same_up_to_rounding(a: dict[str, bytes], b: dict[str, bytes], tol: float = 0
     return True
 
 
+@pytest.mark.timeout(LOADED_TIMEOUT_S)
 def test_a_ray_batch_equals_the_sequential_one_and_a_rerun_skips_everything(cluster, tiny, tmp_path):
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", four_jobs(tiny)))
     sequential = run_batch(jobs, tmp_path / "seq")
@@ -135,19 +147,33 @@ def test_a_ray_batch_equals_the_sequential_one_and_a_rerun_skips_everything(clus
     assert {p: p.stat().st_mtime_ns for p in before} == before  # nothing finished is rewritten
 
 
+def _parent(pid: int) -> int:
+    """The parent of process ``pid`` (the field after the parenthesised name in /proc/PID/stat)."""
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+
+
 def _worker_pids(title: str) -> list[int]:
-    """Processes whose title Ray set to ``title`` (``ray::<task>`` while a task runs)."""
+    """This cluster's processes whose title Ray set to ``title`` (``ray::<task>`` while a task runs).
+
+    Only workers of this process's own raylet (a worker's parent is the raylet, the raylet's is
+    this process): another test run's cluster on the same machine is never touched.
+    """
     pids = []
     for entry in Path("/proc").iterdir():
         try:
-            if entry.name.isdigit() and (entry / "cmdline").read_bytes().split(b"\0")[0].startswith(title.encode()):
+            if (
+                entry.name.isdigit()
+                and (entry / "cmdline").read_bytes().split(b"\0")[0].startswith(title.encode())
+                and _parent(_parent(int(entry.name))) == os.getpid()
+            ):
                 pids.append(int(entry.name))
-        except OSError:
+        except (OSError, ValueError, IndexError):  # the process ended while it was looked at
             continue
     return pids
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="finds the worker process through /proc")
+@pytest.mark.timeout(LOADED_TIMEOUT_S)
 def test_a_worker_killed_mid_job_is_retried_and_the_job_resumes_from_its_checkpoint(cluster, tiny, tmp_path):
     line = {
         "sketch": str(EXAMPLES / "fish.svg"),
@@ -159,23 +185,26 @@ def test_a_worker_killed_mid_job_is_retried_and_the_job_resumes_from_its_checkpo
     }
     jobs = load_jobs(write_jobs(tmp_path / "jobs.jsonl", [line]))
     out = tmp_path / "out"
-    killed = []
+    killed, batch_over = [], threading.Event()
 
     def kill_after_first_checkpoint() -> None:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and not (out / "0").exists():
+        """Kill the job's worker once its first checkpoint is on disk; stop when the batch is over."""
+        while not batch_over.is_set() and not (out / "0").exists():
             if (out / ".partial" / "0" / "checkpoint.pt").exists():
                 pids = _worker_pids("ray::run_job")
                 if pids:
                     os.kill(pids[0], signal.SIGKILL)
                     killed.append(pids[0])
                     return
-            time.sleep(0.05)
+            batch_over.wait(0.05)
 
     killer = threading.Thread(target=kill_after_first_checkpoint)
     killer.start()
-    (record,) = run_batch(jobs, out, ray="auto")
-    killer.join()
+    try:
+        (record,) = run_batch(jobs, out, ray="auto")
+    finally:
+        batch_over.set()
+        killer.join()
     assert killed, "the worker was not killed while the job ran"
     assert record["status"] == "done", record
     run = json.loads((out / "0" / "run.json").read_text())

@@ -43,6 +43,9 @@ class Mutation:
 
 #: the end-to-end check that the toy prior moves sketches the way the prompt says
 FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
+#: the API fuzz tests, and its table of the values an attack run reported
+API = "tests/test_harden_api.py::"
+API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
 
 MUTATIONS = (
     Mutation(
@@ -251,6 +254,894 @@ MUTATIONS = (
         ),
         ("tests/test_fit.py::test_the_local_path_is_needed_for_the_wiggle",),
         "control (survived in a bare clone before): fit steps only the global path",
+    ),
+    # hardening, second round: files outside OUT, bounded input (batch, eval)
+    Mutation(
+        "batch-partial-link-followed",
+        "livesketch/files.py",
+        (
+            (
+                "    if path.is_symlink():\n        path.unlink()\n    path.mkdir(exist_ok=True)",
+                "    path.mkdir(exist_ok=True)",
+            ),
+        ),
+        ("tests/test_harden_batch.py::test_a_linked_partial_folder_is_replaced_and_what_it_points_at_is_kept",),
+        "a link at OUT/.partial is kept and followed: a stale job folder behind it is deleted outside OUT",
+    ),
+    Mutation(
+        "batch-partial-inner-link-kept",
+        "livesketch/batch/execute.py",
+        (("if any(os.path.islink(os.path.join(folder, name)) for name in dirs + names):", "if False:"),),
+        ("tests/test_harden_batch.py::test_a_linked_or_link_holding_partial_job_folder_is_never_followed",),
+        "a partial folder holding a link is resumed: the job writes through the link",
+    ),
+    Mutation(
+        "batch-read-through-folder-link",
+        "livesketch/files.py",
+        (("        if current.is_symlink():\n            return True", "        if False:\n            return True"),),
+        ("tests/test_harden_batch.py::test_a_linked_job_folder_fails_that_job_and_is_never_read",),
+        "OUT/<i>/job.json is read through a linked job folder: a job is skipped on a file outside OUT",
+    ),
+    Mutation(
+        "batch-job-folder-link-accepted",
+        "livesketch/batch/execute.py",
+        (("    if final.is_symlink():\n        return record(", "    if False:\n        return record("),),
+        ("tests/test_harden_batch.py::test_a_linked_job_folder_fails_that_job_and_is_never_read",),
+        "a link at OUT/<i> is not named as such (the job fails for the wrong reason)",
+    ),
+    Mutation(
+        "write-through-temporary-link",
+        "livesketch/files.py",
+        (
+            ("    tmp.unlink(missing_ok=True)  # a link or a leftover there goes; what a link points at stays\n", ""),
+            (
+                "os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | _CLOEXEC",
+                "os.O_WRONLY | os.O_CREAT | os.O_TRUNC | _CLOEXEC",
+            ),
+        ),
+        (
+            "tests/test_harden_batch.py::test_linked_reports_and_temporary_files_are_replaced_not_written_through",
+            "tests/test_harden_eval.py::test_plot_replaces_links_and_never_writes_through_them",
+            "tests/test_harden_eval.py::test_the_suite_replaces_linked_results_files",
+        ),
+        "the temporary file is opened through a link at its name: summary, gallery, pictures, results written outside",
+    ),
+    Mutation(
+        "batch-sketch-any-file",
+        "livesketch/batch/jobs.py",
+        (
+            (
+                '        check_regular(path, MAX_SKETCH_BYTES if key == "sketch" else MAX_REFERENCE_BYTES)',
+                "        pass",
+            ),
+        ),
+        (
+            "tests/test_harden_batch.py::test_a_sketch_that_is_not_a_small_regular_file_is_refused_before_anything_reads_it",
+        ),
+        "a sketch of /dev/zero, /, a FIFO or 3 GB is accepted (then read without end at run time)",
+    ),
+    Mutation(
+        "batch-jobs-file-uncapped",
+        "livesketch/batch/jobs.py",
+        (("read_capped(path, MAX_JOBS_BYTES)", "read_capped(path, 2**40)"),),
+        ("tests/test_harden_batch.py::test_a_jobs_file_that_is_not_a_small_regular_file_is_one_line",),
+        "the jobs file's size cap is ignored: a 3 GB jobs file is read whole",
+    ),
+    Mutation(
+        "batch-deep-json-uncaught",
+        "livesketch/batch/jobs.py",
+        (
+            (
+                '    except RecursionError:\n        raise JobsFileError("not valid JSON (nested',
+                '    except ZeroDivisionError:\n        raise JobsFileError("not valid JSON (nested',
+            ),
+        ),
+        ("tests/test_harden_batch.py::test_hostile_jobs_lines_are_one_line_errors",),
+        "a jobs line nested 200k deep escapes as a RecursionError traceback",
+    ),
+    Mutation(
+        "batch-long-number-uncaught",
+        "livesketch/batch/jobs.py",
+        (
+            (
+                "    except ValueError:  # an integer of more digits than Python converts",
+                "    except ZeroDivisionError:",
+            ),
+        ),
+        ("tests/test_harden_batch.py::test_hostile_jobs_lines_are_one_line_errors",),
+        "a 5,000-digit number in a jobs line escapes as a ValueError traceback",
+    ),
+    Mutation(
+        "batch-float-overflow",
+        "livesketch/batch/jobs.py",
+        (
+            (
+                "    try:\n        number = float(value)\n    except OverflowError:\n        return None\n",
+                "    number = float(value)\n",
+            ),
+        ),
+        ("tests/test_harden_batch.py::test_hostile_jobs_lines_are_one_line_errors",),
+        "a 400-digit number for a float setting escapes as an OverflowError traceback",
+    ),
+    Mutation(
+        "batch-out-file-unchecked",
+        "livesketch/batch/run.py",
+        (
+            (
+                "    out = Path(out).resolve()\n    if out.exists() and not out.is_dir():",
+                "    out = Path(out).resolve()\n    out.mkdir(parents=True, exist_ok=True)\n"
+                "    if out.exists() and not out.is_dir():",
+            ),
+        ),
+        ("tests/test_harden_batch.py::test_an_output_folder_that_cannot_be_one_is_a_one_line_error",),
+        "-o a regular file or /proc/version: a FileExistsError traceback",
+    ),
+    Mutation(
+        "ray-address-not-probed",
+        "livesketch/batch/cluster.py",
+        (("    target = host_port(address)\n", "    target = None\n"),),
+        ("tests/test_harden_batch.py::test_a_ray_address_where_nothing_listens_fails_fast_in_one_line",),
+        "--ray 127.0.0.1:1 waits for Ray's own retries (minutes) instead of failing at once",
+    ),
+    Mutation(
+        "reference-frames-uncapped",
+        "livesketch/batch/jobs.py",
+        (
+            (
+                "            hash_capped(h, file, max_bytes)\n",
+                "            h.update(file.read_bytes()) if file.is_file() else None\n",
+            ),
+        ),
+        (
+            "tests/test_harden_batch.py::test_a_reference_folder_is_hashed_frame_by_frame_with_a_cap_and_regular_files_only",
+        ),
+        "a reference folder's frames are read whole, without a cap",
+    ),
+    Mutation(
+        "suite-sketch-outside",
+        "livesketch/metrics/suite.py",
+        (("    if path is None or not path.is_relative_to(root) or path == root:", "    if path is None:"),),
+        ("tests/test_harden_eval.py::test_the_suite_refuses_a_sketch_outside_its_folder",),
+        "prompts.json naming ../, an absolute path or a link out animates a file outside the suite's folder",
+    ),
+    Mutation(
+        "suite-results-links-followed",
+        "livesketch/metrics/suite.py",
+        (("        _refuse_links(folder)\n", ""),),
+        ("tests/test_harden_eval.py::test_a_link_in_a_sketchs_results_stops_the_suite_in_one_line",),
+        "a link at OUT/<name> or in it is followed: the suite reads or writes outside OUT",
+    ),
+    Mutation(
+        "plot-through-link",
+        "livesketch/metrics/pictures.py",
+        (
+            (
+                '    write_replacing(written["motion"], motion_chart_svg(animation.frames, losses))',
+                '    written["motion"].write_text(motion_chart_svg(animation.frames, losses))',
+            ),
+        ),
+        ("tests/test_harden_eval.py::test_plot_replaces_links_and_never_writes_through_them",),
+        "eval --plot writes motion.svg through a link to a file outside",
+    ),
+    Mutation(
+        "run-json-uncapped",
+        "livesketch/metrics/runs.py",
+        (("read_capped(path, MAX_RUN_JSON_BYTES)", "read_capped(path, 2**40)"),),
+        ("tests/test_harden_eval.py::test_a_3_gb_run_json_is_refused_without_reading_it",),
+        "a 3 GB run.json is read whole",
+    ),
+    Mutation(
+        "run-json-deep-uncaught",
+        "livesketch/metrics/runs.py",
+        (
+            (
+                "    except (ValueError, RecursionError):  # not UTF-8, not JSON, nested too deeply, a number too long",
+                "    except (UnicodeDecodeError, json.JSONDecodeError):",
+            ),
+        ),
+        ("tests/test_harden_eval.py::test_a_hostile_run_json_is_one_line",),
+        "run.json nested 100k deep or with a 5,000-digit number escapes as a traceback",
+    ),
+    Mutation(
+        "run-json-loss-overflow",
+        "livesketch/metrics/runs.py",
+        (
+            (
+                "    try:\n        return math.isfinite(value)\n    except OverflowError:\n        return False",
+                "    return math.isfinite(value)",
+            ),
+        ),
+        ("tests/test_harden_eval.py::test_a_loss_curve_no_float_holds_is_left_out",),
+        "a 400-digit loss value escapes as an OverflowError traceback",
+    ),
+    # hardening, second round: the web server
+    Mutation(
+        "record-field-types-unchecked",
+        "livesketch/webapp/records.py",
+        (("    return isinstance(value, _TYPES[name])", "    return True"),),
+        ("tests/test_harden_server.py::test_damaged_run_records_are_set_aside_once_and_shown_failed",),
+        "a status of mixed types is taken",
+    ),
+    Mutation(
+        "record-deep-nesting",
+        "livesketch/webapp/records.py",
+        (
+            (
+                "    except RecursionError:\n        raise ValueError",
+                "    except ZeroDivisionError:\n        raise ValueError",
+            ),
+        ),
+        (
+            "tests/test_harden_server.py::test_damaged_run_records_are_set_aside_once_and_shown_failed",
+            "tests/test_harden_server.py::test_a_damaged_request_fails_its_resume_instead_of_the_start_up",
+        ),
+        "json's RecursionError escapes",
+    ),
+    Mutation(
+        "step-times-unchecked",
+        "livesketch/webapp/capacity.py",
+        (
+            (
+                "        self._table: dict[str, list[float]] = read_table(self.path)",
+                '        self._table = json.loads(self.path.read_text(encoding="utf-8")) if self.path.is_file() '
+                "else {}",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_damaged_step_times_are_ignored_in_one_line_and_the_run_is_recorded",),
+        "step_times.json read unchecked",
+    ),
+    Mutation(
+        "follower-dies",
+        "livesketch/webapp/tracking.py",
+        (
+            (
+                '        except Exception:\n            log.exception("writing the record',
+                '        except OSError:\n            log.exception("writing the record',
+            ),
+        ),
+        ("tests/test_harden_server.py::test_the_follower_outlives_an_event_it_cannot_record",),
+        "the follower thread dies on an event it cannot record",
+    ),
+    Mutation(
+        "measured-before-done",
+        "livesketch/webapp/tracking.py",
+        (
+            (
+                "        try:  # before the record turns final, so the page's next estimate has it; never instead "
+                "of it\n            _measured(services, run_id, info)\n        except Exception:\n"
+                '            log.exception("storing the step times of run %s failed", run_id)\n',
+                "        _measured(services, run_id, info)\n",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_the_follower_outlives_an_event_it_cannot_record",),
+        "a failed measurement keeps the run from turning done",
+    ),
+    Mutation(
+        "long-query-kept",
+        "livesketch/webapp/guard.py",
+        (("    if len(query) <= MAX_QUERY_BYTES:\n        return scope", "    if True:\n        return scope"),),
+        (
+            "tests/test_harden_server.py::test_an_overlong_run_id_is_answered_as_an_unknown_run",
+            "tests/test_harden_server.py::test_the_query_a_long_run_id_leaves_for_the_app",
+        ),
+        "a 100k query reaches Gradio",
+    ),
+    Mutation(
+        "long-head-kept",
+        "livesketch/webapp/guard.py",
+        (("        if _head_bytes(scope) > MAX_HEAD_BYTES:", "        if False:"),),
+        ("tests/test_harden_server.py::test_an_overlong_run_id_is_answered_as_an_unknown_run",),
+        "a 70k Host header reaches Gradio",
+    ),
+    Mutation(
+        "file-route-exact",
+        "livesketch/webapp/guard.py",
+        (
+            (
+                '        if FILE_ROUTE.search(re.sub(r"/{2,}", "/", scope["path"])):',
+                '        if "/gradio_api/file=" in scope["path"]:',
+            ),
+        ),
+        ("tests/test_harden_server.py::test_every_file_route_gets_the_locked_down_headers",),
+        "file// served without the locked-down headers",
+    ),
+    Mutation(
+        "body-rate-ignored",
+        "livesketch/webapp/guard.py",
+        (
+            (
+                "        wait = min(self.idle_s, self.opened + self.idle_s + "
+                "self.received / MIN_BODY_RATE - time.monotonic())",
+                "        wait = self.idle_s",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_trickling_heads_and_bodies_are_cut_off",),
+        "a body trickling 1 byte per 0.2 s stays open",
+    ),
+    Mutation(
+        "stream-deadline",
+        "livesketch/webapp/guard.py",
+        (
+            (
+                "        if self.done:  # the app waits for the client to go (a stream): no deadline\n         "
+                "   return await self._receive()\n",
+                "",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_trickling_heads_and_bodies_are_cut_off",),
+        "event streams are cut at the body deadline",
+    ),
+    Mutation(
+        "head-deadline-off",
+        "livesketch/webapp/launch.py",
+        (
+            (
+                "            self._head_timer = self.loop.call_later(head_s, self._head_late)",
+                "            self._head_timer = self.loop.call_later(3600, self._head_late)",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_trickling_heads_and_bodies_are_cut_off",),
+        "silent and trickling heads stay open",
+    ),
+    Mutation(
+        "plain-h11",
+        "livesketch/webapp/launch.py",
+        (("        http=_timed_protocol(config.request_timeout_s),", '        http="h11",'),),
+        ("tests/test_harden_server.py::test_the_server_is_run_with_the_head_deadline",),
+        "the server runs uvicorn's h11 without the head deadline",
+    ),
+    Mutation(
+        "folder-reference",
+        "livesketch/webapp/forms.py",
+        (
+            (
+                "        if not stat.S_ISREG(info.st_mode):\n            raise FormError(NOT_A_FILE)",
+                "        if False:\n            raise FormError(NOT_A_FILE)",
+            ),
+        ),
+        (
+            "tests/test_harden_server.py::test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept",
+            "tests/test_harden_server.py::test_a_fifo_named_as_an_upload_is_refused_without_a_hang",
+        ),
+        "a folder passes as the fit reference",
+    ),
+    Mutation(
+        "folder-kept-by-gradio",
+        "livesketch/webapp/ui.py",
+        (("        return path is None or is_http_url_like(str(path)) or regular_file(path)", "        return True"),),
+        ("tests/test_harden_server.py::test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept",),
+        "a folder is kept among Gradio's files",
+    ),
+    Mutation(
+        "reference-box-folder",
+        "livesketch/webapp/handlers.py",
+        (
+            (
+                "    if not regular_file(path):  # a folder under the upload folder would be read as PNG frames",
+                "    if False:",
+            ),
+        ),
+        (
+            "tests/test_harden_server.py::test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept",
+            "tests/test_harden_server.py::test_a_fifo_named_as_an_upload_is_refused_without_a_hang",
+        ),
+        "the reference box reads a folder",
+    ),
+    Mutation(
+        "upload-fifo",
+        "livesketch/webapp/handlers.py",
+        (
+            (
+                "    if not regular_file(path):  # expired, or a path the client named that is no uploaded file",
+                "    if False:",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_a_fifo_named_as_an_upload_is_refused_without_a_hang",),
+        "an SVG upload path naming a FIFO hangs the handler",
+    ),
+    Mutation(
+        "budget-walk",
+        "livesketch/svg/load.py",
+        (("        self.deadline.check()\n        name = _name(element)", "        name = _name(element)"),),
+        ("tests/test_harden_server.py::test_the_parse_budget_refuses_a_costly_file_in_one_line",),
+        "the walk ignores the budget",
+    ),
+    Mutation(
+        "budget-clip",
+        "livesketch/svg/load.py",
+        (
+            (
+                "        if deadline is not None:\n            deadline.check()",
+                "        if False:\n            deadline.check()",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_the_parse_budget_refuses_a_costly_file_in_one_line",),
+        "the edge cut ignores the budget",
+    ),
+    Mutation(
+        "run-without-budget",
+        "livesketch/webapp/handlers.py",
+        (
+            (
+                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s)",
+                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes)",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_the_run_form_parses_within_the_servers_budget",),
+        "Run parses without the server's budget",
+    ),
+    Mutation(
+        "no-visitor-line",
+        "livesketch/webapp/parsing.py",
+        (("        if visitor is None:\n            return None", "        if True:\n            return None"),),
+        ("tests/test_harden_server.py::test_one_visitors_parses_wait_in_their_own_line_not_in_anothers_way",),
+        "one visitor's parses take every shared place",
+    ),
+    Mutation(
+        "parse-before-share",
+        "livesketch/webapp/handlers.py",
+        (("    services.runner.check_room(who)  # nor does a run the queue would refuse\n", ""),),
+        ("tests/test_harden_server.py::test_a_visitor_whose_share_is_full_costs_no_parse",),
+        "a visitor whose share is full still costs a parse",
+    ),
+    # hardening, second round: exports and references
+    Mutation(
+        "export-gif-holds-every-frame",
+        "livesketch/export/video.py",
+        (
+            (
+                "    frames = iter_frames(animation, size) if frames is None else frames",
+                "    frames = raster_frames(animation, size) if frames is None else frames",
+            ),
+        ),
+        ("tests/test_harden_export.py::test_many_keyframes_export_frame_by_frame_in_bounded_memory",),
+        "the GIF export rasterises every frame at once again",
+    ),
+    Mutation(
+        "export-mp4-holds-every-frame",
+        "livesketch/export/video.py",
+        (
+            (
+                "        for frame in iter_frames(animation, size) if frames is None else frames:",
+                "        for frame in raster_frames(animation, size) if frames is None else frames:",
+            ),
+        ),
+        ("tests/test_harden_export.py::test_many_keyframes_export_frame_by_frame_in_bounded_memory",),
+        "the MP4 export rasterises every frame at once again",
+    ),
+    Mutation(
+        "export-save-holds-every-frame",
+        "livesketch/export/outputs.py",
+        (
+            (
+                "encoder.passing(video.iter_frames(animation, size))",
+                "encoder.passing(video.raster_frames(animation, size))",
+            ),
+        ),
+        ("tests/test_harden_export.py::test_many_keyframes_export_frame_by_frame_in_bounded_memory",),
+        "a run's GIF + MP4 share an all-frames array again",
+    ),
+    Mutation(
+        "export-frame-cap-ignored",
+        "livesketch/export/animated.py",
+        (("    if count > EXPORT_LIMITS.frames:", "    if count > 10**9:"),),
+        ("tests/test_harden_export.py::test_past_the_frame_cap_every_frame_export_refuses_before_writing",),
+        "GIF/MP4/frames exports take any keyframe count",
+    ),
+    Mutation(
+        "export-pixel-cap-ignored",
+        "livesketch/export/video.py",
+        (("    if count * width * height > EXPORT_LIMITS.pixels:", "    if count * width * height > 2**62:"),),
+        ("tests/test_harden_export.py::test_past_the_pixel_cap_an_export_is_refused_before_drawing",),
+        "a GIF/MP4 of 5,000 frames at 4096 px starts drawing",
+    ),
+    Mutation(
+        "export-fps-unchecked",
+        "livesketch/export/video.py",
+        (("    if not EXPORT_LIMITS.min_fps <= fps <= EXPORT_LIMITS.max_fps:", "    if False:"),),
+        ("tests/test_harden_export.py::test_the_export_frame_rates_are_checked_whatever_made_the_animation",),
+        "a dur of 1e-300 s or 1e20 h reaches Pillow's delay field and ffmpeg",
+    ),
+    Mutation(
+        "export-cli-oserror-raw",
+        "livesketch/cli/export.py",
+        (("    except OSError as exc:  # a full disk", "    except LookupError as exc:  # a full disk"),),
+        ("tests/test_harden_export.py::test_writes_that_fail_are_one_line",),
+        "export to /dev/full, a folder or /proc/version is a traceback again",
+    ),
+    Mutation(
+        "export-frames-into-a-file",
+        "livesketch/export/frames.py",
+        (("    if directory.exists() and not directory.is_dir():", "    if False:"),),
+        ("tests/test_harden_export.py::test_writes_that_fail_are_one_line",),
+        "--to frames into an existing file is not refused as such",
+    ),
+    Mutation(
+        "export-mp4-into-a-pipe",
+        "livesketch/export/video.py",
+        (("        if self.path.exists() and not self.path.is_file():", "        if False:"),),
+        ("tests/test_harden_export.py::test_an_mp4_is_never_written_into_a_pipe_or_a_device",),
+        "ffmpeg opens a FIFO or a device as the MP4 (a FIFO blocks for ever)",
+    ),
+    Mutation(
+        "export-mp4-exit-ignored",
+        "livesketch/export/video.py",
+        (("        if code != 0:", "        if False:"),),
+        ("tests/test_harden_export.py::test_an_mp4_that_ffmpeg_fails_to_write_is_an_error_not_a_silent_file",),
+        "ffmpeg's failure is ignored: a broken MP4 reported as written",
+    ),
+    Mutation(
+        "export-mp4-path-as-url",
+        "livesketch/export/video.py",
+        (('f"file:{self.path}"]  # never a URL', "str(self.path)]  # never a URL"),),
+        ("tests/test_harden_export.py::test_an_mp4_path_is_a_file_never_a_url",),
+        "ffmpeg reads an output path like data:x.mp4 as a protocol",
+    ),
+    Mutation(
+        "eval-clip-pickle-traceback",
+        "livesketch/metrics/semantic.py",
+        (("    except pickle.UnpicklingError:", "    except ZeroDivisionError:"),),
+        ("tests/test_harden_export.py::test_a_pickled_clip_folder_is_refused_in_one_line",),
+        "eval --clip of pickled weights is an UnpicklingError traceback",
+    ),
+    Mutation(
+        "reference-pipe-read",
+        "livesketch/optim/reference.py",
+        (("    if not (path.is_dir() or path.is_file()):", "    if False:"),),
+        ("tests/test_harden_reference.py::test_a_pipe_or_a_device_is_refused_at_once",),
+        "a FIFO or device as fit reference is opened (blocks for ever)",
+    ),
+    Mutation(
+        "reference-folder-pipe-read",
+        "livesketch/optim/reference.py",
+        (("        if not file.is_file():", "        if False:"),),
+        ("tests/test_harden_reference.py::test_a_pipe_or_a_device_is_refused_at_once",),
+        "a FIFO among a reference folder's frames is opened",
+    ),
+    Mutation(
+        "reference-full-size-frames",
+        "livesketch/optim/reference.py",
+        (
+            (
+                "                fitted[i] = _fitted(files[i], size)",
+                '                fitted[i] = Image.open(files[i]).convert("RGB")',
+            ),
+            (
+                "    return np.stack([fitted[i] for i in wanted])",
+                "    return np.stack([fit_square(fitted[i], size) for i in wanted])",
+            ),
+        ),
+        ("tests/test_harden_reference.py::test_a_folder_of_large_pngs_is_read_at_the_run_size_in_bounded_memory",),
+        "a folder's frames are all decoded at full size before scaling",
+    ),
+    Mutation(
+        "reference-total-pixels-unchecked",
+        "livesketch/optim/reference.py",
+        (("    if total > MAX_TOTAL_PIXELS:", "    if False:"),),
+        ("tests/test_harden_reference.py::test_the_total_pixel_cap_is_checked_from_the_headers",),
+        "a folder's pixels to decode are not capped",
+    ),
+    Mutation(
+        "reference-decodes-repeats",
+        "livesketch/optim/reference.py",
+        (("            if i not in fitted:", "            if True:"),),
+        ("tests/test_harden_reference.py::test_each_sampled_file_is_decoded_once_and_scaled",),
+        "a file sampled twice is decoded twice",
+    ),
+    # hardening, second round: the public API validates
+    Mutation(
+        "api-config-whole-counts",
+        "livesketch/optim/config.py",
+        (("checks.whole(getattr(self, name), name, least, getattr(LIMITS, name), error=AnimationError)", "pass"),),
+        (
+            API_REPORTED + "[nan-steps]",
+            API_REPORTED + "[fractional-steps]",
+        ),
+        "steps, frames and size are not checked to be whole numbers in range",
+    ),
+    Mutation(
+        "api-fps-bounds",
+        "livesketch/optim/config.py",
+        (("EXPORT_LIMITS.min_fps,\n            EXPORT_LIMITS.max_fps,", "0.0,\n            1e308,"),),
+        (
+            API + "test_the_cli_refuses_an_fps_no_export_plays_before_the_run[1e-320]",
+            API_REPORTED + "[denormal-fps]",
+        ),
+        "a run's fps is not bounded by what its GIF and MP4 play",
+    ),
+    Mutation(
+        "api-weight-bound",
+        "livesketch/optim/config.py",
+        (
+            (
+                "checks.number(getattr(self, name), name, 0, LIMITS.weight, error=AnimationError)",
+                "checks.number(getattr(self, name), name, 0, 1e308, error=AnimationError)",
+            ),
+        ),
+        (API_REPORTED + "[huge-weight]",),
+        "the global weights have no upper bound",
+    ),
+    Mutation(
+        "api-config-flags",
+        "livesketch/optim/config.py",
+        (("checks.flag(getattr(self, name), name, error=AnimationError)", "pass"),),
+        (API_REPORTED + "[text-loop]",),
+        "a string passes as a run's on/off setting",
+    ),
+    Mutation(
+        "api-dtype-choice",
+        "livesketch/optim/config.py",
+        (('checks.choice(self.dtype, "dtype", DTYPES, error=AnimationError)', "pass"),),
+        (API_REPORTED + "[list-dtype]",),
+        "the prior's dtype is not checked with the settings",
+    ),
+    Mutation(
+        "api-recipe-type",
+        "livesketch/optim/recipes.py",
+        (("if not isinstance(name, str) or name not in RECIPES:", "if name not in RECIPES:"),),
+        (API_REPORTED + "[list-recipe]",),
+        "an unhashable recipe raises TypeError",
+    ),
+    Mutation(
+        "api-device-type",
+        "livesketch/devices.py",
+        (("if not isinstance(device, (str, torch.device)):", "if False:"),),
+        (API_REPORTED + "[none-device]",),
+        "a device that is not a name reaches torch.device",
+    ),
+    Mutation(
+        "api-resample-frame-cap",
+        "livesketch/animation.py",
+        (
+            (
+                'count = checks.whole(num_frames, "num_frames", 1, EXPORT_LIMITS.frames, error=AnimationError)',
+                'count = checks.whole(num_frames, "num_frames", 1, error=AnimationError)',
+            ),
+        ),
+        (API_REPORTED + "[resample-past-export-frames]",),
+        "resample makes more frames than an export writes",
+    ),
+    Mutation(
+        "api-frame-points-budget",
+        "livesketch/animation.py",
+        (("if count * max(sketch.num_points, 1) > LIMITS.frame_points:", "if False:"),),
+        (API + "test_resample_and_static_animation_keep_within_the_point_budget",),
+        "resample and static_animation ignore the point budget (a MemoryError)",
+    ),
+    Mutation(
+        "api-animation-fps",
+        "livesketch/animation.py",
+        (('fps = checks.positive(self.fps, "fps", error=AnimationError)', "fps = float(self.fps)"),),
+        (API_REPORTED + "[none-fps]",),
+        "an Animation's fps is converted unchecked",
+    ),
+    Mutation(
+        "api-write-one-line",
+        "livesketch/animation.py",
+        (
+            (
+                "    except OSError as exc:\n        why = one_line(exc.strerror",
+                "    except ZeroDivisionError as exc:\n        why = one_line(exc.strerror",
+            ),
+        ),
+        (API + "test_a_failed_write_is_one_line",),
+        "a failed write of an Animation method raises a raw OSError",
+    ),
+    Mutation(
+        "api-save-flags",
+        "livesketch/animation.py",
+        (("checks.flag(wanted, name, error=AnimationError)", "pass"),),
+        (API + "test_save_refuses_a_flag_that_is_not_true_or_false_before_writing",),
+        "save takes any truthy value as a format flag",
+    ),
+    Mutation(
+        "api-load-source-type",
+        "livesketch/svg/load.py",
+        (("if not isinstance(source, (str, bytes, bytearray, os.PathLike)):", "if False:"),),
+        (API_REPORTED + "[none-source]",),
+        "a source of the wrong type reaches Path()",
+    ),
+    Mutation(
+        "api-load-canvas",
+        "livesketch/svg/load.py",
+        (
+            (
+                'checks.whole(canvas, "canvas", 1, LIMITS.canvas, error=SketchError)',
+                'checks.whole(1, "canvas", 1, LIMITS.canvas, error=SketchError)',
+            ),
+        ),
+        (API_REPORTED + "[zero-canvas]",),
+        "load_svg's canvas is not checked (0 divides by zero)",
+    ),
+    Mutation(
+        "api-render-supersample",
+        "livesketch/raster/rasterizer.py",
+        (('"supersample": (1, 16),', '"supersample": (1, None),'),),
+        (API_REPORTED + "[huge-supersample]",),
+        "render's supersample has no upper bound (an OverflowError)",
+    ),
+    Mutation(
+        "api-render-finite-points",
+        "livesketch/raster/rasterizer.py",
+        (("if not bool(torch.isfinite(points.detach()).all()):", "if False:"),),
+        (
+            API_REPORTED + "[nan-points]",
+            API_REPORTED + "[points-past-float32]",
+        ),
+        "render draws NaN or overflowing points as a blank frame",
+    ),
+    Mutation(
+        "api-sketch-colour",
+        "livesketch/sketch.py",
+        (("rgb = _colour(color)", "rgb = np.asarray(color, dtype=np.float64)"),),
+        (API_REPORTED + "[text-colour]",),
+        "from_strokes converts its colour unchecked",
+    ),
+    Mutation(
+        "api-animate-control",
+        "livesketch/optim/animate.py",
+        (("    check_control(callback, cancel, out_dir, resume, pause_at)\n", "    pass\n"),),
+        (API + "test_animate_checks_every_argument_before_any_work",),
+        "animate's callback, cancel, out_dir, resume and pause_at go unchecked",
+    ),
+    Mutation(
+        "api-animate-config-type",
+        "livesketch/optim/animate.py",
+        (("if config is not None and not isinstance(config, AnimateConfig):", "if False:"),),
+        (API + "test_animate_checks_every_argument_before_any_work",),
+        "animate takes a config of any type",
+    ),
+    Mutation(
+        "api-fit-settings-before-reference",
+        "livesketch/optim/fit.py",
+        (("(config if config.frames is not None else replace(config, frames=1)).validate()", "pass"),),
+        (API + "test_fit_checks_its_settings_before_the_reference_is_opened",),
+        "fit opens the reference before checking its settings",
+    ),
+    Mutation(
+        "api-load-prior-arguments",
+        "livesketch/prior/loading.py",
+        (("    check_arguments(name_or_path, num_frames, sds, resolution, chunk_size, encoder, checkpointing)\n", ""),),
+        (API + "test_load_prior_refuses_hostile_arguments_before_looking_for_weights",),
+        "load_prior looks for weights before checking its arguments",
+    ),
+    # hardening, second round: assemble, stroke styles, huge numbers
+    Mutation(
+        "assemble-clips-frames",
+        "livesketch/cli/sketch.py",
+        (
+            ("first = load_svg(paths[0], clip_edge=False)", "first = load_svg(paths[0])"),
+            ("frame = load_svg(path, clip_edge=False)", "frame = load_svg(path)"),
+        ),
+        (
+            "tests/test_harden_assemble.py::test_assembled_frames_keep_the_geometry_past_the_canvas_edge",
+            "tests/test_harden_assemble.py::test_the_assemble_command_writes_the_frames_as_drawn",
+        ),
+        "assemble reads frames as still sketches, cut at the canvas edge",
+    ),
+    Mutation(
+        "sheet-int-digits",
+        "livesketch/svg/css.py",
+        (
+            (
+                "    except ValueError:\n        raise SketchError(",
+                "    except ZeroDivisionError:\n        raise SketchError(",
+            ),
+        ),
+        (
+            "tests/test_harden_style.py::test_a_huge_number_in_a_style_sheet_is_one_line",
+            "tests/test_harden_style.py::test_the_cli_and_the_page_refuse_a_huge_sheet_number_in_one_line",
+        ),
+        "a huge integer in a <style> sheet escapes as ValueError (traceback)",
+    ),
+    Mutation(
+        "linecap-not-read",
+        "livesketch/svg/style.py",
+        (('("stroke-linecap", "linecap", LINECAPS),', '("stroke-linecap", "linecap", ()),'),),
+        (
+            "tests/test_harden_style.py::test_the_loader_keeps_caps_joins_miter_limits_dashes_and_fill_rules",
+            "tests/test_harden_style.py::test_svg_exports_write_the_styles_back_and_read_back_the_same",
+        ),
+        "the loader drops stroke-linecap",
+    ),
+    Mutation(
+        "svg-writes-round-caps",
+        "livesketch/export/svg.py",
+        (('    if cap != "round":\n', "    if False:\n"),),
+        ("tests/test_harden_style.py::test_svg_exports_write_the_styles_back_and_read_back_the_same",),
+        "the SVG exports write every cap round",
+    ),
+    Mutation(
+        "svg-drops-dashes",
+        "livesketch/export/svg.py",
+        (("    if sketch.dashes[s]:\n", "    if False:\n"),),
+        ("tests/test_harden_style.py::test_svg_exports_write_the_styles_back_and_read_back_the_same",),
+        "the SVG exports write every stroke solid",
+    ),
+    Mutation(
+        "svg-drops-evenodd",
+        "livesketch/export/svg.py",
+        (("            parts.append('fill-rule=\"evenodd\"')", "            pass"),),
+        ("tests/test_harden_style.py::test_svg_exports_write_the_styles_back_and_read_back_the_same",),
+        "the SVG exports write every fill nonzero",
+    ),
+    Mutation(
+        "lottie-round-caps",
+        "livesketch/export/lottie.py",
+        (('"lc": _CAP[keyword(sketch.linecaps[s], LINECAPS)]', '"lc": 2'),),
+        ("tests/test_harden_style.py::test_lottie_writes_caps_joins_miter_limit_dashes_and_fill_rule",),
+        "Lottie writes every cap round",
+    ),
+    Mutation(
+        "lottie-drops-dashes",
+        "livesketch/export/lottie.py",
+        (("    if sketch.dashes[s]:\n", "    if False:\n"),),
+        ("tests/test_harden_style.py::test_lottie_writes_caps_joins_miter_limit_dashes_and_fill_rule",),
+        "Lottie writes every stroke solid",
+    ),
+    Mutation(
+        "lottie-nonzero",
+        "livesketch/export/lottie.py",
+        (('"r": _RULE[keyword(sketch.fill_rules[s], FILL_RULES)],', '"r": 1,'),),
+        ("tests/test_harden_style.py::test_lottie_writes_caps_joins_miter_limit_dashes_and_fill_rule",),
+        "Lottie writes every fill nonzero",
+    ),
+    Mutation(
+        "line-style-unwarned",
+        "livesketch/svg/load.py",
+        (("            self._warn_line_style(style, subpaths, dashes)\n", "            pass\n"),),
+        (
+            "tests/test_harden_style.py::test_what_the_rasterizer_cannot_draw_is_warned_once_per_kind",
+            "tests/test_cli_sketch.py::test_inspect_prints_the_summary",
+        ),
+        "caps, joins and dashes the rasterizer cannot draw are dropped from previews without a word",
+    ),
+    Mutation(
+        "dashed-outline-cut",
+        "livesketch/svg/load.py",
+        (("        if runs and stroke.dashes:\n", "        if False:\n"),),
+        ("tests/test_harden_style.py::test_a_dashed_outline_across_the_edge_is_kept_whole",),
+        "a dashed outline across the edge is cut into runs that restart the dashes",
+    ),
+    Mutation(
+        "overflowed-width-kept",
+        "livesketch/svg/load.py",
+        (("        if not all(math.isfinite(v) for v in (width, offset, *dashes)):\n", "        if False:\n"),),
+        ("tests/test_harden_style.py::test_huge_numbers_elsewhere_are_one_line_too",),
+        "a stroke width or dash overflowing to inf under a transform is kept",
+    ),
+    Mutation(
+        "overlong-dasharray-kept",
+        "livesketch/svg/style.py",
+        (
+            (
+                "    if len(items) > MAX_DASHES:\n        return None, True\n",
+                "    if False:\n        return None, True\n",
+            ),
+        ),
+        ("tests/test_harden_style.py::test_an_overlong_dasharray_is_ignored_with_one_warning",),
+        "a stroke-dasharray of any length is kept",
+    ),
+    Mutation(
+        "evenodd-counted-nonzero",
+        "livesketch/raster/winding.py",
+        (("        _parity(winding, evenodd[first:last], offset, box_area)\n", "        pass\n"),),
+        (
+            "tests/test_harden_style.py::test_the_rasterizer_fills_by_the_strokes_rule_as_cairo",
+            "tests/test_harden_style.py::test_inside_tiles_by_the_even_odd_rule_match_a_dense_count",
+            "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
+        ),
+        "even-odd fills are counted by the non-zero rule",
+    ),
+    Mutation(
+        "evenodd-not-passed",
+        "livesketch/raster/rasterizer.py",
+        (("fill_evenodd=layout.fill_evenodd if self._evenodd else None,", "fill_evenodd=None,"),),
+        (
+            "tests/test_harden_style.py::test_the_rasterizer_fills_by_the_strokes_rule_as_cairo",
+            "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
+        ),
+        "the rasterizer fills every path by the non-zero rule",
     ),
 )
 

@@ -11,22 +11,28 @@ folder is never touched again: a rerun whose fingerprint matches skips the job, 
 fingerprint differs fails that job and says so. A job that stopped half-way (a crash, a killed
 worker, Ctrl-C) left its checkpoint in the partial folder and resumes from it, as long as the
 fingerprint there still matches; a stale partial folder is discarded.
+
+Links. Nothing outside OUT is read, written or deleted through a symbolic link inside it: a link at
+``.partial`` or at a partial folder (or anywhere in one) is removed, never followed, and a link at
+``OUT/<i>/`` fails that job, whatever it points at (:mod:`livesketch.files`).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 import time
 from pathlib import Path
 
 from livesketch.batch.jobs import BatchJob
 from livesketch.errors import LiveSketchError, one_line
+from livesketch.files import read_inside, real_folder, remove, write_replacing
 
 PARTIAL = ".partial"
 JOB_JSON = "job.json"
 FINGERPRINT = "fingerprint"
+#: the largest job.json read back (a record and a fingerprint: a few hundred bytes)
+MAX_JOB_JSON_BYTES = 1_000_000
 
 
 def record(
@@ -45,14 +51,17 @@ def record(
 
 def finished(job: BatchJob, out: Path) -> dict | None:
     """The job's record marked ``skipped`` when ``OUT/<i>/`` holds its results, else None."""
-    done = out / str(job.index) / JOB_JSON
+    data = read_inside(out, out / str(job.index) / JOB_JSON, MAX_JOB_JSON_BYTES)
     try:
-        saved = json.loads(done.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        saved = json.loads(data) if data is not None else None
+    except (ValueError, RecursionError):
         return None
-    if saved.get("fingerprint") != job.fingerprint():
+    if not isinstance(saved, dict) or saved.get("fingerprint") != job.fingerprint():
         return None
-    return record(job, "skipped", outputs=saved.get("outputs", []))
+    outputs = saved.get("outputs", [])
+    if not (isinstance(outputs, list) and all(isinstance(o, str) for o in outputs)):
+        return None
+    return record(job, "skipped", outputs=outputs)
 
 
 def run_job(job: BatchJob, out: str | Path) -> dict:
@@ -62,6 +71,10 @@ def run_job(job: BatchJob, out: str | Path) -> dict:
     skipped = finished(job, out)
     if skipped is not None:
         return skipped
+    if final.is_symlink():
+        return record(
+            job, "failed", error=f"{final} is a symbolic link, not a job folder; remove it or write to another folder"
+        )
     if final.exists():
         return record(
             job,
@@ -74,7 +87,7 @@ def run_job(job: BatchJob, out: str | Path) -> dict:
         _optimise(job, partial)
         outputs = sorted(f"{job.index}/{p.name}" for p in partial.iterdir() if p.name != FINGERPRINT)
         done = record(job, "done", seconds=time.perf_counter() - start, outputs=outputs)
-        write_atomic(partial / JOB_JSON, json.dumps({**done, "fingerprint": job.fingerprint()}, indent=1) + "\n")
+        write_replacing(partial / JOB_JSON, json.dumps({**done, "fingerprint": job.fingerprint()}, indent=1) + "\n")
         (partial / FINGERPRINT).unlink()
         os.rename(partial, final)
         return done
@@ -87,15 +100,29 @@ def run_job(job: BatchJob, out: str | Path) -> dict:
 
 
 def _partial_folder(job: BatchJob, out: Path) -> Path:
-    """``OUT/.partial/<i>/`` for this fingerprint (a stale one, of other inputs, is emptied first)."""
-    partial = out / PARTIAL / str(job.index)
-    mark = partial / FINGERPRINT
+    """``OUT/.partial/<i>/`` for this fingerprint (a stale one, of other inputs, is removed first).
+
+    A link at ``.partial`` or at the job's folder is removed (its target is kept); a folder with a
+    link anywhere inside is stale, whatever its fingerprint says.
+    """
+    partial = real_folder(out / PARTIAL) / str(job.index)
     fingerprint = job.fingerprint()
-    if partial.exists() and (not mark.is_file() or mark.read_text(encoding="utf-8") != fingerprint):
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True, exist_ok=True)
-    mark.write_text(fingerprint, encoding="utf-8")
+    if not _resumable(out, partial, fingerprint):
+        remove(partial)
+    partial.mkdir(exist_ok=True)
+    write_replacing(partial / FINGERPRINT, fingerprint)
     return partial
+
+
+def _resumable(out: Path, partial: Path, fingerprint: str) -> bool:
+    """Whether ``partial`` is a real folder of this fingerprint's job with no link anywhere in it."""
+    mark = read_inside(out, partial / FINGERPRINT, len(fingerprint))
+    if mark is None or mark.decode("utf-8", "replace") != fingerprint:
+        return False
+    for folder, dirs, names in os.walk(partial):
+        if any(os.path.islink(os.path.join(folder, name)) for name in dirs + names):
+            return False
+    return True
 
 
 def _optimise(job: BatchJob, folder: Path) -> None:
@@ -110,10 +137,3 @@ def _optimise(job: BatchJob, folder: Path) -> None:
 
     prior = cached_prior(job.prior, str(job.config.resolved_device()), job.config.frames)
     animate(job.sketch, job.prompt, prior=prior, config=job.config, out_dir=folder, resume=True)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename: readers never see half of it."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)

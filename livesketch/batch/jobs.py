@@ -24,10 +24,19 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from livesketch.errors import LiveSketchError
+from livesketch.errors import LiveSketchError, one_line
+from livesketch.files import UnreadableFile, check_regular, hash_capped, read_capped
 
 #: the keys of a line that are not config fields
 JOB_KEYS = ("sketch", "prompt", "prior", "reference")
+#: the largest jobs file read (tens of thousands of jobs; /dev/zero is refused before reading)
+MAX_JOBS_BYTES = 16_000_000
+#: the largest sketch: load_svg's own cap, so a job that loads is one that can run
+MAX_SKETCH_BYTES = 5_000_000
+#: the largest reference video file, and each frame file of a reference folder
+MAX_REFERENCE_BYTES = 2_000_000_000
+#: an integer setting beyond this is no setting at all (the seed, the largest, is below 2**63)
+MAX_INTEGER = 2**64
 
 
 class JobsFileError(LiveSketchError):
@@ -63,34 +72,63 @@ class BatchJob:
         """A hash of the inputs' bytes and every setting: equal fingerprints give equal results."""
         facts = {
             "kind": self.kind,
-            "sketch": path_digest(self.sketch),
+            "sketch": self.digest("sketch"),
             "prompt": self.prompt,
             "prior": self.prior,
-            "reference": path_digest(self.reference) if self.reference is not None else None,
+            "reference": self.digest("reference") if self.reference is not None else None,
             "config": asdict(self.config),
         }
         return hashlib.sha256(json.dumps(facts, sort_keys=True, default=str).encode()).hexdigest()[:32]
 
+    def digest(self, key: str) -> str:
+        """``path_digest`` of the sketch or the reference, or JobsFileError saying what is wrong with it."""
+        path = getattr(self, key)
+        try:
+            return path_digest(path, MAX_SKETCH_BYTES if key == "sketch" else MAX_REFERENCE_BYTES)
+        except UnreadableFile as exc:
+            raise JobsFileError(f"job {self.index}: the {key} {str(path)!r} {exc}") from None
 
-def path_digest(path: Path) -> str:
-    """SHA-256 of a file's bytes, or of a folder's files (names and bytes, sorted)."""
+
+def path_digest(path: Path, max_bytes: int = MAX_REFERENCE_BYTES) -> str:
+    """SHA-256 of a file's bytes, or of a reference folder's frame files (names and bytes, sorted).
+
+    Only what the reference reader reads is hashed (the image files directly in the folder), each a
+    regular file of at most ``max_bytes``, so a folder such as ``/`` is not walked and ``/dev/zero``
+    is not read.
+    """
     h = hashlib.sha256()
-    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
-    for file in files:
-        h.update(str(file.relative_to(path) if path.is_dir() else "").encode())
-        h.update(file.read_bytes())
+    if not path.is_dir():
+        h.update(b"")
+        hash_capped(h, path, max_bytes)
+        return h.hexdigest()
+    for file in _frame_files(path):
+        h.update(str(file.relative_to(path)).encode())
+        try:
+            hash_capped(h, file, max_bytes)
+        except UnreadableFile as exc:
+            raise UnreadableFile(f"holds {one_line(repr(file.name), 80)}, which {exc}") from None
     return h.hexdigest()
+
+
+def _frame_files(folder: Path) -> list[Path]:
+    """The frame files of a reference folder, as the reference reader picks them (at most its cap)."""
+    from livesketch.optim.reference import IMAGE_SUFFIXES, MAX_FRAMES
+
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if len(files) > MAX_FRAMES:
+        raise UnreadableFile(f"holds more than {MAX_FRAMES} frames; keep fewer")
+    return files
 
 
 def load_jobs(path: str | Path) -> list[BatchJob]:
     """Read and check every line of the jobs file; raises JobsFileError naming the first bad line."""
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise JobsFileError(
-            f"cannot read the jobs file {path} ({type(exc).__name__}); give a UTF-8 JSON-lines file"
-        ) from None
+        lines = read_capped(path, MAX_JOBS_BYTES).decode("utf-8").splitlines()
+    except UnreadableFile as exc:
+        raise JobsFileError(f"the jobs file {path} {exc}; give a UTF-8 JSON-lines file") from None
+    except UnicodeDecodeError:
+        raise JobsFileError(f"the jobs file {path} is not UTF-8 text; give a UTF-8 JSON-lines file") from None
     while lines and not lines[-1].strip():
         lines.pop()
     if not lines:
@@ -111,10 +149,7 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
 
     if not line.strip():
         raise JobsFileError("the line is empty; remove it (job numbers are line numbers)")
-    try:
-        spec = json.loads(line)
-    except json.JSONDecodeError as exc:
-        raise JobsFileError(f"not valid JSON ({exc.msg} at column {exc.colno})") from None
+    spec = _parse(line)
     if not isinstance(spec, dict):
         raise JobsFileError('not a JSON object; write {"sketch": ..., "prompt": ...}')
     sketch = _existing(spec, "sketch", base, required=True)
@@ -131,8 +166,8 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
             continue
         if key not in known:
             raise JobsFileError(
-                f"unknown field {key!r}; use sketch, prompt, prior, reference or a field of {cls.__name__} "
-                f"({', '.join(known)})"
+                f"unknown field {one_line(repr(key), 80)}; use sketch, prompt, prior, reference or a field of "
+                f"{cls.__name__} ({', '.join(known)})"
             )
         settings[key] = _setting(key, value, getattr(defaults, key))
     prior = None
@@ -151,44 +186,87 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
     return BatchJob(index=index, sketch=sketch, prompt=prompt, prior=prior, reference=reference, config=config)
 
 
+def _parse(line: str) -> Any:
+    """The line's JSON, or JobsFileError: malformed, nested past the parser's depth, a number too long."""
+    try:
+        return json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise JobsFileError(f"not valid JSON ({exc.msg} at column {exc.colno})") from None
+    except RecursionError:
+        raise JobsFileError("not valid JSON (nested too deeply); write a flat object") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise JobsFileError("not valid JSON (a number with too many digits); write plain numbers") from None
+
+
 def _existing(spec: dict, key: str, base: Path, *, required: bool) -> Path | None:
     value = spec.get(key)
     if value is None and not required:
         return None
     if not isinstance(value, str) or not value:
         raise JobsFileError(f'"{key}" must be a file path' + ("" if required else " when given"))
-    path = Path(value).expanduser()
-    path = path if path.is_absolute() else base / path
-    if not path.exists():
-        raise JobsFileError(f"the {key} {value!r} does not exist (relative paths start at the jobs file's folder)")
-    return path.resolve()
+    shown = one_line(repr(value), 120)
+    try:
+        path = Path(value).expanduser()
+        path = (path if path.is_absolute() else base / path).resolve()
+        exists = path.exists()
+    except (OSError, ValueError, RuntimeError):  # a NUL, a name too long, an unknown ~user
+        raise JobsFileError(f"the {key} {shown} is not a usable path; give a file path") from None
+    if not exists:
+        raise JobsFileError(f"the {key} {shown} does not exist (relative paths start at the jobs file's folder)")
+    if key == "reference" and path.is_dir():
+        return path
+    try:
+        check_regular(path, MAX_SKETCH_BYTES if key == "sketch" else MAX_REFERENCE_BYTES)
+    except UnreadableFile as exc:
+        kind = "an SVG file" if key == "sketch" else "a video file or a folder of frames"
+        raise JobsFileError(f"the {key} {shown} {exc}; give {kind}") from None
+    return path
 
 
 def _setting(key: str, value: Any, default: Any) -> Any:
     """``value`` converted to the type of the field's default, or JobsFileError."""
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    shown = one_line(json.dumps(value), 80)
     if isinstance(default, bool):
         if isinstance(value, bool):
             return value
-        raise JobsFileError(f"{key} must be true or false, not {json.dumps(value)}")
+        raise JobsFileError(f"{key} must be true or false, not {shown}")
     if isinstance(default, int):
-        if number and float(value).is_integer():
-            return int(value)
-        raise JobsFileError(f"{key} must be a whole number, not {json.dumps(value)}")
+        whole = _whole(value)
+        if whole is not None:
+            return whole
+        raise JobsFileError(f"{key} must be a whole number below 2**64, not {shown}")
     if isinstance(default, float) or default is None:
-        if number and math.isfinite(value):
-            return float(value)
-        raise JobsFileError(f"{key} must be a number, not {json.dumps(value)}")
+        number = _finite(value)
+        if number is not None:
+            return number
+        raise JobsFileError(f"{key} must be a number, not {shown}")
     if isinstance(default, str):
         if isinstance(value, str):
             return value
-        raise JobsFileError(f"{key} must be a string, not {json.dumps(value)}")
+        raise JobsFileError(f"{key} must be a string, not {shown}")
     if isinstance(default, tuple):
-        if (
-            isinstance(value, list)
-            and len(value) == len(default)
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        ):
-            return tuple(float(v) for v in value)
-        raise JobsFileError(f"{key} must be a list of {len(default)} numbers, not {json.dumps(value)}")
+        numbers = [_finite(v) for v in value] if isinstance(value, list) and len(value) == len(default) else [None]
+        if None not in numbers:
+            return tuple(numbers)
+        raise JobsFileError(f"{key} must be a list of {len(default)} numbers, not {shown}")
     raise JobsFileError(f"{key} cannot be set from a jobs file")
+
+
+def _whole(value: Any) -> int | None:
+    """``value`` as an int when it is a whole JSON number of a size any setting could take, else None."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    if isinstance(value, float) and not value.is_integer():
+        return None
+    return int(value) if abs(value) < MAX_INTEGER else None
+
+
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, else None (an integer too large for a float is not one)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None

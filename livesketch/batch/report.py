@@ -10,20 +10,31 @@ from __future__ import annotations
 
 import html
 import json
+import os
 from pathlib import Path
 
-from livesketch.batch.execute import write_atomic
 from livesketch.batch.jobs import BatchJob
+from livesketch.errors import AnimationError
+from livesketch.files import write_replacing
 
 SUMMARY = "summary.jsonl"
 INDEX = "index.html"
 
 
 def write_reports(out: Path, jobs: list[BatchJob], records: list[dict]) -> None:
-    """Write ``OUT/summary.jsonl`` (records in job order) and ``OUT/index.html``."""
+    """Write ``OUT/summary.jsonl`` (records in job order) and ``OUT/index.html``, replacing links there.
+
+    A failed write (a full disk, a read-only folder) is one line: the batch cannot report, so it stops.
+    """
     records = sorted(records, key=lambda r: r["job"])
-    write_atomic(out / SUMMARY, "".join(json.dumps(r) + "\n" for r in records))
-    write_atomic(out / INDEX, gallery(jobs, records))
+    try:
+        write_replacing(out / SUMMARY, "".join(json.dumps(r) + "\n" for r in records))
+        write_replacing(out / INDEX, gallery(jobs, records))
+    except OSError as exc:
+        why = os.strerror(exc.errno) if exc.errno else type(exc).__name__
+        raise AnimationError(
+            f"cannot write the batch's summary into {out} ({why}); free some space or use another folder"
+        ) from None
 
 
 def gallery(jobs: list[BatchJob], records: list[dict]) -> str:

@@ -8,12 +8,14 @@ at once on the cluster; each record is reported as it arrives and ``summary.json
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 
 from livesketch.batch.execute import finished, run_job
 from livesketch.batch.jobs import BatchJob
 from livesketch.batch.report import write_reports
+from livesketch.errors import AnimationError
 
 
 def run_batch(
@@ -34,8 +36,7 @@ def run_batch(
         gpus_per_job: GPUs each task asks for on a cluster with GPUs.
         on_record: hears every job's record as soon as it is known (a progress bar).
     """
-    out = Path(out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(out)
     records: list[dict] = []
 
     def report(r: dict) -> None:
@@ -62,3 +63,18 @@ def run_batch(
         for r in run_on_ray(todo, out, gpus_per_job=gpus_per_job):
             report(r)
     return sorted(records, key=lambda r: r["job"])
+
+
+def output_folder(out: str | Path) -> Path:
+    """``out`` resolved and made if needed, or one line saying why it cannot be (a file there, no access)."""
+    out = Path(out).resolve()
+    if out.exists() and not out.is_dir():
+        raise AnimationError(f"the output folder {out} is a file, not a folder; give a folder path with -o")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = os.strerror(exc.errno) if exc.errno else type(exc).__name__
+        raise AnimationError(
+            f"cannot make the output folder {out} ({why}); give a folder you can write with -o"
+        ) from None
+    return out

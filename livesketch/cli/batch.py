@@ -35,11 +35,16 @@ def _batch(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from livesketch.batch import load_jobs, run_batch
+    from livesketch.batch.cluster import check_address
+    from livesketch.batch.run import output_folder
     from livesketch.errors import LiveSketchError
 
     jobs = load_jobs(args.jobs)
     if args.gpus_per_job <= 0:
         raise LiveSketchError("--gpus-per-job must be above 0 (fractions share a GPU)")
+    output_folder(args.out)  # an OUT that cannot be a folder, or a cluster that does not answer: said before the bar
+    if args.ray is not None:
+        check_address(args.ray)
     counts = {"done": 0, "skipped": 0, "failed": 0}
     with tqdm(total=len(jobs), desc="batch", unit="job", file=sys.stderr, dynamic_ncols=True) as bar:
 

@@ -103,19 +103,29 @@ def _bar(total: int, label: str):
 
 def _evaluate_inputs(args: argparse.Namespace, loaded: list, clip, xclip) -> tuple[list[dict], list[str]]:
     from livesketch.metrics import evaluate
-    from livesketch.metrics.pictures import write_pictures
 
     rows = []
     with _bar(len(loaded), "eval") as bar:
         for item in loaded:
             rows.append(evaluate(item.animation, item.prompt, clip=clip, xclip=xclip))
             if args.plot:
-                prefix = "" if item.path.is_dir() or item.path.name == "animation.svg" else f"{item.path.stem}."
-                rows[-1]["pictures"] = {
-                    k: str(v) for k, v in write_pictures(item.animation, item.folder, prefix).items()
-                }
+                rows[-1]["pictures"] = _plot(item)
             bar.update()
     return rows, [str(item.path) for item in loaded]
+
+
+def _plot(item) -> dict[str, str]:
+    """Write the input's motion.svg and onion.svg beside it; one line when its folder cannot take them."""
+    from livesketch.metrics.pictures import write_pictures
+
+    prefix = "" if item.path.is_dir() or item.path.name == "animation.svg" else f"{item.path.stem}."
+    try:
+        return {k: str(v) for k, v in write_pictures(item.animation, item.folder, prefix).items()}
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise AnimationError(
+            f"cannot write the pictures into {item.folder} ({why}); drop --plot or copy the input"
+        ) from None
 
 
 def _run_suite(args: argparse.Namespace, pairs: list, clip, xclip) -> tuple[list[dict], list[str]]:
@@ -123,7 +133,11 @@ def _run_suite(args: argparse.Namespace, pairs: list, clip, xclip) -> tuple[list
 
     suite = Suite(args.out, paper_animate(args.prior, args.steps, args.device, recipe=args.recipe), clip, xclip)
     with _bar(len(pairs), "suite") as bar:
-        results = suite.run(pairs, lambda done: bar.update())
+        try:
+            results = suite.run(pairs, lambda done: bar.update())
+        except OSError as exc:  # -o is a file, a read-only folder, a full disk
+            why = exc.strerror or type(exc).__name__
+            raise AnimationError(f"cannot write the suite's results into {args.out} ({why}); give another -o") from None
     print(f"wrote {args.out / 'results.json'} and {args.out / 'results.txt'}", file=sys.stderr)
     return list(results["rows"].values()), list(results["rows"])
 

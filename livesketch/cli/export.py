@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from livesketch.errors import AnimationError, one_line
+
 FORMATS = ("lottie", "dotlottie", "css", "svg", "gif", "mp4", "frames")
 
 
@@ -35,17 +37,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Read the animation, write it in the asked format and print what was written."""
     from livesketch.animation import load_animation
-    from livesketch.export import css, dotlottie, frames, lottie, smil, video
 
     animation = load_animation(args.animation)
+    try:
+        written = _write(animation, args)
+    except OSError as exc:  # a full disk, a folder where the file goes, a file that takes no writes
+        why = one_line(exc.strerror or str(exc) or type(exc).__name__, 160)
+        raise AnimationError(
+            f"cannot write {args.out} ({why}); choose another output path or free some space"
+        ) from None
+    print(written)
+    return 0
+
+
+def _write(animation, args: argparse.Namespace) -> Path:
+    """Write ``animation`` as ``args.to`` into ``args.out``; the writer's OSError passes up."""
+    from livesketch.export import css, dotlottie, frames, lottie, smil, video
+
     mode = args.calc_mode or animation.info.get("calc_mode", "linear")
     vector = {"lottie": lottie, "dotlottie": dotlottie, "css": css, "svg": smil}
     if args.to in vector:
-        written = vector[args.to].write(animation, args.out, args.precision, mode)
-    elif args.to == "frames":
+        return vector[args.to].write(animation, args.out, args.precision, mode)
+    if args.to == "frames":
         frames.write(animation, args.out, args.precision)
-        written = args.out
-    else:
-        written = (video.write_gif if args.to == "gif" else video.write_mp4)(animation, args.out, args.size)
-    print(written)
-    return 0
+        return args.out
+    return (video.write_gif if args.to == "gif" else video.write_mp4)(animation, args.out, args.size)

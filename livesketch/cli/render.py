@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from livesketch.errors import LiveSketchError
+from livesketch.limits import LIMITS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,8 +27,8 @@ def run(args: argparse.Namespace) -> int:
 
     import livesketch
 
-    if not 1 <= args.size <= 8192:
-        raise LiveSketchError("--size must be from 1 to 8192 pixels; pass a --size in that range")
+    if not 1 <= args.size <= LIMITS.render_size:
+        raise LiveSketchError(f"--size must be from 1 to {LIMITS.render_size} pixels; pass a --size in that range")
     if not args.output.parent.is_dir():
         raise LiveSketchError("the output folder does not exist; create it or pick another -o path")
     sketch = livesketch.load_svg(args.sketch)

@@ -54,14 +54,18 @@ def run_inspect(args: argparse.Namespace) -> int:
 
 
 def assemble_frames(paths: list[Path], fps: float) -> Animation:
-    """One animation from frame SVGs; the first frame gives the structure and style."""
+    """One animation from frame SVGs; the first frame gives the structure and style.
+
+    Frames are read without the still sketch's cut at the canvas edge (``clip_edge=False``): a
+    drawing that moves partly out of view keeps its shape, as the keyframes of an animated SVG do.
+    """
     from livesketch.animation import Animation
     from livesketch.svg.load import load_svg
 
-    first = load_svg(paths[0])
+    first = load_svg(paths[0], clip_edge=False)
     frames = [first.points]
     for path in paths[1:]:
-        frame = load_svg(path)
+        frame = load_svg(path, clip_edge=False)
         same = (
             frame.num_points == first.num_points
             and np.array_equal(frame.offsets, first.offsets)

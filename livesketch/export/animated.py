@@ -20,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from livesketch.errors import AnimationError
+from livesketch.limits import EXPORT_LIMITS
 from livesketch.sketch import Sketch
 
 CALC_MODES = ("linear", "discrete")
@@ -39,6 +40,18 @@ def check_playback(animation: Animated, calc_mode: str) -> None:
         raise AnimationError(f"calc_mode must be one of {', '.join(CALC_MODES)}")
     if not (math.isfinite(animation.fps) and animation.fps > 0):
         raise AnimationError("fps must be a positive number")
+
+
+def check_frame_count(animation: Animated) -> int:
+    """The frame count, once it is within what a frame-by-frame export writes (each frame is drawn
+    or written in turn, so the time grows with the count an animated SVG's keyframes can claim)."""
+    count = len(animation.frames)
+    if count > EXPORT_LIMITS.frames:
+        raise AnimationError(
+            f"the animation has {count} frames, over the {EXPORT_LIMITS.frames} a GIF, MP4 or frames export "
+            "writes; resample it to fewer frames"
+        )
+    return count
 
 
 def keyframe_indices(num_frames: int, calc_mode: str) -> list[int]:

@@ -12,9 +12,10 @@ Canvas. ``w`` x ``h`` is the document size the SVG export writes (its width and 
 viewBox's own size when the source set none), and the layer transform maps viewBox units onto it
 with the document's preserveAspectRatio, so the composition shows what a browser shows.
 
-Style, as the SVG: stroke colour, width (user units) and opacity, round caps and joins; a fill
-(non-zero rule) for filled strokes, painted under the stroke. Lottie draws the first item of a
-list on top, so groups go in reverse stroke order and each group lists path, stroke, fill.
+Style, as the SVG: stroke colour, width (user units) and opacity, the stroke's caps, joins (and
+miter limit) and dashes (user units); a fill with the stroke's rule for filled strokes, painted
+under the stroke. Lottie draws the first item of a list on top, so groups go in reverse stroke
+order and each group lists path, stroke, fill.
 
 Time. ``fr`` is the animation's fps, ``ip = 0``, ``op = F`` (exclusive: frames ``0 .. F-1``
 play, then the loop restarts). ``linear`` keyframes at ``t = 0 .. F`` ease linearly and the one
@@ -33,8 +34,8 @@ import numpy as np
 
 from livesketch.errors import AnimationError
 from livesketch.export.animated import Animated, check_playback, keyframe_indices
-from livesketch.export.svg import decimals
-from livesketch.sketch import Sketch
+from livesketch.export.svg import decimals, keyword
+from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
 from livesketch.svg.viewbox import viewbox_matrix
 
 #: the Bodymovin format version players read (``v``) and the lottie-spec version (``ver``, MMmmpp)
@@ -42,6 +43,10 @@ BODYMOVIN_VERSION = "5.12.0"
 SPEC_VERSION = 10000
 _LINEAR_OUT = {"x": 0, "y": 0}
 _LINEAR_IN = {"x": 1, "y": 1}
+#: Lottie's line cap (``lc``), line join (``lj``) and fill rule (``r``) codes
+_CAP = {"butt": 1, "round": 2, "square": 3}
+_JOIN = {"miter": 1, "round": 2, "bevel": 3}
+_RULE = {"nonzero": 1, "evenodd": 2}
 
 
 @contextmanager
@@ -121,19 +126,40 @@ def _canvas(sketch: Sketch) -> tuple[int, int, dict]:
     return w, h, transform
 
 
+def _length(value: float, scale: float) -> float:
+    """A width, dash or offset in canvas pixels as a finite length in user units."""
+    length = float(value * scale)
+    if not np.isfinite(length):
+        raise AnimationError("a stroke width or dash is not a finite number; check the sketch")
+    return round(length, 4)
+
+
+def _line(sketch: Sketch, s: int) -> dict:
+    """Stroke ``s``'s caps, joins, miter limit (for miter joins) and dashes (``d``: dash, gap, ..., offset)."""
+    join = keyword(sketch.linejoins[s], LINEJOINS)
+    line: dict = {"lc": _CAP[keyword(sketch.linecaps[s], LINECAPS)], "lj": _JOIN[join]}
+    if join == "miter":
+        line["ml"] = _length(sketch.miter_limits[s], 1.0)
+    if sketch.dashes[s]:
+        scale = sketch.viewbox.scale
+        line["d"] = [
+            {"n": "dg"[k % 2], "nm": ("dash", "gap")[k % 2], "v": _value(_length(d, scale))}
+            for k, d in enumerate(sketch.dashes[s])
+        ] + [{"n": "o", "nm": "offset", "v": _value(_length(sketch.dash_offsets[s], scale))}]
+    return line
+
+
 def _style(sketch: Sketch, s: int) -> list[dict]:
     items = []
     if sketch.stroked[s]:
-        width = float(sketch.widths[s] * sketch.viewbox.scale)
         items.append(
             {
                 "ty": "st",
                 "nm": "stroke",
                 "c": _value(_colour(sketch.colors[s])),
                 "o": _value(_opacity(sketch.opacities[s])),
-                "w": _value(round(width, 4)),
-                "lc": 2,
-                "lj": 2,
+                "w": _value(_length(sketch.widths[s], sketch.viewbox.scale)),
+                **_line(sketch, s),
             }
         )
     if sketch.filled[s]:
@@ -143,7 +169,7 @@ def _style(sketch: Sketch, s: int) -> list[dict]:
                 "nm": "fill",
                 "c": _value(_colour(sketch.fills[s])),
                 "o": _value(_opacity(sketch.fill_opacities[s])),
-                "r": 1,
+                "r": _RULE[keyword(sketch.fill_rules[s], FILL_RULES)],
             }
         )
     return items

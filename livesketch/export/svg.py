@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from livesketch.errors import AnimationError
-from livesketch.sketch import Sketch
+from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
 from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 
 FOOTER = "</g>\n</svg>\n"
@@ -39,6 +39,14 @@ def hex_colour(rgb: np.ndarray) -> str:
         raise AnimationError("a stroke colour is not three finite numbers; check Sketch.colors and fills")
     r, g, b = (int(round(c * 255)) for c in np.clip(rgb, 0.0, 1.0))
     return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def keyword(value: object, allowed: tuple[str, ...]) -> str:
+    """A stroke's line cap, join or fill rule, checked against SVG's keywords (the only text written)."""
+    text = str(value)
+    if text not in allowed:
+        raise AnimationError("a stroke's line cap, line join or fill rule is not an SVG keyword; check the sketch")
+    return text
 
 
 def decimals(sketch: Sketch, precision: int) -> int:
@@ -94,8 +102,26 @@ def header(sketch: Sketch, head: str = "") -> str:
     )
 
 
+def line_style(sketch: Sketch, s: int) -> list[str]:
+    """Stroke ``s``'s caps, joins, miter limit and dashes where they differ from the group's round
+    caps and joins (:func:`header`), dashes in user units as the width."""
+    parts = []
+    cap, join = keyword(sketch.linecaps[s], LINECAPS), keyword(sketch.linejoins[s], LINEJOINS)
+    if cap != "round":
+        parts.append(f'stroke-linecap="{cap}"')
+    if join != "round":
+        parts.append(f'stroke-linejoin="{join}"')
+    if join == "miter" and sketch.miter_limits[s] != 4:
+        parts.append(f'stroke-miterlimit="{num(sketch.miter_limits[s])}"')
+    if sketch.dashes[s]:
+        parts.append(f'stroke-dasharray="{" ".join(num(d * sketch.viewbox.scale) for d in sketch.dashes[s])}"')
+        if sketch.dash_offsets[s]:
+            parts.append(f'stroke-dashoffset="{num(sketch.dash_offsets[s] * sketch.viewbox.scale)}"')
+    return parts
+
+
 def style(sketch: Sketch, s: int) -> str:
-    """The attributes of stroke ``s``: stroke paint, width, opacity and fill."""
+    """The attributes of stroke ``s``: stroke paint, width, opacity and line style; fill and its rule."""
     parts = []
     if sketch.stroked[s]:
         parts.append(
@@ -103,10 +129,13 @@ def style(sketch: Sketch, s: int) -> str:
         )
         if sketch.opacities[s] < 1:
             parts.append(f'stroke-opacity="{num(min(max(sketch.opacities[s], 0.0), 1.0))}"')
+        parts += line_style(sketch, s)
     if sketch.filled[s]:
         parts.append(f'fill="{hex_colour(sketch.fills[s])}"')
         if sketch.fill_opacities[s] < 1:
             parts.append(f'fill-opacity="{num(min(sketch.fill_opacities[s], 1.0))}"')
+        if keyword(sketch.fill_rules[s], FILL_RULES) != "nonzero":
+            parts.append('fill-rule="evenodd"')
     return " ".join(parts)
 
 

@@ -8,7 +8,9 @@
 
 Both are written from this module's own template and numbers only: labels are fixed words,
 numbers are formatted floats, stroke paths and colours come from the exporter (which rebuilds
-them from validated numbers), so nothing from an input file is echoed.
+them from validated numbers), so nothing from an input file is echoed. Each is written to a
+temporary file and renamed over its name, so a link left at ``motion.svg`` is replaced, never
+written through.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from livesketch.export.svg import FOOTER, header, path_data, style
+from livesketch.files import write_replacing
 from livesketch.metrics.motion import similarity_to_first
 
 MOTION_SVG = "motion.svg"
@@ -103,6 +106,6 @@ def write_pictures(animation, out_dir: str | Path, prefix: str = "") -> dict[str
     out_dir.mkdir(parents=True, exist_ok=True)
     losses = animation.info.get("loss") if isinstance(animation.info.get("loss"), dict) else None
     written = {"motion": out_dir / f"{prefix}{MOTION_SVG}", "onion": out_dir / f"{prefix}{ONION_SVG}"}
-    written["motion"].write_text(motion_chart_svg(animation.frames, losses), encoding="utf-8")
-    written["onion"].write_text(onion_svg(animation.sketch, animation.frames), encoding="utf-8")
+    write_replacing(written["motion"], motion_chart_svg(animation.frames, losses))
+    write_replacing(written["onion"], onion_svg(animation.sketch, animation.frames))
     return written

@@ -1,7 +1,10 @@
 """What ``livesketch eval`` reads: an animated SVG, or an OUT_DIR of ``animate``/``fit`` with its run.json.
 
 From run.json only the prompt (a string) and the loss curves (lists of numbers under the animator's
-pass names) are taken; anything else in it is ignored.
+pass names) are taken; anything else in it is ignored. It is read only when it is a regular file of
+at most :data:`MAX_RUN_JSON_BYTES` (the longest run's, 100,000 steps, is about 10 MB), and JSON
+nested past the parser's depth or with a number too long to convert is one line, like any other
+unreadable run.json.
 """
 
 from __future__ import annotations
@@ -13,9 +16,12 @@ from pathlib import Path
 
 from livesketch.animation import Animation, load_animation
 from livesketch.errors import AnimationError
+from livesketch.files import UnreadableFile, read_capped
 
 ANIMATION_SVG = "animation.svg"
 RUN_JSON = "run.json"
+#: the largest run.json read
+MAX_RUN_JSON_BYTES = 64_000_000
 
 
 @dataclass
@@ -35,17 +41,29 @@ def _losses(run: dict) -> dict[str, list[float]]:
     return {
         str(name): [float(v) for v in values]
         for name, values in loss.items()
-        if isinstance(values, list) and all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+        if isinstance(values, list) and all(_finite(v) for v in values)
     }
+
+
+def _finite(value: object) -> bool:
+    """Whether ``value`` is a JSON number a float holds (an integer of 400 digits is not)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def _read_run(folder: Path) -> dict:
     path = folder / RUN_JSON
-    if not path.is_file():
+    if not path.exists():
         return {}
     try:
-        run = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        run = json.loads(read_capped(path, MAX_RUN_JSON_BYTES).decode("utf-8"))
+    except UnreadableFile as exc:
+        raise AnimationError(f"{path} {exc}; delete it or rerun the animation") from None
+    except (ValueError, RecursionError):  # not UTF-8, not JSON, nested too deeply, a number too long
         raise AnimationError(f"{path} is not readable JSON; delete it or rerun the animation") from None
     return run if isinstance(run, dict) else {}
 

@@ -17,6 +17,8 @@ before torch or transformers are imported, so the message comes in a fraction of
 
 from __future__ import annotations
 
+import pickle
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -109,8 +111,17 @@ def _download(spec: ModelSpec, where: str) -> str:
 
 
 def _load(spec: ModelSpec, load):
+    """Run ``load``; a damaged folder, or weights pickled with more than tensors (torch refuses to
+    unpickle those, running none of it), becomes one line."""
     try:
-        return load()
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Detected pickle protocol", category=UserWarning)
+            return load()
+    except pickle.UnpicklingError:
+        raise MetricModelError(
+            f"the {spec.what} model {spec.name} has pickled weights that are not plain tensors; they were refused "
+            f"unread: use its safetensors weights, or {_how(spec)}"
+        ) from None
     except (OSError, ValueError, KeyError) as exc:
         raise MetricModelError(
             f"cannot load the {spec.what} model {spec.name} ({_why(exc)}); its files look damaged: {_how(spec)}"

@@ -7,6 +7,7 @@ paper's recipe); :func:`livesketch.optim.loop.run_passes` optimises and writes t
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -14,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
-from livesketch.errors import AnimationError
+from livesketch import checks
+from livesketch.errors import AnimationError, PriorError, SketchError
 from livesketch.optim.config import AnimateConfig, _default_prior
 from livesketch.optim.loop import Control, Progress, run_passes
 from livesketch.optim.passes import LossFn, Pass, build_field, field_groups
@@ -34,6 +36,36 @@ def load_sketch(sketch: Sketch | str | Path) -> Sketch:
     if isinstance(sketch, livesketch.Sketch):
         return sketch
     return livesketch.load_svg(sketch)
+
+
+def check_sketch(sketch: object) -> None:
+    """Refuse, before anything is loaded, a sketch that is neither a Sketch nor what load_svg reads."""
+    from livesketch.sketch import Sketch
+
+    if not isinstance(sketch, (Sketch, str, os.PathLike, bytes, bytearray)):
+        raise SketchError(f"the sketch must be a Sketch, an SVG path, SVG text or bytes, not {checks.shown(sketch)}")
+
+
+def check_control(callback: object, cancel: object, out_dir: object, resume: object, pause_at: object) -> None:
+    """The arguments animate and fit share: a callback, a cancel event, the output folder, resume
+    and pause_at, each of its type (a string callback or a float pause fails only mid-run)."""
+    checks.function_or_none(callback, "callback", error=AnimationError)
+    if cancel is not None and not callable(getattr(cancel, "is_set", None)):
+        raise AnimationError(f"cancel must be a threading.Event or None, not {checks.shown(cancel)}")
+    checks.optional_path(out_dir, "out_dir", error=AnimationError)
+    checks.flag(resume, "resume", error=AnimationError)
+    if pause_at is not None:
+        checks.whole(pause_at, "pause_at", 0, error=AnimationError)
+
+
+def check_prior(prior: object) -> None:
+    """None, a model id or folder, or an object with a Prior's methods (checked before it is used)."""
+    if prior is None or isinstance(prior, (str, Path)):
+        if isinstance(prior, str) and not prior.strip():
+            raise PriorError("the prior name is empty; give a model id, a folder or toy, or None for the default")
+        return
+    if not all(callable(getattr(prior, method, None)) for method in ("encode_prompt", "sds_loss")):
+        raise PriorError(f"prior must be a Prior, a model id or a folder, not {checks.shown(prior)}")
 
 
 def animate(
@@ -66,10 +98,17 @@ def animate(
         pause_at: stop once this many steps are done (checkpoint written, no outputs,
             ``info["paused"]``); a resume then continues exactly where it stopped.
     """
+    check_sketch(sketch)
+    if not isinstance(prompt, str):
+        raise AnimationError(f"the prompt must be text describing the motion, not {checks.shown(prompt)}")
+    if not prompt.strip():
+        raise AnimationError("the prompt is empty; describe the motion, e.g. --prompt 'The cat is playing.'")
+    check_prior(prior)
+    check_control(callback, cancel, out_dir, resume, pause_at)
+    if config is not None and not isinstance(config, AnimateConfig):
+        raise AnimationError(f"config must be an AnimateConfig or None, not {checks.shown(config)}")
     config = config or AnimateConfig.for_prior(prior)
     config.validate()
-    if not prompt or not prompt.strip():
-        raise AnimationError("the prompt is empty; describe the motion, e.g. --prompt 'The cat is playing.'")
     sketch = load_sketch(sketch)
     device = config.resolved_device()
     recipe = get_recipe(config.recipe)

@@ -19,13 +19,13 @@ follow :func:`livesketch.optim.schedule.lr_multiplier`. Adam with betas (0.9, 0.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from livesketch import checks
 from livesketch.defaults import ANCHORS, GlobalWeights
 from livesketch.errors import AnimationError
-from livesketch.limits import LIMITS
+from livesketch.limits import EXPORT_LIMITS, LIMITS
 from livesketch.optim.recipes import get_recipe
 
 if TYPE_CHECKING:
@@ -33,6 +33,8 @@ if TYPE_CHECKING:
 
 #: the supplement's recommended range of local learning rates, spanned by motion 0 .. 1
 MOTION_LR_RANGE = (1e-3, 5e-3)
+#: the precisions a loaded prior runs in (``livesketch.prior.loading.DTYPES`` and ``auto``)
+DTYPES = ("auto", "float16", "bfloat16", "float32")
 
 
 @dataclass
@@ -89,20 +91,12 @@ class RunSettings:
     eps: float = 1e-6
 
     def validate(self) -> None:
-        """Raise AnimationError (one line) on settings that cannot run."""
-        if self.steps < 1 or self.frames < 1 or self.size < 8:
-            raise AnimationError("steps and frames must be at least 1 and size at least 8; pass sensible values")
-        for name in ("steps", "frames", "size"):
-            if getattr(self, name) > getattr(LIMITS, name):
-                raise AnimationError(
-                    f"{name} must be at most {getattr(LIMITS, name)}, not {getattr(self, name)}; pass a smaller value"
-                )
-        if not 0 <= self.seed <= LIMITS.seed:
-            raise AnimationError(f"the seed must be a whole number from 0 to {LIMITS.seed}; pass another seed")
-        if not (math.isfinite(self.fps) and self.fps > 0):
-            raise AnimationError(f"fps must be a positive number, not {self.fps}")
-        if self.preview_every < 1 or self.checkpoint_every < 1:
-            raise AnimationError("preview_every and checkpoint_every must be at least 1")
+        """Raise AnimationError (one line) on settings that cannot run: a wrong type, NaN or
+        infinity, a value out of range (:mod:`livesketch.limits`), before anything is loaded."""
+        self._check_counts()
+        self._check_rates()
+        for name in ("local", "global_path", "net", "loop", "uniform_scale", "profile"):
+            checks.flag(getattr(self, name), name, error=AnimationError)
         from livesketch.devices import resolve_device
 
         resolve_device(self.device, AnimationError)
@@ -110,12 +104,41 @@ class RunSettings:
             raise AnimationError("--no-net replaces both paths; do not combine it with --no-local or --no-global")
         if not (self.local or self.global_path):
             raise AnimationError("--no-local and --no-global together leave nothing to optimise; drop one of them")
-        if self.anchor not in ANCHORS:
-            raise AnimationError(f"unknown anchor {self.anchor!r}; choose one of {', '.join(ANCHORS)}")
-        for name in ("translation", "rotation", "scale", "shear", "lr_global"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise AnimationError(f"{name} must be a finite number >= 0, not {value}")
+        if not isinstance(self.anchor, str) or self.anchor not in ANCHORS:
+            raise AnimationError(f"unknown anchor {checks.shown(self.anchor)}; choose one of {', '.join(ANCHORS)}")
+
+    def _check_counts(self) -> None:
+        """Steps, frames, size, seed and the callback and checkpoint periods: whole numbers in range."""
+        for name, least in (("steps", 1), ("frames", 1), ("size", 8)):
+            checks.whole(getattr(self, name), name, least, getattr(LIMITS, name), error=AnimationError)
+        if not (checks.is_whole(self.seed) and 0 <= self.seed <= LIMITS.seed):
+            raise AnimationError(f"the seed must be a whole number from 0 to {LIMITS.seed}; pass another seed")
+        for name in ("preview_every", "checkpoint_every"):
+            checks.whole(getattr(self, name), name, 1, error=AnimationError)
+
+    def _check_rates(self) -> None:
+        """fps within what the GIF and MP4 play, learning rates, weights and Adam's constants finite
+        and in range (2**70 or NaN would pass a run's first step and wreck it later)."""
+        checks.number(
+            self.fps,
+            "fps",
+            EXPORT_LIMITS.min_fps,
+            EXPORT_LIMITS.max_fps,
+            error=AnimationError,
+            kind="a positive number",
+        )
+        if self.lr_local is not None:
+            checks.number(self.lr_local, "lr_local", 0, LIMITS.learning_rate, error=AnimationError, above=True)
+        checks.number(self.lr_global, "lr_global", 0, LIMITS.learning_rate, error=AnimationError)
+        for name in ("translation", "rotation", "scale", "shear"):
+            checks.number(getattr(self, name), name, 0, LIMITS.weight, error=AnimationError)
+        betas = self.betas
+        if not (isinstance(betas, (tuple, list)) and len(betas) == 2):
+            raise AnimationError(f"betas must be two numbers from 0 to below 1, not {checks.shown(betas)}")
+        for beta in betas:
+            if checks.number(beta, "each of betas", 0, 1, error=AnimationError) == 1:
+                raise AnimationError("each of betas must be below 1; Adam's averages would never move")
+        checks.number(self.eps, "eps", 0, 1, error=AnimationError, above=True)
 
     def resolved_device(self) -> torch.device:
         """The torch device this run uses."""
@@ -180,15 +203,18 @@ class AnimateConfig(RunSettings):
         return lo * (hi / lo) ** self.motion
 
     def validate(self) -> None:
-        """Raise AnimationError (one line) on settings that cannot run."""
+        """Raise AnimationError (one line) on settings that cannot run (also the prior's own:
+        dtype, encoder and checkpointing are refused here, before a prior is loaded)."""
         super().validate()
         get_recipe(self.recipe)
-        if self.checkpointing not in ("auto", "on", "off"):
-            raise AnimationError(f"checkpointing must be auto, on or off, not {self.checkpointing!r}")
-        if not 0.0 <= self.motion <= 1.0:
-            raise AnimationError(f"motion must be between 0 and 1, not {self.motion}")
-        if self.lr_local is not None and not (math.isfinite(self.lr_local) and self.lr_local > 0):
-            raise AnimationError(f"lr_local must be a positive number, not {self.lr_local}")
+        checks.choice(self.checkpointing, "checkpointing", ("auto", "on", "off"), error=AnimationError)
+        checks.choice(self.dtype, "dtype", DTYPES, error=AnimationError)
+        checks.text(self.encoder, "encoder", error=AnimationError)
+        checks.flag(self.augment, "augment", error=AnimationError)
+        if not (checks.is_real(self.motion) and 0.0 <= self.motion <= 1.0):
+            raise AnimationError(f"motion must be between 0 and 1, not {checks.shown(self.motion)}")
+        for name in ("guidance_local", "guidance_global"):
+            checks.number(getattr(self, name), name, 0, LIMITS.guidance, error=AnimationError)
 
 
 def _default_prior() -> str:

@@ -17,7 +17,6 @@ order of magnitude (pooling averages the ink away).
 
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -28,9 +27,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from livesketch import checks
 from livesketch.errors import AnimationError
 from livesketch.limits import LIMITS
-from livesketch.optim.animate import load_sketch
+from livesketch.optim.animate import check_control, check_sketch, load_sketch
 from livesketch.optim.config import RunSettings
 from livesketch.optim.loop import Control, Progress, run_passes
 from livesketch.optim.passes import Pass, build_field, field_groups
@@ -70,10 +70,9 @@ class FitConfig(RunSettings):
         if self.frames is None:
             raise AnimationError("frames is not set; call FitConfig.for_reference(reference) or pass frames")
         super().validate()
-        if not 0 <= self.levels <= 8:
-            raise AnimationError(f"levels must be between 0 and 8, not {self.levels}")
-        if not (self.lr_local is not None and math.isfinite(self.lr_local) and self.lr_local > 0):
-            raise AnimationError(f"lr_local must be a positive number, not {self.lr_local}")
+        checks.whole(self.levels, "levels", 0, 8, error=AnimationError)
+        if self.lr_local is None:
+            raise AnimationError("lr_local must be a positive number, not None")
 
 
 def pyramid_loss(frames: torch.Tensor, target: torch.Tensor, levels: int, coarse_weight: float) -> torch.Tensor:
@@ -109,8 +108,8 @@ def fit(
             of ``config.size`` pixels.
         config, callback, cancel, out_dir, resume, pause_at: as for :func:`livesketch.animate`.
     """
-    config = (config or FitConfig()).for_reference(reference)
-    config.validate()
+    check_sketch(sketch)
+    config = _checked(config, reference, callback, cancel, out_dir, resume, pause_at)
     sketch = load_sketch(sketch)
     device = config.resolved_device()
     target = load_reference(reference, config.frames, config.size).to(device)
@@ -135,6 +134,22 @@ def fit(
         control=Control(callback, cancel, out_dir, resume, pause_at),
         generators={"augment": torch.Generator().manual_seed(config.seed + 1)},
     )
+
+
+def _checked(config: Any, reference: Any, *control: Any) -> FitConfig:
+    """The settings with ``frames`` known, once they and every other argument of :func:`fit` are
+    valid: all but the frame count are checked before the reference is even opened to count its
+    frames, so a bad value costs no decoding."""
+    config = FitConfig() if config is None else config
+    if not isinstance(config, FitConfig):
+        raise AnimationError(f"config must be a FitConfig or None, not {checks.shown(config)}")
+    if not isinstance(reference, np.ndarray):
+        checks.path(reference, "reference", error=AnimationError)
+    check_control(*control)
+    (config if config.frames is not None else replace(config, frames=1)).validate()
+    config = config.for_reference(reference)
+    config.validate()
+    return config
 
 
 def _array_digest(frames: torch.Tensor) -> str:

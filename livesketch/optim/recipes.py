@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from livesketch.checks import shown
 from livesketch.errors import AnimationError
 
 
@@ -71,6 +72,6 @@ RECIPES: dict[str, Recipe] = {
 
 def get_recipe(name: str) -> Recipe:
     """The recipe called ``name``; AnimationError (one line) for an unknown one."""
-    if name not in RECIPES:
-        raise AnimationError(f"unknown recipe {name!r}; choose one of {', '.join(RECIPES)}")
+    if not isinstance(name, str) or name not in RECIPES:  # a list or dict would not even hash
+        raise AnimationError(f"unknown recipe {shown(name)}; choose one of {', '.join(RECIPES)}")
     return RECIPES[name]

@@ -5,7 +5,9 @@ Time: raster videos are sampled at the nearest source frame of F evenly spaced t
 to the last frame (blending neighbours would ghost the strokes); an animated SVG is resampled in
 vector form (:meth:`Animation.resample`) and rendered with cairosvg. Space: each frame is scaled to
 fit the square (aspect kept, centred, like the SVG viewBox's default ``xMidYMid meet``) on white;
-transparency is composited over white.
+transparency is composited over white. Memory: every kept frame is brought to the run's size as soon
+as it is decoded, so a full-size frame is never held beyond the one being read; the caps
+(:data:`livesketch.limits.REFERENCE_LIMITS`) are checked from the headers before anything is decoded.
 """
 
 from __future__ import annotations
@@ -19,13 +21,14 @@ import torch
 from PIL import Image
 
 from livesketch.errors import AnimationError
+from livesketch.limits import REFERENCE_LIMITS
 
 #: the most source frames read from one reference
-MAX_FRAMES = 5000
+MAX_FRAMES = REFERENCE_LIMITS.frames
 #: the most pixels of one source frame, and decoded over the whole source (frames x width x
 #: height: what a sequential decoder works through), checked before decoding (bombs)
-MAX_FRAME_PIXELS = 4096 * 4096
-MAX_TOTAL_PIXELS = 1 << 30
+MAX_FRAME_PIXELS = REFERENCE_LIMITS.frame_pixels
+MAX_TOTAL_PIXELS = REFERENCE_LIMITS.total_pixels
 #: animations Pillow decodes frame by frame (header first); the rest go through ffmpeg
 PILLOW_SUFFIXES = (".gif", ".apng", ".png", ".webp")
 VIDEO_SUFFIXES = (".mp4", ".webm", ".mov", ".avi", ".mkv")
@@ -38,7 +41,9 @@ def _natural_key(path: Path) -> list:
 
 
 def _to_rgb(image: Image.Image) -> Image.Image:
-    """RGB on white, whatever the mode (palette, grey, alpha)."""
+    """RGB on white, whatever the mode (palette, grey, alpha); an RGB image as it is (no full-size copies)."""
+    if image.mode == "RGB":
+        return image
     rgba = image.convert("RGBA")
     white = Image.new("RGBA", rgba.size, (255, 255, 255, 255))
     return Image.alpha_composite(white, rgba).convert("RGB")
@@ -145,31 +150,59 @@ def _video_frames(path: Path, frames: int, size: int) -> np.ndarray:
     return np.stack([kept[i] for i in wanted])
 
 
-def _decoded(path: Path) -> Image.Image:
+def _fitted(path: Path, size: int) -> np.ndarray:
+    """One frame file scaled to the run's square as soon as it is decoded (a JPEG decoded at a
+    reduced scale already), so its full size is never kept."""
     with Image.open(path) as image:
         _check_pixels(*image.size, 1)
-        image.load()  # decode now, so a damaged file fails here and the file is closed
-        return image.copy()
+        image.draft(None, (size, size))
+        return fit_square(image, size)
 
 
 def _folder_files(path: Path) -> list[Path]:
+    """The folder's PNG/JPEG frames in natural name order, each a regular file (no pipe, no device)."""
     files = sorted((p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
     if not files:
         raise AnimationError(f"the reference folder {path} holds no PNG/JPEG frames; {_HOW}")
     if len(files) > MAX_FRAMES:
         raise AnimationError(f"the reference folder has more than {MAX_FRAMES} frames; keep fewer")
+    for file in files:
+        if not file.is_file():
+            raise AnimationError(
+                f"{file.name} in the reference folder is not a regular file; keep only PNG/JPEG frames"
+            )
     return files
 
 
-def _folder_images(path: Path, frames: int) -> list[Image.Image]:
-    """The ``frames`` files of the folder at the sampled times, decoded (the others are never opened)."""
+def _check_folder_pixels(files: list[Path]) -> None:
+    """Refuse, from the headers alone, frames over the per-frame cap or more pixels in all than the total cap."""
+    total = 0
+    for file in files:
+        with Image.open(file) as image:
+            _check_pixels(*image.size, 1)
+            total += image.size[0] * image.size[1]
+    if total > MAX_TOTAL_PIXELS:
+        raise AnimationError(
+            f"the {len(files)} reference frames to read hold {total} pixels, over {MAX_TOTAL_PIXELS}; "
+            "use fewer or smaller frames"
+        )
+
+
+def _folder_frames(path: Path, frames: int, size: int) -> np.ndarray:
+    """The folder's files at the sampled times, each decoded once and scaled at once (the others are never opened)."""
     files = _folder_files(path)
+    wanted = sample_times(len(files), frames).tolist()
     try:
-        return [_decoded(files[i]) for i in sample_times(len(files), frames)]
+        _check_folder_pixels([files[i] for i in sorted(set(wanted))])
+        fitted = {}
+        for i in wanted:
+            if i not in fitted:
+                fitted[i] = _fitted(files[i], size)
     except AnimationError:
         raise
     except Exception as exc:
         raise AnimationError(f"cannot read a frame in {path} ({type(exc).__name__}); {_HOW}") from None
+    return np.stack([fitted[i] for i in wanted])
 
 
 def _svg_frames(path: Path, frames: int, size: int) -> np.ndarray:
@@ -195,9 +228,12 @@ def sample_times(num_source: int, frames: int) -> np.ndarray:
 
 
 def _existing(source: str | Path) -> Path:
+    """The reference's path, once it is a folder or a regular file (a pipe would block the read forever)."""
     path = Path(source)
     if not path.exists():
         raise AnimationError(f"the reference {path} does not exist; {_HOW}")
+    if not (path.is_dir() or path.is_file()):
+        raise AnimationError(f"the reference {path.name} is not a regular file or a folder (a pipe, a device?); {_HOW}")
     return path
 
 
@@ -243,7 +279,7 @@ def load_reference(source: str | Path | np.ndarray, frames: int, size: int) -> t
     else:
         path = _existing(source)
         if path.is_dir():
-            images = _folder_images(path, frames)  # already one per output frame: sampling below keeps them
+            return torch.from_numpy(_folder_frames(path, frames, size)).permute(0, 3, 1, 2).contiguous()
         elif path.suffix.lower() == ".svg":
             return torch.from_numpy(_svg_frames(path, frames, size)).permute(0, 3, 1, 2).contiguous()
         elif path.suffix.lower() in PILLOW_SUFFIXES:

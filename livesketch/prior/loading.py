@@ -15,11 +15,14 @@ from typing import TYPE_CHECKING
 import torch
 from safetensors import SafetensorError
 
-from livesketch import devices
+from livesketch import checks, devices
 from livesketch.errors import PriorError
+from livesketch.limits import LIMITS
 from livesketch.prior.base import SDSConfig
 from livesketch.prior.checkpoint import Checkpoint, _first_line, default_prior, materialised, resolve_checkpoint
+from livesketch.prior.memory import POLICIES
 from livesketch.prior.recommended import recommended
+from livesketch.prior.sds import WEIGHTINGS
 
 if TYPE_CHECKING:
     from diffusers import AutoencoderKL, UNet3DConditionModel
@@ -27,6 +30,10 @@ if TYPE_CHECKING:
 
     from livesketch.prior.diffusers_prior import DiffusersPrior
 
+#: diffusion timesteps of the schedulers TextToVideoSD checkpoints ship (``sds.t_max`` at most this)
+TIMESTEPS = 1000
+#: the longest side, in pixels, frames are scored at (ZeroScope XL's 1024 x 576 is the largest known)
+MAX_RESOLUTION = 4096
 #: native (height, width) of checkpoints whose configs do not say it (ZeroScope keeps ModelScope's)
 KNOWN_RESOLUTIONS = {"zeroscope_v2_576w": (320, 576), "zeroscope_v2_xl": (576, 1024)}
 DTYPES = {"float16": torch.float16, "bfloat16": torch.bfloat16, "float32": torch.float32}
@@ -41,8 +48,8 @@ def resolve_dtype(dtype: str, device: torch.device) -> torch.dtype:
     """``"auto"``: float16 on CUDA (the paper's), float32 elsewhere; or a name from ``DTYPES``."""
     if dtype == "auto":
         return torch.float16 if device.type == "cuda" else torch.float32
-    if dtype not in DTYPES:
-        raise PriorError(f"unknown prior dtype {dtype!r}; choose auto, {', '.join(DTYPES)}")
+    if not isinstance(dtype, str) or dtype not in DTYPES:  # a list would not even hash
+        raise PriorError(f"unknown prior dtype {checks.shown(dtype)}; choose auto, {', '.join(DTYPES)}")
     if DTYPES[dtype] == torch.bfloat16 and device.type == "cuda" and not torch.cuda.is_bf16_supported():
         raise PriorError(f"GPU {torch.cuda.get_device_name(device)} has no bfloat16; use --dtype float16")
     return DTYPES[dtype]
@@ -65,6 +72,37 @@ def _load(checkpoint: Checkpoint, what: str, load: Callable[[], object]):
             f"cannot load the {what} of prior {checkpoint.name} from {checkpoint.folder} ({_first_line(exc, 200)}); "
             "its files look damaged: download or save the checkpoint again"
         ) from None
+
+
+def check_arguments(
+    name_or_path: object,
+    num_frames: object,
+    sds: object,
+    resolution: object,
+    chunk_size: object,
+    encoder: object,
+    checkpointing: object,
+) -> None:
+    """Refuse load_prior's arguments of the wrong type or out of range in one line, before the
+    checkpoint is looked for (a None encoder would go to the Hub, a float frame count would fail
+    only at the first SDS step)."""
+    if name_or_path is not None and not isinstance(name_or_path, Path):
+        checks.text(name_or_path, "the prior's name or folder", error=PriorError)
+    checks.whole(num_frames, "num_frames", 1, LIMITS.frames, error=PriorError)
+    if sds is not None:
+        if not isinstance(sds, SDSConfig):
+            raise PriorError(f"sds must be an SDSConfig or None, not {checks.shown(sds)}")
+        checks.whole(sds.t_min, "sds.t_min", 0, TIMESTEPS - 1, error=PriorError)
+        checks.whole(sds.t_max, "sds.t_max", sds.t_min + 1, TIMESTEPS, error=PriorError)
+        checks.choice(sds.weighting, "sds.weighting", WEIGHTINGS, error=PriorError)
+    if resolution is not None:
+        if not (isinstance(resolution, (tuple, list)) and len(resolution) == 2):
+            raise PriorError(f"resolution must be (height, width) or None, not {checks.shown(resolution)}")
+        for side in resolution:
+            checks.whole(side, "each side of resolution", 8, MAX_RESOLUTION, error=PriorError)
+    checks.whole(chunk_size, "chunk_size", 1, LIMITS.frames, error=PriorError)
+    checks.text(encoder, "encoder", error=PriorError)
+    checks.choice(checkpointing, "checkpointing", POLICIES, error=PriorError)
 
 
 def load_prior(
@@ -101,6 +139,7 @@ def load_prior(
     Raises:
         PriorError: (one line) the weights cannot be found or downloaded, or cannot be loaded.
     """
+    check_arguments(name_or_path, num_frames, sds, resolution, chunk_size, encoder, checkpointing)
     device = resolve_device(device)
     torch_dtype = resolve_dtype(dtype, device)
     name = str(name_or_path) if name_or_path is not None else default_prior()

@@ -50,6 +50,7 @@ class Scene:
         opacities: (L,) layer opacities.
         fill: the value of every channel where nothing is drawn: 1 (white) or 0 (transparent).
         fill_budget: bytes of working memory the winding count of the fills may use at once.
+        fill_evenodd: (fills,) bool, the fills painted by the even-odd rule; None when all are non-zero.
     """
 
     frames: int
@@ -64,6 +65,7 @@ class Scene:
     opacities: torch.Tensor
     fill: float
     fill_budget: int
+    fill_evenodd: torch.Tensor | None = None
 
     @property
     def background(self) -> torch.Tensor:
@@ -109,7 +111,10 @@ class RasterFunction(torch.autograd.Function):
             # Winding numbers per tile: interiors reach tiles no boundary piece touches.
             edges = ~is_stroke
             polygon = scene.frame[edges] * fills + scene.fill_of_stroke[stroke_of[edges]]
-            inside = inside_tiles(a[edges], b[edges], polygon, scene.frames * fills, grid, tile, scene.fill_budget)
+            evenodd = None if scene.fill_evenodd is None else scene.fill_evenodd.repeat(scene.frames)
+            inside = inside_tiles(
+                a[edges], b[edges], polygon, scene.frames * fills, grid, tile, scene.fill_budget, evenodd
+            )
             k = torch.div(inside.key, tiles, rounding_mode="floor")
             fill_stroke = (scene.fill_of_stroke >= 0).nonzero()[:, 0]
             f, t = torch.div(k, fills, rounding_mode="floor"), inside.key % tiles

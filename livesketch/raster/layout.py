@@ -27,6 +27,7 @@ class Layout:
         closing: (C, 2) first and last point of every open filled stroke (its implicit close).
         closing_stroke: (C,) the stroke of each closing edge.
         widths: (S,) default stroke widths in canvas px.
+        fill_evenodd: (number of fills,) bool, the filled strokes painted by the even-odd rule.
     """
 
     segments: torch.Tensor
@@ -37,6 +38,7 @@ class Layout:
     closing: torch.Tensor
     closing_stroke: torch.Tensor
     widths: torch.Tensor
+    fill_evenodd: torch.Tensor
 
     @property
     def num_fills(self) -> int:
@@ -70,6 +72,7 @@ class Layout:
             closing=torch.as_tensor(closing, dtype=torch.long).reshape(-1, 2),
             closing_stroke=torch.as_tensor(open_filled, dtype=torch.long),
             widths=torch.as_tensor(np.asarray(sketch.widths, dtype=np.float64)),
+            fill_evenodd=torch.as_tensor(np.asarray(sketch.fill_rules)[filled] == "evenodd", dtype=torch.bool),
         )
 
     def to(self, device: torch.device, dtype: torch.dtype) -> Layout:
@@ -83,4 +86,5 @@ class Layout:
             closing=self.closing.to(device),
             closing_stroke=self.closing_stroke.to(device),
             widths=self.widths.to(device, dtype),
+            fill_evenodd=self.fill_evenodd.to(device),
         )

@@ -8,6 +8,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from livesketch import checks
+from livesketch.errors import SketchError
+from livesketch.limits import LIMITS
 from livesketch.raster.budget import FILL_SHARE, chunks, frame_bytes
 from livesketch.raster.config import RasterConfig
 from livesketch.raster.flatten import flatten, segment_counts
@@ -35,6 +38,7 @@ class Rasterizer:
         self.config = config
         self._layout = Layout.from_sketch(sketch)
         self._fills = self._layout.num_fills
+        self._evenodd = bool(self._layout.fill_evenodd.any())  # known here, so no render waits on the device
         self._unstroked = bool(np.any(np.asarray(sketch.opacities) <= 0))
         self._cache: dict[tuple, Layout] = {}
 
@@ -162,6 +166,7 @@ class Rasterizer:
             opacities=layout.opacities,
             fill=0.0 if alpha else 1.0,
             fill_budget=cfg.memory // FILL_SHARE,
+            fill_evenodd=layout.fill_evenodd if self._evenodd else None,
         )
         image = RasterFunction.apply(a, b, widths * (self.scale / 2), scene)
         inner = self.size * ss
@@ -179,13 +184,59 @@ def render(
     Returns (F, 3, size, size) RGB in [0, 1] on white, or (F, 4, size, size) premultiplied RGBA
     with ``alpha=True``; differentiable wrt ``points``. ``options`` are :class:`RasterConfig`
     fields (supersample, softness, chunk, tile, tolerance, memory). For repeated calls build a
-    :class:`Rasterizer` once instead.
+    :class:`Rasterizer` once instead. A bad argument is a SketchError (one line) before any work.
     """
     unknown = set(options) - set(RasterConfig.__dataclass_fields__)
     if unknown:
         raise TypeError(
             f"unknown render option {sorted(unknown)[0]!r}; use one of {sorted(RasterConfig.__dataclass_fields__)}"
         )
+    if not isinstance(sketch, Sketch):
+        raise SketchError(f"sketch must be a livesketch.Sketch, not {checks.shown(sketch)}")
+    sketch.validate()
+    checks.whole(size, "size", 1, LIMITS.render_size, error=SketchError)
+    checks.flag(alpha, "alpha", error=SketchError)
+    config = _config(options)
+    return Rasterizer(sketch, size, config)(_points(sketch, points), alpha=alpha)
+
+
+#: render's whole-number options and their ranges (None: no upper bound)
+_WHOLE_OPTIONS = {"supersample": (1, 16), "chunk": (1, None), "tile": (1, 64), "memory": (1 << 20, 1 << 40)}
+#: render's real-number options: (lowest, highest, lowest refused)
+_REAL_OPTIONS = {"softness": (0.0, 100.0, False), "tolerance": (0.0, 100.0, True)}
+
+
+def _config(options: dict) -> RasterConfig:
+    """The RasterConfig of render's ``options``, each checked first (a supersample of 10**9
+    overflows deep in the kernel, a string fails a comparison)."""
+    for name, value in options.items():
+        if name in _WHOLE_OPTIONS:
+            checks.whole(value, name, *_WHOLE_OPTIONS[name], error=SketchError)
+        else:
+            lo, hi, above = _REAL_OPTIONS[name]
+            checks.number(value, name, lo, hi, error=SketchError, above=above)
+    return RasterConfig(**options)
+
+
+def _points(sketch: Sketch, points: object) -> torch.Tensor:
+    """``points`` as the tensor the rasterizer takes (the sketch's own when None), once they are
+    finite numbers shaped (F, N, 2) or (N, 2) for the sketch (NaN would draw a blank frame)."""
     if points is None:
-        points = torch.as_tensor(sketch.points, dtype=torch.float32)
-    return Rasterizer(sketch, size, RasterConfig(**options))(points, alpha=alpha)
+        return torch.as_tensor(sketch.points, dtype=torch.float32)
+    if not isinstance(points, torch.Tensor):
+        try:
+            points = torch.as_tensor(np.asarray(points, dtype=np.float64), dtype=torch.float32)
+        except (TypeError, ValueError, OverflowError):
+            points = None
+    n = sketch.num_points
+    if (
+        points is None
+        or points.is_complex()
+        or points.dtype == torch.bool
+        or points.dim() not in (2, 3)
+        or tuple(points.shape[-2:]) != (n, 2)
+    ):
+        raise SketchError(f"points must be numbers shaped (F, {n}, 2) or ({n}, 2) for this sketch")
+    if not bool(torch.isfinite(points.detach()).all()):
+        raise SketchError("points must be finite numbers of canvas pixels (a float32 holds up to 3e38)")
+    return points

@@ -18,10 +18,15 @@ def _rgb(colour: np.ndarray) -> str:
     return f"rgb({r},{g},{b})"
 
 
+def _rule(sketch: Sketch, s: int) -> str:
+    """Stroke ``s``'s fill rule, one of the two keywords (the rasterizer draws both)."""
+    return "evenodd" if str(sketch.fill_rules[s]) == "evenodd" else "nonzero"
+
+
 def sketch_svg(sketch: Sketch, points: np.ndarray | None = None, precision: int = 3) -> str:
     """The sketch (with its points replaced by ``points`` (N, 2) canvas px) as an SVG document.
 
-    Strokes have round caps and joins, as the rasterizer draws them; fills use non-zero winding.
+    Strokes have round caps and joins, as the rasterizer draws them; fills use each stroke's rule.
     """
     pts = np.asarray(sketch.points if points is None else points, dtype=np.float64)
     c = sketch.canvas
@@ -39,7 +44,8 @@ def sketch_svg(sketch: Sketch, points: np.ndarray | None = None, precision: int 
         if closed:
             d += " Z"
         fill = (
-            f'fill="{_rgb(sketch.fills[s])}" fill-opacity="{float(sketch.fill_opacities[s]):.4f}" fill-rule="nonzero"'
+            f'fill="{_rgb(sketch.fills[s])}" fill-opacity="{float(sketch.fill_opacities[s]):.4f}" '
+            f'fill-rule="{_rule(sketch, s)}"'
             if sketch.fill_opacities[s] > 0
             else 'fill="none"'
         )

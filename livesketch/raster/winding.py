@@ -1,4 +1,4 @@
-"""Which pixel centres lie inside a filled path, by the non-zero winding rule, tile by tile.
+"""Which pixel centres lie inside a filled path, by the non-zero or even-odd rule, tile by tile.
 
 Every edge adds its direction (+1 down, -1 up) to the pixels of each row it crosses that lie to
 the right of the crossing; a running sum along the row is then each pixel's winding number. This
@@ -10,7 +10,8 @@ only over the tiles of its bounding box (left of the box its winding number is 0
 one batch are laid end to end in one flat buffer, and polygons are taken in batches whose buffers
 fit a byte budget. Along any scanline the crossings of a closed polygon sum to zero, so one flat
 running sum over the whole buffer gives every row's prefix sums without resetting at row starts.
-Only the tiles holding an inside pixel are kept, with one bit per pixel.
+Only the tiles holding an inside pixel are kept, with one bit per pixel. A polygon filled by the
+even-odd rule is inside where its winding number is odd (the same count, its lowest bit).
 """
 
 from __future__ import annotations
@@ -64,13 +65,21 @@ def _boxes(
 
 
 def inside_tiles(
-    a: torch.Tensor, b: torch.Tensor, polygon: torch.Tensor, polygons: int, grid: int, tile: int, budget: int
+    a: torch.Tensor,
+    b: torch.Tensor,
+    polygon: torch.Tensor,
+    polygons: int,
+    grid: int,
+    tile: int,
+    budget: int,
+    evenodd: torch.Tensor | None = None,
 ) -> InsideTiles:
     """The inside pixels of closed polygons, per tile of a ``grid`` x ``grid`` raster of tiles.
 
     ``a -> b`` (E, 2) are the directed edges of closed polygons, ``polygon`` (E,) which of the
     ``polygons`` polygons each edge belongs to; ``budget`` bounds the working memory in bytes
-    (a single polygon's box, at most the whole raster, is always taken).
+    (a single polygon's box, at most the whole raster, is always taken). ``evenodd`` (polygons,)
+    bool marks the polygons filled by the even-odd rule (None: all non-zero).
     """
     with torch.no_grad():
         device = a.device
@@ -89,9 +98,8 @@ def inside_tiles(
                 total += area_host[last] * BYTES_PER_BOX_PIXEL
                 last += 1
             if total:
-                key, bit = _batch(
-                    a, b, polygon, order[edge_start[first] : edge_start[last]], first, last, tlo, span, area, tile, grid
-                )
+                args = (a, b, polygon, order[edge_start[first] : edge_start[last]], first, last, tlo, span, area, tile)
+                key, bit = _batch(*args, grid) if evenodd is None else _batch(*args, grid, evenodd=evenodd)
                 keys.append(key)
                 bits.append(bit)
             first = last
@@ -103,8 +111,26 @@ def inside_tiles(
         return InsideTiles(torch.cat(keys), torch.cat(bits))
 
 
-def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid):
-    """Keys and bits of the inside tiles of polygons ``first .. last - 1`` (edges ``edges``)."""
+def _parity(winding: torch.Tensor, odd: torch.Tensor, offset: torch.Tensor, box_area: torch.Tensor) -> None:
+    """Reduce the winding numbers in the boxes of even-odd polygons (``odd``) to their lowest bit, in place.
+
+    Each box is the run ``offset .. offset + box_area`` of the flat buffer: a +1 step where an
+    even-odd box starts and -1 where it ends, summed, marks its pixels; ANDing with 1 there and
+    with -1 (every bit) elsewhere takes the parity without a per-pixel polygon index. Working
+    memory is 5 bytes a pixel while the 4-byte deltas are already freed, within BYTES_PER_BOX_PIXEL.
+    """
+    step = torch.zeros(len(winding) + 1, dtype=torch.int8, device=winding.device)
+    marks = odd.to(torch.int8)
+    step.index_add_(0, offset, marks)
+    step.index_add_(0, offset + box_area, -marks)
+    mask = torch.cumsum(step[:-1], 0, dtype=torch.int32)
+    del step
+    winding.bitwise_and_(mask.mul_(2).sub_(1))
+
+
+def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid, evenodd=None):
+    """Keys and bits of the inside tiles of polygons ``first .. last - 1`` (edges ``edges``);
+    ``evenodd`` as :func:`inside_tiles`."""
     device = a.device
     ids = torch.arange(first, last, device=device)
     box_area = area[first:last]
@@ -130,8 +156,12 @@ def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid):
     direction = torch.where(pb[:, 1] > pa[:, 1], 1, -1).to(torch.int32)
     delta = torch.zeros(int(box_area.sum()), dtype=torch.int32, device=device)
     delta.index_add_(0, offset[p] + (row - y0[p]) * (cols[p] + 1) + col, direction)
-    inside = torch.cumsum(delta, 0, dtype=torch.int32) != 0
+    winding = torch.cumsum(delta, 0, dtype=torch.int32)
     del delta
+    if evenodd is not None:
+        _parity(winding, evenodd[first:last], offset, box_area)
+    inside = winding != 0
+    del winding
 
     # Gather each box tile's pixels: tile (ty, tx) of box k, pixel (oy, ox).
     per = span[first:last, 0] * span[first:last, 1]

@@ -23,6 +23,7 @@ import tinycss2
 from cssselect2.parser import ClassSelector, CompoundSelector, IDSelector, LocalNameSelector, SelectorError, parse
 from lxml import etree
 
+from livesketch.errors import SketchError
 from livesketch.svg.style import PROPERTIES, Declared
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -56,6 +57,20 @@ def _sheet_text(style: etree._Element) -> str | None:
     return "".join(style.itertext()) if kind in ("text/css", "") else None
 
 
+def _rules(text: str) -> list:
+    """The sheet's top-level rules; a number too long for Python's int conversion is one line.
+
+    tinycss2 turns every integer token into an int, which refuses more than
+    ``sys.get_int_max_str_digits()`` digits with a ValueError; its tokenizer raises nothing else.
+    """
+    try:
+        return tinycss2.parse_stylesheet(text, skip_whitespace=True, skip_comments=True)
+    except ValueError:
+        raise SketchError(
+            "the SVG's <style> sheet has a number with too many digits to read; fix or remove that number"
+        ) from None
+
+
 class StyleSheet:
     """The document's ``<style>`` rules, matched against its elements."""
 
@@ -71,7 +86,7 @@ class StyleSheet:
         self.by_element: dict[etree._Element, Declared] = self._match(root) if self._count else {}
 
     def _add_sheet(self, text: str, warnings: Counter) -> None:
-        for rule in tinycss2.parse_stylesheet(text, skip_whitespace=True, skip_comments=True):
+        for rule in _rules(text):
             if rule.type == "at-rule" and rule.lower_at_keyword == "import":
                 warnings["the <style> sheet's import of another file was ignored"] += 1
                 continue
@@ -99,7 +114,7 @@ class StyleSheet:
                 continue
             normal, important = _declarations(rule.content)
             if not normal and not important:
-                continue  # sets nothing the loader reads (fonts, dashes, ...)
+                continue  # sets nothing the loader reads (fonts, transitions, ...)
             for selector in selectors:
                 if self._count >= MAX_SELECTORS:
                     warnings[

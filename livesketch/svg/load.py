@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import re
 from collections import Counter
 from dataclasses import dataclass, replace
@@ -21,9 +22,12 @@ import numpy as np
 from lxml import etree
 from svgpathtools.parser import parse_transform
 
+from livesketch import checks
 from livesketch.errors import SketchError
+from livesketch.limits import LIMITS
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
 from livesketch.svg import clip
+from livesketch.svg.budget import Deadline
 from livesketch.svg.css import StyleSheet
 from livesketch.svg.path import PathBuilder, Subpath, ellipse, parse_path_data, polyline, rect
 from livesketch.svg.style import Style, cascade, parse_length, parse_numbers
@@ -48,6 +52,16 @@ _IGNORED = {
     "other": "ignored {n} unsupported SVG element(s)",
     "foreign": "ignored {n} element(s) from other XML namespaces (editor data)",
 }
+# Line styles the exports keep but the rasterizer (previews, scoring, GIF, MP4) cannot draw: one fixed warning each.
+CAPS_DRAWN_ROUND = (
+    "butt and square line caps are drawn round in previews, scoring, GIF and MP4; the SVG and Lottie exports keep them"
+)
+JOINS_DRAWN_ROUND = (
+    "miter and bevel line joins are drawn round in previews, scoring, GIF and MP4; the SVG and Lottie exports keep them"
+)
+DASHES_DRAWN_SOLID = (
+    "dashed strokes are drawn solid in previews, scoring, GIF and MP4; the SVG and Lottie exports keep the dashes"
+)
 _IGNORED_KIND = {
     "text": "text",
     "tspan": "text",
@@ -233,6 +247,12 @@ class Stroke:
     fill: tuple[float, float, float]
     fill_opacity: float
     keyframes: list[np.ndarray] | None = None
+    linecap: str = "round"
+    linejoin: str = "round"
+    miter_limit: float = 4.0
+    dashes: tuple[float, ...] = ()  # canvas pixels
+    dash_offset: float = 0.0
+    fill_rule: str = "nonzero"
 
 
 @dataclass
@@ -245,6 +265,8 @@ class Keyframes:
 
 class _Reader:
     """Walks the tree, cascading style and transforms, collecting strokes."""
+
+    deadline = Deadline()  # read_strokes sets the document's
 
     def __init__(self, root: etree._Element, canvas: int, animated: bool) -> None:
         self.warnings: Counter = Counter()
@@ -259,6 +281,7 @@ class _Reader:
 
     def walk(self, element: etree._Element, matrix: np.ndarray, parent: Style) -> None:
         """Visit ``element`` and its children under the parent's transform and style."""
+        self.deadline.check()
         name = _name(element)
         if name is None:
             if isinstance(element.tag, str):
@@ -372,6 +395,9 @@ class _Reader:
             return
         if fill_opacity > 0 and len(subpaths) > 1:
             self.warnings["a filled path with several subpaths became separate filled strokes; holes are not kept"] += 1
+        dashes, dash_offset = self._dashes(style, area, width) if opacity > 0 else ((), 0.0)
+        if opacity > 0:
+            self._warn_line_style(style, subpaths, dashes)
         for i, subpath in enumerate(subpaths):
             self.strokes.append(
                 Stroke(
@@ -383,11 +409,35 @@ class _Reader:
                     fill=style.fill.rgb or (0.0, 0.0, 0.0),
                     fill_opacity=fill_opacity,
                     keyframes=None if keyframes is None else [frame[i] for frame in keyframes[0]],
+                    linecap=style.linecap,
+                    linejoin=style.linejoin,
+                    miter_limit=style.miter_limit,
+                    dashes=dashes,
+                    dash_offset=dash_offset,
+                    fill_rule=style.fill_rule,
                 )
             )
             self.pending.append((self.strokes[-1], subpath.points, matrix))
             if keyframes is not None:
                 self.timings.append(keyframes[1])
+
+    def _dashes(self, style: Style, area: float, width: float) -> tuple[tuple[float, ...], float]:
+        """The dash pattern and offset of a drawn outline in canvas pixels, scaled as its ``width``
+        (checked here too: a finite width times a transform's scale can overflow)."""
+        dashes = tuple(d * area / self.viewbox.scale for d in style.dashes)
+        offset = style.dash_offset * area / self.viewbox.scale
+        if not all(math.isfinite(v) for v in (width, offset, *dashes)):
+            raise SketchError("the SVG has a stroke width or dash too large to use; fix the file's stroke styles")
+        return (dashes if any(dashes) else ()), offset
+
+    def _warn_line_style(self, style: Style, subpaths: list[Subpath], dashes: tuple[float, ...]) -> None:
+        """Say once per kind where the rasterizer draws a stroke otherwise than the exports write it."""
+        if style.linecap != "round" and any(not subpath.closed for subpath in subpaths):
+            self.warnings[CAPS_DRAWN_ROUND] += 1
+        if style.linejoin != "round" and any(subpath.closed or len(subpath.points) > 4 for subpath in subpaths):
+            self.warnings[JOINS_DRAWN_ROUND] += 1
+        if dashes:
+            self.warnings[DASHES_DRAWN_SOLID] += 1
 
     def resolve(self) -> None:
         """Map every collected stroke to canvas pixels, one batch per distinct transform."""
@@ -442,13 +492,18 @@ def visible_box(viewbox: ViewBox, canvas: int) -> clip.Box:
     return max(lo[0], 0.0), max(lo[1], 0.0), min(hi[0], float(canvas)), min(hi[1], float(canvas))
 
 
-def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> list[Stroke]:
+def clip_strokes(
+    strokes: list[Stroke], box: clip.Box, warnings: Counter, deadline: Deadline | None = None
+) -> list[Stroke]:
     """The strokes cut to what ``box`` shows (livesketch.svg.clip); warnings count what changed.
 
     A filled and stroked shape across the edge becomes its clipped fill and its outline's runs.
+    ``deadline`` is checked before each stroke (a cut costs up to milliseconds per stroke).
     """
     out: list[Stroke] = []
     for stroke in strokes:
+        if deadline is not None:
+            deadline.check()
         margin = stroke.width / 2 + 1.0 if stroke.opacity > 0 else 0.0
         filled = stroke.fill_opacity > 0 and stroke.closed
         if not clip.crosses(stroke.points, box, margin if not filled else 0.0):
@@ -457,6 +512,8 @@ def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> lis
         fill = clip.clip_fill(stroke.points, box) if filled else None
         grown = (box[0] - margin, box[1] - margin, box[2] + margin, box[3] + margin)
         runs = clip.outline_runs(stroke.points, stroke.closed, grown) if stroke.opacity > 0 else []
+        if runs and stroke.dashes:
+            runs = None  # a cut would restart the dash pattern at every run: the dashed outline stays whole
         if runs is None and (not filled or fill is not None and np.array_equal(fill, stroke.points)):
             out.append(stroke)  # nothing drawn crosses the edge
             continue
@@ -475,21 +532,28 @@ def clip_strokes(strokes: list[Stroke], box: clip.Box, warnings: Counter) -> lis
 
 
 def read_strokes(
-    root: etree._Element, canvas: int, animated: bool = False, clip_edge: bool = True
+    root: etree._Element,
+    canvas: int,
+    animated: bool = False,
+    clip_edge: bool = True,
+    time_budget_s: float | None = None,
 ) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
     """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes.
 
     Still sketches are clipped to what the document shows (``clip_edge``; see livesketch.svg.clip);
-    an animation's keyframes move its strokes in and out of view, so they never are.
+    an animation's keyframes move its strokes in and out of view, so they never are. Past
+    ``time_budget_s`` seconds the walk and the cut stop with SketchError (livesketch.svg.budget).
     """
     reader = _Reader(root, canvas, animated)
+    reader.deadline = deadline = Deadline(time_budget_s)
     # Hostile numbers overflow to inf or NaN on the way (huge radii, skewX(1e308)); every result
     # is checked for finiteness and range afterwards, so numpy's warnings would only be noise.
     with np.errstate(all="ignore"):
         reader.walk(root, np.identity(3), Style())
         reader.resolve()
         if clip_edge and not animated:
-            reader.strokes = clip_strokes(reader.strokes, visible_box(reader.viewbox, canvas), reader.warnings)
+            box = visible_box(reader.viewbox, canvas)
+            reader.strokes = clip_strokes(reader.strokes, box, reader.warnings, deadline)
     if not reader.strokes:
         raise SketchError("the SVG has no visible paths or shapes to animate; draw at least one stroke")
     return reader.strokes, reader.viewbox, reader.warning_list(), reader.timings
@@ -510,9 +574,26 @@ def sketch_from_strokes(strokes: list[Stroke], viewbox: ViewBox, warnings: list[
         canvas=canvas,
         viewbox=viewbox,
         warnings=list(warnings),
+        linecaps=np.array([s.linecap for s in strokes]),
+        linejoins=np.array([s.linejoin for s in strokes]),
+        miter_limits=np.array([s.miter_limit for s in strokes], dtype=np.float64),
+        dashes=tuple(s.dashes for s in strokes),
+        dash_offsets=np.array([s.dash_offset for s in strokes], dtype=np.float64),
+        fill_rules=np.array([s.fill_rule for s in strokes]),
     )
     sketch.validate()
     return sketch
+
+
+def check_load_arguments(source: object, canvas: object, max_bytes: object, max_elements: object) -> None:
+    """Refuse what load_svg and load_animation cannot take, in one line before the file is read:
+    a source that is no SVG text, bytes or path, a canvas of 0 (a division by zero later) or past
+    :data:`livesketch.limits.LIMITS`, caps that are not whole numbers of at least 1."""
+    if not isinstance(source, (str, bytes, bytearray, os.PathLike)):
+        raise SketchError(f"the source must be SVG text, bytes or a file path, not {checks.shown(source)}")
+    checks.whole(canvas, "canvas", 1, LIMITS.canvas, error=SketchError)
+    checks.whole(max_bytes, "max_bytes", 1, error=SketchError)
+    checks.whole(max_elements, "max_elements", 1, error=SketchError)
 
 
 def load_svg(
@@ -522,6 +603,7 @@ def load_svg(
     max_bytes: int = 5_000_000,
     max_elements: int = 20_000,
     clip_edge: bool = True,
+    time_budget_s: float | None = None,
 ) -> Sketch:
     """Load an SVG (path, SVG text starting with ``<``, or bytes) as a :class:`Sketch`.
 
@@ -529,8 +611,13 @@ def load_svg(
     pixels (a ``canvas`` x ``canvas`` square showing the viewBox). Raises :class:`SketchError`
     with a one-line reason for unreadable, hostile, oversized or empty input; skipped content is
     listed in ``Sketch.warnings``. Strokes are cut where they leave the area the document shows
-    (as a browser clips them); ``clip_edge=False`` keeps the geometry beyond it.
+    (as a browser clips them); ``clip_edge=False`` keeps the geometry beyond it. With
+    ``time_budget_s``, a file whose walk and cut take longer is refused (a server's per-file budget).
     """
+    check_load_arguments(source, canvas, max_bytes, max_elements)
+    checks.flag(clip_edge, "clip_edge", error=SketchError)
+    if time_budget_s is not None:
+        checks.positive(time_budget_s, "time_budget_s", error=SketchError)
     root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
-    strokes, viewbox, warnings, _ = read_strokes(root, canvas, clip_edge=clip_edge)
+    strokes, viewbox, warnings, _ = read_strokes(root, canvas, clip_edge=clip_edge, time_budget_s=time_budget_s)
     return sketch_from_strokes(strokes, viewbox, warnings, canvas)

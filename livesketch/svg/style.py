@@ -1,4 +1,4 @@
-"""SVG styling the loader keeps: paint, opacity, stroke width, display and visibility.
+"""SVG styling the loader keeps: paint, opacity, stroke width and line style, fill rule, display, visibility.
 
 Presentation attributes, ``<style>`` sheet rules (matched in svg_css) and the ``style`` attribute
 are read for a fixed set of properties and cascaded from groups to their children the way SVG does
@@ -17,12 +17,32 @@ from functools import lru_cache
 from PIL import ImageColor
 
 from livesketch.errors import SketchError
+from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS
 
 RGB = tuple[float, float, float]
 
 PROPERTIES = frozenset(
-    ("stroke", "stroke-width", "stroke-opacity", "fill", "fill-opacity", "opacity", "display", "visibility", "color")
+    (
+        "stroke",
+        "stroke-width",
+        "stroke-opacity",
+        "stroke-linecap",
+        "stroke-linejoin",
+        "stroke-miterlimit",
+        "stroke-dasharray",
+        "stroke-dashoffset",
+        "fill",
+        "fill-opacity",
+        "fill-rule",
+        "opacity",
+        "display",
+        "visibility",
+        "color",
+    )
 )
+#: values of one stroke-dasharray kept; a longer one is ignored with a warning (every stroke
+#: under it would carry and write the whole list)
+MAX_DASHES = 64
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(px|pt|pc|mm|cm|in|em|ex|%)?\s*", re.I)
 # CSS absolute units in px (96 dpi); em/ex assume the browser's default 16 px font.
@@ -142,6 +162,12 @@ class Style:
     opacity: float = 1.0  # product of this element's and its ancestors' opacity
     color: Paint = BLACK
     visible: bool = True
+    linecap: str = "butt"
+    linejoin: str = "miter"
+    miter_limit: float = 4.0
+    dashes: tuple[float, ...] = ()  # user units, an even count; () draws solid
+    dash_offset: float = 0.0
+    fill_rule: str = "nonzero"
 
 
 @dataclass(frozen=True)
@@ -207,6 +233,58 @@ def _paint(text: str, color: Paint, warnings: Counter) -> Paint | None:
     return parse_color(text)
 
 
+def _keyword(text: str, allowed: tuple[str, ...]) -> str | None:
+    """``text`` as one of the ``allowed`` keywords, or None (invalid: the inherited value stays)."""
+    low = text.strip().lower()
+    return low if low in allowed else None
+
+
+@lru_cache(maxsize=1024)
+def _dasharray(text: str, percent_base: float) -> tuple[tuple[float, ...] | None, bool]:
+    """A stroke-dasharray as lengths (SVG 2 section 13.5.7), or None when invalid, and whether it
+    was ignored for having more than :data:`MAX_DASHES` values.
+
+    ``none`` and an all-zero list draw solid (``()``); an odd count repeats to an even one; a
+    negative or unreadable value makes the whole list invalid, as in browsers. Cached and split
+    at most :data:`MAX_DASHES` times: a sheet's one long list is read once for all its elements.
+    """
+    text = text.strip()
+    if text.lower() == "none":
+        return (), False
+    items = [t for t in re.split(r"[\s,]+", text, maxsplit=MAX_DASHES) if t]
+    if len(items) > MAX_DASHES:
+        return None, True
+    values = [parse_length(t, percent_base) for t in items]
+    if not values or any(v is None or v < 0 for v in values):
+        return None, False
+    if not any(values):
+        return (), False
+    return tuple(values * 2 if len(values) % 2 else values), False
+
+
+def _line_style(decl: dict[str, str], percent_base: float, warnings: Counter) -> dict[str, object]:
+    """The changes the declarations make to the caps, joins, miter limit, dashes and fill rule."""
+    changes: dict[str, object] = {}
+    for name, attr, allowed in (
+        ("stroke-linecap", "linecap", LINECAPS),
+        ("stroke-linejoin", "linejoin", LINEJOINS),
+        ("fill-rule", "fill_rule", FILL_RULES),
+    ):
+        if name in decl and (keyword := _keyword(decl[name], allowed)) is not None:
+            changes[attr] = keyword
+    if "stroke-miterlimit" in decl and (limit := parse_number(decl["stroke-miterlimit"])) is not None and limit >= 1:
+        changes["miter_limit"] = limit
+    if "stroke-dasharray" in decl:
+        dashes, too_many = _dasharray(decl["stroke-dasharray"], percent_base)
+        if too_many:
+            warnings[f"ignored {{n}} stroke-dasharray list(s) of more than {MAX_DASHES} values"] += 1
+        if dashes is not None:
+            changes["dashes"] = dashes
+    if "stroke-dashoffset" in decl and (offset := parse_length(decl["stroke-dashoffset"], percent_base)) is not None:
+        changes["dash_offset"] = offset
+    return changes
+
+
 def cascade(
     parent: Style, attrib: dict[str, str], percent_base: float, warnings: Counter, sheet: Declared | None = None
 ) -> Style | None:
@@ -246,4 +324,5 @@ def cascade(
     text = decl.get("visibility")
     if text is not None and text.strip().lower() in ("visible", "hidden", "collapse"):
         changes["visible"] = text.strip().lower() == "visible"
+    changes.update(_line_style(decl, percent_base, warnings))
     return replace(parent, **changes)

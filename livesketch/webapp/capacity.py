@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import statistics
 import threading
 from pathlib import Path
 
+from livesketch.files import UnreadableFile, read_capped
 from livesketch.webapp.config import TINY, TOY, AppConfig, DeviceLimits
 
 log = logging.getLogger(__name__)
@@ -31,6 +33,8 @@ log = logging.getLogger(__name__)
 WARN_S = 600
 #: steps of measurements the running average remembers (older ones fade as new runs finish)
 MEMORY_STEPS = 300
+#: the step times file holds a few entries per prior and size; anything larger is not one
+MAX_TABLE_BYTES = 1_000_000
 
 
 def has_gpu(config: AppConfig) -> bool:
@@ -66,16 +70,42 @@ def unavailable(config: AppConfig, prior: str) -> str | None:
     return None
 
 
+def _entry(value: object) -> list[float] | None:
+    """One stored measurement, [seconds per step and frame > 0, steps >= 0], or None when it is not one."""
+    if not isinstance(value, list) or len(value) != 2:
+        return None
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        return None
+    return [float(value[0]), float(value[1])] if value[0] > 0 and value[1] >= 0 else None
+
+
+def read_table(path: Path) -> dict[str, list[float]]:
+    """The measurements stored in ``path``: none when there is no file; a file that is not such a
+    table (damaged, hand-edited, another program's) keeps only its good entries, with one log line,
+    and the next measurement writes the file anew."""
+    try:
+        data = json.loads(read_capped(path, MAX_TABLE_BYTES))
+    except UnreadableFile as exc:
+        if path.exists() or path.is_symlink():
+            log.warning("the measured step times in %s were ignored: the file %s", path, exc)
+        return {}
+    except (ValueError, RecursionError):
+        data = None
+    entries = data.items() if isinstance(data, dict) else ()
+    table = {k: e for k, v in entries if isinstance(k, str) and (e := _entry(v)) is not None}
+    if not isinstance(data, dict) or len(table) != len(data):
+        log.warning("the measured step times in %s are damaged: %d good entries kept", path, len(table))
+    return table
+
+
 class StepTimes:
     """Measured seconds per step and frame, per (prior, render size), kept across restarts."""
 
     def __init__(self, results_dir: Path) -> None:
         self.path = Path(results_dir) / "step_times.json"
         self._lock = threading.Lock()
-        try:  # key -> [seconds per step and frame, steps it was measured over]
-            self._table: dict[str, list[float]] = json.loads(self.path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            self._table = {}
+        #: key -> [seconds per step and frame, steps it was measured over]
+        self._table: dict[str, list[float]] = read_table(self.path)
 
     @staticmethod
     def key(prior: str, size: int) -> str:

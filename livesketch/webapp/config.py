@@ -64,7 +64,12 @@ class AppConfig:
         max_prompt_chars: longest prompt (the text encoder reads 77 tokens, a few hundred characters).
         queue_size: jobs that may wait behind the running one before "queue full".
         runs_per_visitor: runs one visitor (client address) may have running or waiting at once.
-        parse_concurrency: SVG parses (uploads, editor, Run) that may run at once; others wait.
+        parse_concurrency: SVG parses (uploads, editor, Run) that may run at once; others wait
+            (one visitor parses one sketch at a time: livesketch.webapp.parsing).
+        parse_budget_s: seconds one SVG may take to read (parse and edge cut); longer ones are refused.
+        request_timeout_s: seconds a client has to send a request's headers, and the longest pause
+            in its body (which must also average guard.MIN_BODY_RATE bytes a second after that
+            long); a slower client is cut off, so trickling connections cannot pile up.
         preview_every: steps between streamed previews.
         checkpoint_every: steps between a run's checkpoints (what a restart resumes from).
         steps, frames, fps: the page's defaults for those controls.
@@ -93,6 +98,8 @@ class AppConfig:
     queue_size: int = 8
     runs_per_visitor: int = 2
     parse_concurrency: int = 2
+    parse_budget_s: float = 10.0
+    request_timeout_s: float = 20.0
     preview_every: int = 10
     checkpoint_every: int = 100
     steps: int = 500

@@ -10,6 +10,7 @@ ranges: AppConfig's (a public server's policy, within the library's LIMITS) and 
 from __future__ import annotations
 
 import math
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,10 +22,20 @@ from livesketch.webapp.runs import FIT, RunRequest
 
 #: the prior radio's value for the configured prior (the others are "toy" and "fit")
 DEFAULT_CHOICE = "default"
+NOT_A_FILE = "The reference video must be an uploaded file: upload a GIF, MP4 or animated SVG."
 
 
 class FormError(LiveSketchError):
     """A page input cannot be used; the message says which control and what to enter."""
+
+
+def regular_file(path: str | Path) -> bool:
+    """Whether ``path`` is (or links to) a regular file, as an upload is: an event may name any path
+    under Gradio's upload folder, one of its folders too (which fit would read as PNG frames)."""
+    try:
+        return stat.S_ISREG(Path(path).stat().st_mode)
+    except (OSError, ValueError):
+        return False
 
 
 def choice_prior(config: AppConfig, choice: object) -> str:
@@ -142,22 +153,25 @@ class RunForm:
         return prompt
 
     def reference_path(self, config: AppConfig) -> Path:
-        """The uploaded reference video for fit; FormError when missing or too large.
+        """The uploaded reference video for fit; FormError when missing, not a file or too large.
 
         The page's event sends Gradio's file record (a dict whose ``path`` Gradio has checked to be
-        an upload); a plain path is accepted from Python callers.
+        under its upload folder: a client may name a folder there too, so only a regular file is
+        taken); a plain path is accepted from Python callers.
         """
         reference = self.reference.get("path") if isinstance(self.reference, dict) else self.reference
         if not reference:
             raise FormError("Fit needs a reference video: upload a GIF, MP4 or animated SVG first.")
         if not isinstance(reference, str):
-            raise FormError("The reference video must be an uploaded file: upload a GIF, MP4 or animated SVG.")
+            raise FormError(NOT_A_FILE)
         path = Path(reference)
         try:
-            size = path.stat().st_size
-        except OSError:  # uploads expire (AppConfig.upload_ttl_s)
+            info = path.stat()
+        except (OSError, ValueError):  # uploads expire (AppConfig.upload_ttl_s); ValueError: a NUL in the name
             raise FormError("The reference video is no longer on the server: upload it again.") from None
-        if size > config.max_video_bytes:
+        if not stat.S_ISREG(info.st_mode):
+            raise FormError(NOT_A_FILE)
+        if info.st_size > config.max_video_bytes:
             raise FormError(
                 f"The reference video is over the {config.max_video_bytes / 1e6:.0f} MB limit: "
                 "upload a shorter or smaller one."

@@ -11,14 +11,23 @@ One ASGI middleware around the whole app (page, API, uploads, share links):
   at most once a second, so a burst may overshoot by a second's worth of uploads.
 - Forwarded headers (X-Forwarded-Host/Proto/For, Forwarded) are dropped unless the peer is a
   configured proxy; from a proxy, the last X-Forwarded-For address becomes the client's.
+- Slow bodies: a body may pause at most ``request_timeout_s`` and must average MIN_BODY_RATE bytes
+  a second beyond its first ``request_timeout_s``; a slower one is cut off, answered 408 and its
+  connection closed (the headers' deadline is the server's: launch.py).
+- The request's head: a query string over MAX_QUERY_BYTES keeps its names with empty values (so
+  ``/?run=<junk>`` reads as an unknown run, as a short junk id does), and a head over
+  MAX_HEAD_BYTES is refused (431): Gradio builds a URL of the whole request and fails on a long
+  one with a traceback.
 - Security headers on every response: nosniff, no framing, and a Content-Security-Policy: the
   page's allows what Gradio needs (its own scripts, inline styles and the eval its gr.HTML
-  ``js_on_load`` uses), files of Gradio's file route get the share route's locked-down policy.
+  ``js_on_load`` uses), files of Gradio's file routes (``file=`` and the older ``file/``, however
+  many slashes) get the share route's locked-down policy.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Awaitable, Callable, MutableMapping
 from pathlib import Path
@@ -52,10 +61,52 @@ FILE_HEADERS[b"content-security-policy"] += b"; sandbox"
 UPLOAD_OVERHEAD = 1_000_000
 #: seconds between walks of the upload folder (a walk of many files must not run per request)
 STORE_RECOUNT_S = 1.0
+#: bytes a second a body must average once its first request_timeout_s are over (Apache's MinRate)
+MIN_BODY_RATE = 500
+#: a run id is 22 characters; no query the page makes comes near this
+MAX_QUERY_BYTES = 2048
+#: h11's own cap on a request head that arrives in pieces, applied to one that arrives whole
+MAX_HEAD_BYTES = 16 * 1024
+#: Gradio's routes that serve files: ``file=PATH`` and the older ``file/PATH`` (slashes collapsed first)
+FILE_ROUTE = re.compile(r"/gradio_api/file[=/]")
 
 
 class _TooLarge(Exception):
     pass
+
+
+class _TooSlow(Exception):
+    pass
+
+
+class _Body:
+    """A request's body as the app reads it: counted against ``cap`` (_TooLarge past it) and timed
+    (_TooSlow when it pauses over ``idle_s``, or averages under MIN_BODY_RATE after its first ``idle_s``)."""
+
+    def __init__(self, receive: Receive, cap: int, idle_s: float) -> None:
+        self._receive, self.cap, self.idle_s = receive, cap, idle_s
+        self.opened = time.monotonic()
+        self.received = 0
+        self.over = self.slow = self.done = False
+
+    async def receive(self) -> Message:
+        if self.slow:
+            raise _TooSlow
+        if self.done:  # the app waits for the client to go (a stream): no deadline
+            return await self._receive()
+        wait = min(self.idle_s, self.opened + self.idle_s + self.received / MIN_BODY_RATE - time.monotonic())
+        with anyio.move_on_after(max(wait, 0.0)) as timer:
+            message = await self._receive()
+        if timer.cancelled_caught:
+            self.slow = True
+            raise _TooSlow
+        if message["type"] == "http.request":
+            self.received += len(message.get("body", b""))
+            self.done = not message.get("more_body", False)
+            if self.received > self.cap:
+                self.over = True
+                raise _TooLarge
+        return message
 
 
 class Guard:
@@ -71,9 +122,11 @@ class Guard:
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] not in ("http", "websocket"):
             return await self.app(scope, receive, send)
-        scope = self._forwarded(scope)
+        scope = _short_query(self._forwarded(scope))
         if scope["type"] == "websocket":
             return await self.app(scope, receive, send)
+        if _head_bytes(scope) > MAX_HEAD_BYTES:
+            return await _refuse(send, 431, "The request's address or headers are too long: send a shorter one.")
         upload = scope["path"].endswith("/gradio_api/upload")
         cap = self.upload_cap if upload else self.body_cap
         length = _header(scope, b"content-length")
@@ -82,21 +135,12 @@ class Guard:
         if upload and await self._stored_bytes() >= self.config.max_upload_store_bytes:
             return await _refuse(send, 507, "The server's upload space is full: try again in a few minutes.")
 
-        received, over, started = 0, False, False
-
-        async def counted() -> Message:
-            nonlocal received, over
-            message = await receive()
-            if message["type"] == "http.request":
-                received += len(message.get("body", b""))
-                if received > cap:
-                    over = True
-                    raise _TooLarge
-            return message
+        body = _Body(receive, cap, self.config.request_timeout_s)
+        started = False
 
         async def secured(message: Message) -> None:
             nonlocal started
-            if over:  # whatever the app answers to the cut-off body, the client hears 413
+            if body.over or body.slow:  # whatever the app answers to the cut-off body, the client hears 413 or 408
                 return
             if message["type"] == "http.response.start":
                 started = True
@@ -104,11 +148,13 @@ class Guard:
             await send(message)
 
         try:
-            await self.app(scope, counted, secured)
-        except _TooLarge:
+            await self.app(scope, body.receive, secured)
+        except (_TooLarge, _TooSlow):
             pass
-        if over and not started:
+        if body.over and not started:
             await _refuse(send, 413, f"The request is over the {cap / 1e6:.0f} MB limit: send a smaller file.")
+        elif body.slow and not started:
+            await _refuse(send, 408, "The request's body came too slowly: send it again.", close=True)
 
     async def _stored_bytes(self) -> int:
         """Bytes in the upload folder, walked in a worker thread at most once per STORE_RECOUNT_S."""
@@ -131,7 +177,7 @@ class Guard:
 
     def _headers(self, scope: Scope, headers: list[tuple[bytes, bytes]]) -> list[tuple[bytes, bytes]]:
         extra = dict(ALWAYS)
-        if "/gradio_api/file=" in scope["path"]:
+        if FILE_ROUTE.search(re.sub(r"/{2,}", "/", scope["path"])):
             extra.update(FILE_HEADERS)
             headers = [(k, v) for k, v in headers if k.lower() not in extra]  # ours replace Gradio's
         elif b"text/html" in dict((k.lower(), v) for k, v in headers).get(b"content-type", b""):
@@ -147,7 +193,24 @@ def _header(scope: Scope, name: bytes) -> str | None:
     return None
 
 
-async def _refuse(send: Send, status: int, text: str) -> None:
+def _short_query(scope: Scope) -> Scope:
+    """``scope`` with a query string over MAX_QUERY_BYTES cut to its names with empty values (to
+    nothing when even those are too long): the app answers as it does to values it does not know."""
+    query = scope.get("query_string", b"")
+    if len(query) <= MAX_QUERY_BYTES:
+        return scope
+    names = b"&".join(part.split(b"=", 1)[0] + b"=" for part in query.split(b"&"))
+    return {**scope, "query_string": names if len(names) <= MAX_QUERY_BYTES else b""}
+
+
+def _head_bytes(scope: Scope) -> int:
+    """The size of the request's head as the app sees it: path, query and headers."""
+    headers = sum(len(k) + len(v) for k, v in scope.get("headers", []))
+    return len(scope.get("raw_path") or scope["path"].encode()) + len(scope.get("query_string", b"")) + headers
+
+
+async def _refuse(send: Send, status: int, text: str, close: bool = False) -> None:
+    """Answer ``status`` with one line of text (``close``: and end the connection after it)."""
     body = text.encode("utf-8")
     await send(
         {
@@ -157,6 +220,7 @@ async def _refuse(send: Send, status: int, text: str) -> None:
                 (b"content-type", b"text/plain; charset=utf-8"),
                 (b"content-length", str(len(body)).encode()),
                 *ALWAYS.items(),
+                *([(b"connection", b"close")] if close else []),
             ],
         }
     )

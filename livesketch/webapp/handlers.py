@@ -1,7 +1,8 @@
 """What the page's events do: describe the editor's sketch, load uploads, run and stream, cancel.
 
 Handlers return HTML built by views.py from numbers and the project's own text, never user markup.
-Every SVG parse waits for a place at the parse gate (Services.parse_gate).
+Every SVG parse waits for a place at the parse gate (Services.parse_gate: one at a time per
+visitor) and is refused past the parse budget (AppConfig.parse_budget_s).
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from livesketch.errors import LiveSketchError, SketchError
 from livesketch.metrics import describe_motion
 from livesketch.webapp import capacity, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
-from livesketch.webapp.forms import RunForm, choice_prior, prior_choices
+from livesketch.webapp.forms import RunForm, choice_prior, prior_choices, regular_file
+from livesketch.webapp.parsing import BusyError
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
 from livesketch.webapp.runs import FIT, render_size
@@ -60,31 +62,36 @@ FALLBACK = (
 HOST_ONLY = re.compile(HOST)
 
 
-def describe_editor(services: Services, svg: object) -> str:
+def describe_editor(services: Services, svg: object, request: gr.Request | None = None) -> str:
     """What Python received from the editor, in one line (or why it cannot be used)."""
     if isinstance(svg, str) and svg.startswith("{"):
         return gr.skip()  # a sketch on its way into the editor; its SVG follows as the next change
+    config = services.config
     try:
-        with services.parse_gate:
-            return views.message(describe(sketch_from_editor(svg, services.config.max_upload_bytes)))
-    except SketchError as exc:
+        with services.parse_gate.slot(visitor(request)):
+            return views.message(describe(sketch_from_editor(svg, config.max_upload_bytes, config.parse_budget_s)))
+    except LiveSketchError as exc:
         return views.message(str(exc), "error")
 
 
-def load_upload(services: Services, path: object) -> tuple:
+def load_upload(services: Services, path: object, request: gr.Request | None = None) -> tuple:
     """(editor payload, message) for an uploaded or example SVG; a refused file leaves the editor as it is.
 
     A refused upload is deleted at once: it would only take room in the upload store.
     """
     if not path or not isinstance(path, str):
         return gr.skip(), gr.skip()
+    gone = "Upload refused: the file is no longer on the server; upload it (or pick the example) again."
+    if not regular_file(path):  # expired, or a path the client named that is no uploaded file
+        return gr.skip(), views.message(gone, "error")
+    config = services.config
     try:
-        with services.parse_gate:
-            sketch = read_upload(path, services.config.max_upload_bytes)
+        with services.parse_gate.slot(visitor(request)):
+            sketch = read_upload(path, config.max_upload_bytes, config.parse_budget_s)
     except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
-        return gr.skip(), views.message(
-            "Upload refused: the file is no longer on the server; upload it (or pick the example) again.", "error"
-        )
+        return gr.skip(), views.message(gone, "error")
+    except BusyError as exc:  # the file is fine: it stays for the next try
+        return gr.skip(), views.message(str(exc), "error")
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
@@ -95,19 +102,22 @@ def load_upload(services: Services, path: object) -> tuple:
     )
 
 
-def reference_frames(services: Services, path: object) -> tuple:
+def reference_frames(services: Services, path: object, request: gr.Request | None = None) -> tuple:
     """(Frames slider, message) for an uploaded reference video: fit makes as many frames as it has."""
     from livesketch.optim.reference import frame_count
 
     if not path or not isinstance(path, str):
         return gr.skip(), ""
+    unreadable = views.message("The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error")
+    if not regular_file(path):  # a folder under the upload folder would be read as PNG frames
+        return gr.skip(), unreadable
     try:
-        with services.parse_gate:
+        with services.parse_gate.slot(visitor(request)):
             count = frame_count(path)
+    except BusyError as exc:
+        return gr.skip(), views.message(str(exc), "error")
     except (LiveSketchError, OSError):
-        return gr.skip(), views.message(
-            "The reference video cannot be read: upload a GIF, MP4 or animated SVG.", "error"
-        )
+        return gr.skip(), unreadable
     frames = min(max(count, 2), services.config.max_frames)
     note = f"The reference video has {count} frames; Frames (under Run settings) is set to {frames}"
     note += (
@@ -226,12 +236,15 @@ def _updates(**changed) -> tuple:
 
 
 def _submit(services: Services, form: RunForm, request: gr.Request | None) -> str:
-    """Check the form, parse the sketch (at the parse gate), queue the run; its id. LiveSketchError says what to fix."""
+    """Check the form, parse the sketch (at the parse gate, in the visitor's own line), queue the
+    run; its id. LiveSketchError says what to fix."""
     config = services.config
     form.request(config, sketch=None)  # the cheap checks first: a refused form costs no parse
-    with services.parse_gate:
-        sketch = sketch_from_editor(form.svg, config.max_upload_bytes)
-    return tracking.start(services, form.request(config, sketch), form.svg, visitor(request))
+    who = visitor(request)
+    services.runner.check_room(who)  # nor does a run the queue would refuse
+    with services.parse_gate.slot(who):
+        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s)
+    return tracking.start(services, form.request(config, sketch), form.svg, who)
 
 
 def run_page(services: Services, form: RunForm, request: gr.Request | None = None) -> Iterator[tuple]:
@@ -367,18 +380,19 @@ def reattach(services: Services, request: gr.Request | None) -> Iterator[tuple]:
     """
     run_id = request.query_params.get("run") if request is not None else None
     data = services.records.request(run_id) if run_id else None
-    if data is None:
+    if data is None:  # ?run= names no run (guard.py empties a value too long to be an id)
         message = (
             views.message("There is no run with this id on this server: start a new one.", "error")
-            if run_id
+            if run_id is not None
             else gr.skip()
         )
         yield (*_updates(progress=message), gr.skip(), gr.skip())
         return
+    config = services.config
     try:
-        with services.parse_gate:
-            editor = editor_payload(sketch_from_editor(data.get("svg"), services.config.max_upload_bytes))
-    except SketchError:
+        with services.parse_gate.slot(visitor(request)):
+            editor = editor_payload(sketch_from_editor(data.get("svg"), config.max_upload_bytes, config.parse_budget_s))
+    except LiveSketchError:
         editor = gr.skip()
     first = True
     for updates in watch_run(services, run_id, request):

@@ -141,23 +141,33 @@ class JobRunner:
         """Queue ``task``; raises QueueFullError when the queue, or this visitor's share of it, is full."""
         job = Job(task, owner, visitor)
         with self._lock:
-            self._drop_cancelled()  # a cancelled waiting job (its page went away) must not hold a place
-            if self.stopping:
-                raise QueueFullError("The server is restarting; try again in a minute.")
-            if self.per_visitor is not None and visitor is not None:
-                mine = sum(1 for j in [self._running, *self._pending] if j is not None and j.visitor == visitor)
-                if mine >= self.per_visitor:
-                    raise QueueFullError(
-                        f"You already have {mine} run(s) running or waiting; wait for one to finish or cancel it."
-                    )
-            if len(self._pending) >= self.max_waiting:
-                raise QueueFullError(
-                    f"The queue is full ({len(self._pending)} runs are waiting for the GPU); try again in a minute."
-                )
+            self._refuse_if_full(visitor)
             self._pending.append(job)
             self._renumber()
             self._lock.notify_all()
         return job
+
+    def check_room(self, visitor: str | None = None) -> None:
+        """QueueFullError now when a run of ``visitor`` would be refused: the page asks before it
+        parses the sketch, so a visitor whose share is full costs no parse (submit checks again)."""
+        with self._lock:
+            self._refuse_if_full(visitor)
+
+    def _refuse_if_full(self, visitor: str | None) -> None:
+        """QueueFullError when the server stops, the visitor's share or the queue is full (lock held)."""
+        self._drop_cancelled()  # a cancelled waiting job (its page went away) must not hold a place
+        if self.stopping:
+            raise QueueFullError("The server is restarting; try again in a minute.")
+        if self.per_visitor is not None and visitor is not None:
+            mine = sum(1 for j in [self._running, *self._pending] if j is not None and j.visitor == visitor)
+            if mine >= self.per_visitor:
+                raise QueueFullError(
+                    f"You already have {mine} run(s) running or waiting; wait for one to finish or cancel it."
+                )
+        if len(self._pending) >= self.max_waiting:
+            raise QueueFullError(
+                f"The queue is full ({len(self._pending)} runs are waiting for the GPU); try again in a minute."
+            )
 
     def cancel(self, owner: str) -> bool:
         """Cancel the waiting or running jobs of ``owner``; True when there was one."""

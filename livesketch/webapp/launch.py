@@ -10,6 +10,7 @@ server stops with one line naming the ``pip install`` that adds them.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import logging
 import os
 import signal
@@ -101,6 +102,74 @@ def _require_extras(config: AppConfig) -> None:
         import_ray()
 
 
+def _timed_protocol(head_s: float) -> type:
+    """uvicorn's h11 protocol with a deadline on every request's head (request line and headers):
+    ``head_s`` seconds from the connection's start, or from the previous response's end.
+
+    uvicorn has none: a client that connects and sends nothing, or trickles its headers a byte at a
+    time, holds its connection (a file descriptor) for as long as it likes, and a few thousand of
+    them use up the server. A late head closes the connection; the body's deadline is guard.Guard's.
+    """
+    from uvicorn.protocols.http.h11_impl import H11Protocol
+
+    class TimedH11Protocol(H11Protocol):
+        _head_timer: asyncio.TimerHandle | None = None
+
+        def connection_made(self, transport) -> None:
+            super().connection_made(transport)
+            self._arm()
+
+        def handle_events(self) -> None:
+            super().handle_events()
+            if self.cycle is not None and not self.cycle.response_complete:  # a head came in: its request runs
+                self._disarm()
+
+        def handle_websocket_upgrade(self, event) -> None:
+            self._disarm()  # the connection is the WebSocket protocol's from here
+            super().handle_websocket_upgrade(event)
+
+        def on_response_complete(self) -> None:
+            self._arm()  # before: a pipelined request the parent starts at once disarms it
+            super().on_response_complete()
+
+        def connection_lost(self, exc) -> None:
+            self._disarm()
+            super().connection_lost(exc)
+
+        def _arm(self) -> None:
+            self._disarm()
+            self._head_timer = self.loop.call_later(head_s, self._head_late)
+
+        def _disarm(self) -> None:
+            if self._head_timer is not None:
+                self._head_timer.cancel()
+                self._head_timer = None
+
+        def _head_late(self) -> None:
+            self._head_timer = None
+            if not self.transport.is_closing():
+                self.transport.close()
+
+    return TimedH11Protocol
+
+
+def uvicorn_config(app, config: AppConfig, **options):
+    """The uvicorn settings of the app: h11 with the head deadline (``config.request_timeout_s``;
+    h11 also caps a head that arrives in pieces at 16 KiB), no forwarded headers (guard.py decides),
+    a graceful stop; ``options`` are passed on (tests: the log level)."""
+    import uvicorn
+
+    return uvicorn.Config(
+        app,
+        host=config.host,
+        port=config.port,
+        http=_timed_protocol(config.request_timeout_s),
+        proxy_headers=False,
+        timeout_graceful_shutdown=GRACEFUL_S,
+        **options,
+    )
+
+
 def _server(config, stop_jobs):
     """uvicorn, but a stop signal first cancels every job, so open event streams end and the run checkpoints."""
     import uvicorn
@@ -128,14 +197,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     except LiveSketchError as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
-    import uvicorn
-
-    server = _server(
-        uvicorn.Config(
-            app, host=config.host, port=config.port, proxy_headers=False, timeout_graceful_shutdown=GRACEFUL_S
-        ),
-        services.runner.stop,
-    )
+    server = _server(uvicorn_config(app, config), services.runner.stop)
     # uvicorn re-raises the stop signal once it has shut down; by then it only has to end main().
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: None)

@@ -13,22 +13,38 @@ server process:
 Every file is written to a temporary name and renamed over the old one, so a reader (a reloaded
 page, a restarted server) sees the old file or the new one, never half of one. Records are found
 by id only: nothing lists them to a page (the browser keeps the ids of its own runs).
+
+A ``status.json`` that is not a status this module wrote (a damaged disk, another program, a
+record of another version) is set aside as ``status.json.damaged`` with one log line, and the
+run counts as failed: one bad record never stops a start-up or a page.
 """
 
 from __future__ import annotations
 
 import json
+import logging
+import math
 import os
 import secrets
 import time
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from livesketch.files import UnreadableFile, read_capped
 from livesketch.webapp.results import ID_BYTES, ID_PATTERN
+
+log = logging.getLogger(__name__)
 
 #: states after which a run changes no more
 FINAL_STATES = frozenset({"done", "cancelled", "failed"})
+STATES = FINAL_STATES | {"queued", "running", "cancelling", "interrupted"}
 REQUEST, STATUS, PREVIEW = "request.json", "status.json", "preview.svg"
+#: what a damaged status file is renamed to (kept for whoever looks into it)
+DAMAGED = STATUS + ".damaged"
+DAMAGED_MESSAGE = "This run's record on the server is damaged, so it cannot be shown or resumed; start a new run."
+#: a status is a few hundred bytes; a request holds the editor's SVG (JSON-escaped, at most 6x its size)
+MAX_STATUS_BYTES = 1_000_000
+MAX_REQUEST_BYTES = 64_000_000
 
 
 @dataclass
@@ -70,6 +86,55 @@ class RunStatus:
         return self.state in FINAL_STATES
 
 
+#: the JSON types each RunStatus field may hold (bool is not taken for a number)
+_TYPES = {
+    "state": (str,),
+    "step": (int,),
+    "total": (int,),
+    "eta_s": (int, float, type(None)),
+    "position": (int,),
+    "message": (str,),
+    "note": (str,),
+    "result": (str, type(None)),
+    "partial": (bool,),
+    "resumed_from": (int, type(None)),
+    "preview": (int,),
+    "resumes": (int,),
+    "updated": (int, float),
+}
+
+
+def _fits(name: str, value: object) -> bool:
+    """Whether ``value`` may stand in the field ``name`` (finite numbers only)."""
+    if isinstance(value, bool) and name != "partial":
+        return False
+    if isinstance(value, float) and not math.isfinite(value):
+        return False
+    return isinstance(value, _TYPES[name])
+
+
+def parse_status(data: object) -> RunStatus | None:
+    """The RunStatus a status file's JSON holds, or None when it is not one (fields it lacks keep
+    their defaults, as a record of an older version has them; unknown fields are ignored)."""
+    if not isinstance(data, dict):
+        return None
+    values = {f.name: data[f.name] for f in fields(RunStatus) if f.name in data}
+    if not all(_fits(name, value) for name, value in values.items()):
+        return None
+    status = RunStatus(**values)
+    return status if status.state in STATES else None
+
+
+def _read_json(path: Path, max_bytes: int) -> object:
+    """The JSON in ``path``: UnreadableFile when it is missing, not a regular file or over
+    ``max_bytes``; ValueError when it is not JSON (nesting too deep for the parser included)."""
+    data = read_capped(path, max_bytes)
+    try:
+        return json.loads(data)
+    except RecursionError:
+        raise ValueError("nested too deeply") from None
+
+
 def _write_atomic(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
     try:
@@ -109,9 +174,10 @@ class RunRecords:
         """What ``run_id`` asked for, or None."""
         folder = self.folder(run_id)
         try:
-            return json.loads((folder / REQUEST).read_text(encoding="utf-8")) if folder else None
-        except (OSError, ValueError):
+            data = _read_json(folder / REQUEST, MAX_REQUEST_BYTES) if folder else None
+        except (UnreadableFile, ValueError):
             return None
+        return data if isinstance(data, dict) else None
 
     def status(self, run_id: str) -> RunStatus | None:
         """Where ``run_id`` stands, or None for an unknown id."""
@@ -119,11 +185,23 @@ class RunRecords:
         if folder is None:
             return None
         try:
-            data = json.loads((folder / STATUS).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return None
-        known = {f.name for f in fields(RunStatus)}
-        return RunStatus(**{k: v for k, v in data.items() if k in known})
+            data = _read_json(folder / STATUS, MAX_STATUS_BYTES)
+        except (UnreadableFile, ValueError):  # over the cap, not a file, not JSON: damaged as well
+            data = None
+        return parse_status(data) or self._set_aside(run_id)
+
+    def _set_aside(self, run_id: str) -> RunStatus:
+        """Keep a damaged status file as DAMAGED and mark the run failed (one log line, and the
+        failed status written in its place, so the next reader finds a record it can use)."""
+        folder = self.root / run_id
+        log.warning("the record of run %s is damaged: set aside as %s, the run marked failed", run_id, DAMAGED)
+        status = RunStatus(state="failed", message=DAMAGED_MESSAGE)
+        try:
+            os.replace(folder / STATUS, folder / DAMAGED)
+            self.write(run_id, status)
+        except OSError as exc:
+            log.warning("could not set aside the record of run %s (%s)", run_id, exc.strerror or type(exc).__name__)
+        return status
 
     def write(self, run_id: str, status: RunStatus) -> None:
         """Replace the status of ``run_id``."""

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass, field
 
 from livesketch.webapp.capacity import StepTimes
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobRunner
+from livesketch.webapp.parsing import ParseGate
 from livesketch.webapp.priors import PriorProvider
 from livesketch.webapp.records import RunRecords
 from livesketch.webapp.results import ResultStore
@@ -19,7 +19,8 @@ class Services:
     step times and the SVG parse gate.
 
     ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, so a
-    burst of large uploads queues instead of starving the page's other handlers.
+    burst of large uploads queues instead of starving the page's other handlers, and gives each
+    visitor one of them at a time (parsing.ParseGate).
     """
 
     config: AppConfig
@@ -28,12 +29,12 @@ class Services:
     store: ResultStore
     records: RunRecords = field(init=False)
     step_times: StepTimes = field(init=False)
-    parse_gate: threading.BoundedSemaphore = field(init=False)
+    parse_gate: ParseGate = field(init=False)
 
     def __post_init__(self) -> None:
         self.records = RunRecords(self.config.results_dir)
         self.step_times = StepTimes(self.config.results_dir)
-        self.parse_gate = threading.BoundedSemaphore(self.config.parse_concurrency)
+        self.parse_gate = ParseGate(self.config.parse_concurrency, wait_s=self.config.parse_budget_s)
 
 
 def create_services(config: AppConfig) -> Services:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
+import numbers
 import re
 from pathlib import Path
 
@@ -16,7 +18,8 @@ import numpy as np
 
 import livesketch
 from livesketch.errors import SketchError
-from livesketch.sketch import Sketch
+from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
+from livesketch.svg.style import MAX_DASHES
 from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 from livesketch.webapp.share import DEFAULT_STEM, STEM, STEM_CHARS, file_stem
 
@@ -25,8 +28,9 @@ _load_counter = itertools.count(1)
 _EDITOR_NAME = re.compile(r'<svg xmlns="http://www\.w3\.org/2000/svg" data-sketch="(' + STEM.pattern + ')"')
 
 
-def read_upload(path: str | Path, max_bytes: int) -> Sketch:
-    """Parse an uploaded SVG file, refusing it before reading when it is larger than ``max_bytes``."""
+def read_upload(path: str | Path, max_bytes: int, budget_s: float | None = None) -> Sketch:
+    """Parse an uploaded SVG file (within ``budget_s`` seconds), refusing it before reading when it
+    is larger than ``max_bytes``."""
     size = Path(path).stat().st_size
     if size > max_bytes:
         raise SketchError(
@@ -34,16 +38,16 @@ def read_upload(path: str | Path, max_bytes: int) -> Sketch:
             "simplify the drawing or upload a smaller SVG."
         )
     # Bytes, not the path: the loader's messages then cannot repeat the uploaded file's name.
-    return livesketch.load_svg(Path(path).read_bytes(), max_bytes=max_bytes)
+    return livesketch.load_svg(Path(path).read_bytes(), max_bytes=max_bytes, time_budget_s=budget_s)
 
 
-def sketch_from_editor(svg: object, max_bytes: int) -> Sketch:
-    """The sketch in the editor (its SVG string), parsed with the hardened loader."""
+def sketch_from_editor(svg: object, max_bytes: int, budget_s: float | None = None) -> Sketch:
+    """The sketch in the editor (its SVG string), parsed with the hardened loader within ``budget_s`` seconds."""
     if svg is not None and not isinstance(svg, str):  # the API takes any JSON
         raise SketchError("The sketch must be the editor's SVG text: draw, upload an SVG or pick an example first.")
     if not svg or not svg.lstrip().startswith("<"):
         raise SketchError("The editor is empty: draw a sketch, upload an SVG or pick an example first.")
-    return livesketch.load_svg(svg, max_bytes=max_bytes)
+    return livesketch.load_svg(svg, max_bytes=max_bytes, time_budget_s=budget_s)
 
 
 def _rgb255(values: np.ndarray) -> list[int]:
@@ -51,9 +55,9 @@ def _rgb255(values: np.ndarray) -> list[int]:
 
 
 def editor_payload(sketch: Sketch, name: str = DEFAULT_STEM) -> str:
-    """JSON for the editor: per stroke its control points and style, as plain numbers, and the
-    document's frame (:func:`_document`) and ``name``, a share.file_stem the editor writes back
-    (:func:`editor_stem`) so downloads are named after the sketch.
+    """JSON for the editor: per stroke its control points and style, as plain numbers and keywords of
+    fixed sets (:func:`_line_style`), and the document's frame (:func:`_document`) and ``name``, a
+    share.file_stem the editor writes back (:func:`editor_stem`) so downloads are named after the sketch.
 
     A fresh ``load`` number each time makes the editor reload even the same sketch twice.
     """
@@ -69,6 +73,7 @@ def editor_payload(sketch: Sketch, name: str = DEFAULT_STEM) -> str:
                 "opacity": round(float(np.clip(sketch.opacities[s], 0, 1)), 3),
                 "fill": _rgb255(sketch.fills[s]) if filled else None,
                 "fill_opacity": round(float(np.clip(sketch.fill_opacities[s], 0, 1)), 3),
+                **_line_style(sketch, s),
             }
         )
     payload = {
@@ -79,6 +84,56 @@ def editor_payload(sketch: Sketch, name: str = DEFAULT_STEM) -> str:
         "strokes": strokes,
     }
     return json.dumps(payload)
+
+
+def _line_style(sketch: Sketch, s: int) -> dict:
+    """Stroke ``s``'s caps, joins, miter limit, dashes and fill rule where they differ from the
+    editor's round, solid and non-zero defaults: keywords of the fixed sets and finite numbers only
+    (anything else is left out, so the editor draws that part as its default)."""
+    style: dict = {}
+    for key, value, allowed, default in (
+        ("linecap", sketch.linecaps[s], LINECAPS, "round"),
+        ("linejoin", sketch.linejoins[s], LINEJOINS, "round"),
+        ("fill_rule", sketch.fill_rules[s], FILL_RULES, "nonzero"),
+    ):
+        if isinstance(value, str) and value in allowed and value != default:
+            style[key] = allowed[allowed.index(value)]  # the set's own string, never the sketch's
+    limit = _finite(sketch.miter_limits[s])
+    if limit is not None and limit >= 1 and limit != 4:
+        style["miter_limit"] = limit
+    dashes = _dash_pattern(sketch.dashes[s])
+    if dashes:
+        style["dashes"] = dashes
+        offset = _finite(sketch.dash_offsets[s])
+        if offset:
+            style["dash_offset"] = offset
+    return style
+
+
+def _finite(value: object) -> float | None:
+    """``value``, a number, as a finite float rounded to 9 decimals (exact enough to write it back),
+    else None (text is never read as a number)."""
+    if not isinstance(value, numbers.Real):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:  # an integer past float's range
+        return None
+    return round(number, 9) if math.isfinite(number) else None
+
+
+def _dash_pattern(dashes: object) -> list[float]:
+    """A stroke's dash lengths as at most :data:`MAX_DASHES` finite numbers >= 0, as the loader
+    reads them back; ``[]`` (solid) for anything else. An odd list the loader doubled is sent once."""
+    if not isinstance(dashes, (tuple, list, np.ndarray)) or len(dashes) > 2 * MAX_DASHES:
+        return []
+    values = [_finite(d) for d in dashes]
+    if not values or any(v is None or v < 0 for v in values) or not any(values):
+        return []
+    half = len(values) // 2
+    if len(values) > MAX_DASHES and half % 2 and values[:half] == values[half:]:
+        values = values[:half]
+    return values if len(values) <= MAX_DASHES else []
 
 
 def editor_stem(svg: object) -> str:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from livesketch.errors import LiveSketchError
 from livesketch.webapp.jobs import Job, JobEvent
-from livesketch.webapp.records import RunRecords
+from livesketch.webapp.records import RunRecords, RunStatus
 from livesketch.webapp.runs import NOTE, RunRequest, make_task, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.sketches import sketch_from_editor
@@ -34,10 +34,11 @@ def request_data(request: RunRequest, svg: str) -> dict:
     return data
 
 
-def rebuild(data: dict, max_svg_bytes: int) -> RunRequest:
-    """The RunRequest a record asked for (its SVG parsed again); LiveSketchError when it cannot be had."""
+def rebuild(data: dict, max_svg_bytes: int, budget_s: float | None = None) -> RunRequest:
+    """The RunRequest a record asked for (its SVG parsed again, within ``budget_s`` seconds);
+    LiveSketchError when it cannot be had."""
     values = dict(data)
-    sketch = sketch_from_editor(values.pop("svg", None), max_svg_bytes)
+    sketch = sketch_from_editor(values.pop("svg", None), max_svg_bytes, budget_s)
     reference = values.pop("reference", None)
     if reference is not None and not Path(reference).is_file():
         raise LiveSketchError("The reference video of this run expired from the server; upload it again and run.")
@@ -62,11 +63,12 @@ def _follow_in_background(services: Services, run_id: str, job: Job) -> None:
 
 def follow(services: Services, run_id: str, job: Job) -> None:
     """Write every event of ``job`` into the record of ``run_id`` until its end (a failed write,
-    e.g. a full disk, is logged and the run goes on)."""
+    e.g. a full disk, is logged and the run goes on: this thread must live to write the final
+    state, or the run's pages wait for ever)."""
     for event in job.stream():
         try:
             _record(services, run_id, job, event)
-        except OSError:
+        except Exception:
             log.exception("writing the record of run %s failed", run_id)
 
 
@@ -84,12 +86,15 @@ def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
         records.update(run_id, state="running", position=0, step=p.step, total=p.total, eta_s=p.eta_s)
     elif event.kind == "done":
         info = getattr(event.animation, "info", {}) or {}
-        _measured(services, run_id, info)
-        total = records.status(run_id).total
+        try:  # before the record turns final, so the page's next estimate has it; never instead of it
+            _measured(services, run_id, info)
+        except Exception:
+            log.exception("storing the step times of run %s failed", run_id)
+        status = records.status(run_id) or RunStatus()
         records.update(
             run_id,
             state="done",
-            step=total,
+            step=status.total,
             eta_s=None,
             result=getattr(event.result, "id", None),
             resumed_from=info.get("resumed_from"),
@@ -142,7 +147,8 @@ def resume_unfinished(services: Services) -> int:
             )
             continue
         try:
-            request = rebuild(records.request(run_id) or {}, services.config.max_upload_bytes)
+            config = services.config
+            request = rebuild(records.request(run_id) or {}, config.max_upload_bytes, config.parse_budget_s)
             task = make_task(request, services.priors, services.store, services.config, run_id=run_id, resume=True)
             job = services.runner.submit(task, owner=run_id)
         except (LiveSketchError, TypeError) as exc:  # TypeError: a record from another version

@@ -10,11 +10,12 @@ import json
 from pathlib import Path
 
 import gradio as gr
+from gradio_client.utils import is_http_url_like
 
 from livesketch.defaults import GlobalWeights
 from livesketch.webapp import handlers, views
 from livesketch.webapp.config import TOY
-from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices
+from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices, regular_file
 from livesketch.webapp.services import Services
 
 #: editor.js, editor.css, numbers.js: package data (in the repository a link to the top-level static/)
@@ -60,6 +61,33 @@ def copy_button(label: str, target: str) -> gr.Button:
     return button
 
 
+class UploadField(gr.File):
+    """gr.File (the same component in the browser) that keeps only regular files among its files.
+
+    An event may name any path under Gradio's upload folder, one of its folders too. Gradio adds
+    the path to the component's files, which its clean-up (every few minutes, and at shutdown)
+    removes one by one with os.remove: a folder there stops the clean-up for good, so uploads would
+    never expire again. Any other path passes through unkept, and the handlers refuse it.
+    """
+
+    is_template = True
+
+    @staticmethod
+    def _kept(path: object) -> bool:
+        """Whether Gradio may keep ``path`` as it does (nothing, a URL it downloads, a regular file)."""
+        return path is None or is_http_url_like(str(path)) or regular_file(path)
+
+    def move_resource_to_block_cache(self, url_or_file_path):
+        if not self._kept(url_or_file_path):
+            return str(url_or_file_path)
+        return super().move_resource_to_block_cache(url_or_file_path)
+
+    async def async_move_resource_to_block_cache(self, url_or_file_path):
+        if not self._kept(url_or_file_path):
+            return str(url_or_file_path)
+        return await super().async_move_resource_to_block_cache(url_or_file_path)
+
+
 def build_page(services: Services) -> gr.Blocks:
     """The gr.Blocks of the app (queue not yet configured)."""
     config = services.config
@@ -88,7 +116,7 @@ def build_page(services: Services) -> gr.Blocks:
                 sketch_info = gr.HTML(
                     views.message("The editor is empty: draw, upload an SVG or pick an example."), elem_id="sketch-info"
                 )
-                upload = gr.File(
+                upload = UploadField(
                     label="Upload an SVG (opens in the editor)", file_types=[".svg"], type="filepath", elem_id="upload"
                 )
                 upload_info = gr.HTML(elem_id="upload-info")
@@ -102,7 +130,7 @@ def build_page(services: Services) -> gr.Blocks:
                 )
                 prior_choice = gr.Radio(prior_choices(config), value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
                 vocabulary = gr.HTML(views.toy_vocabulary(), visible=config.prior == TOY, elem_id="toy-vocabulary")
-                reference = gr.File(
+                reference = UploadField(
                     label="Reference video for fit (GIF, MP4 or animated SVG)",
                     file_types=[".gif", ".mp4", ".webm", ".svg"],
                     type="filepath",
@@ -169,25 +197,23 @@ def build_page(services: Services) -> gr.Blocks:
         if rows:
             gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
 
-        # Parsing holds a core: these events wait in Gradio's queue for a place, not in threads.
-        parsing = dict(
-            concurrency_id="parse",
-            concurrency_limit=config.parse_concurrency,
-            show_progress="hidden",
-            api_visibility="private",
-        )
-        editor.change(
-            lambda svg: handlers.describe_editor(services, svg),
-            editor,
-            sketch_info,
-            trigger_mode="always_last",
-            **parsing,
-        )
-        upload.change(lambda path: handlers.load_upload(services, path), upload, [editor, upload_info], **parsing)
+        # Parsing holds a core: these events wait at the parse gate (services.parse_gate), each visitor in
+        # a line of its own, not in a place of Gradio's queue that one visitor's heavy files could hold.
+        parsing = dict(concurrency_limit=None, show_progress="hidden", api_visibility="private")
+
+        def on_editor(svg, request: gr.Request):
+            return handlers.describe_editor(services, svg, request)
+
+        def on_upload(path, request: gr.Request):
+            return handlers.load_upload(services, path, request)
+
+        def on_reference(path, request: gr.Request):
+            return handlers.reference_frames(services, path, request)
+
+        editor.change(on_editor, editor, sketch_info, trigger_mode="always_last", **parsing)
+        upload.change(on_upload, upload, [editor, upload_info], **parsing)
         # fit makes as many frames as the reference has: the slider shows it before Run
-        reference.change(
-            lambda path: handlers.reference_frames(services, path), reference, [frames, reference_info], **parsing
-        )
+        reference.change(on_reference, reference, [frames, reference_info], **parsing)
 
         def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
