@@ -23,6 +23,7 @@ from lxml import etree
 
 import livesketch
 from livesketch.errors import AnimationError
+from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS
 from livesketch.svg.viewbox import parse_preserve_aspect_ratio
 from livesketch.webapp import views
 from livesketch.webapp.config import TINY, TOY, AppConfig
@@ -156,13 +157,16 @@ def test_hostile_upload_reaches_the_editor_as_numbers_only(tmp_path):
             for v in value:
                 yield from strings(v)
 
-    # keys aside, nothing but numbers, booleans and null, and two strings of the project's own making:
-    # the viewBox alignment (one of a fixed set of keywords) and the file-name stem (a-z, 0-9, -)
-    assert list(strings(data)) == [data["document"]["align"], data["name"]]
+    # keys aside, nothing but numbers, booleans and null, and strings of the project's own making:
+    # the viewBox alignment (one of a fixed set of keywords), the file-name stem (a-z, 0-9, -) and
+    # the strokes' caps, joins and fill rules (SVG's keywords)
+    texts = list(strings(data))
+    assert texts[:2] == [data["document"]["align"], data["name"]]
+    assert set(texts[2:]) <= {*LINECAPS, *LINEJOINS, *FILL_RULES}
     assert data["document"]["align"] == parse_preserve_aspect_ratio(data["document"]["align"]) and STEM.fullmatch(
         data["name"]
     )
-    assert {"points", "closed", "width", "color", "opacity", "fill", "fill_opacity"} == set(data["strokes"][0])
+    assert {"points", "closed", "width", "color", "opacity", "fill", "fill_opacity"} <= set(data["strokes"][0])
 
 
 def test_oversized_upload_is_refused_before_parsing(tmp_path):

@@ -684,6 +684,88 @@ MUTATIONS = (
         ("tests/test_harden_server.py::test_a_visitor_whose_share_is_full_costs_no_parse",),
         "a visitor whose share is full still costs a parse",
     ),
+    # hardening, second round: the editor keeps line styles
+    Mutation(
+        "editor-payload-drops-line-styles",
+        "livesketch/webapp/sketches.py",
+        (("**_line_style(sketch, s),", ""),),
+        (
+            "tests/test_editor_styles.py::test_the_payload_sends_line_styles_as_keywords_and_numbers",
+            "tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",
+        ),
+        "the server sends the editor no caps, joins, dashes or fill rules",
+    ),
+    Mutation(
+        "editor-payload-keyword-unchecked",
+        "livesketch/webapp/sketches.py",
+        (
+            ("isinstance(value, str) and value in allowed and value != default", "value != default"),
+            ("style[key] = allowed[allowed.index(value)]", "style[key] = str(value)"),
+        ),
+        ("tests/test_editor_styles.py::test_hostile_line_styles_never_reach_the_payload",),
+        "a sketch's cap/join/fill-rule text is echoed into the page",
+    ),
+    Mutation(
+        "editor-payload-nonfinite",
+        "livesketch/webapp/sketches.py",
+        (("return round(number, 9) if math.isfinite(number) else None", "return round(number, 9)"),),
+        ("tests/test_editor_styles.py::test_hostile_line_styles_never_reach_the_payload",),
+        "NaN/Infinity dash lengths reach the payload",
+    ),
+    Mutation(
+        "editor-payload-miter-below-one",
+        "livesketch/webapp/sketches.py",
+        (("limit is not None and limit >= 1 and limit != 4", "limit is not None and limit != 4"),),
+        ("tests/test_editor_styles.py::test_hostile_line_styles_never_reach_the_payload",),
+        "a miter limit below 1 is sent",
+    ),
+    Mutation(
+        "editor-payload-odd-dashes-dropped",
+        "livesketch/webapp/sketches.py",
+        (("values = values[:half]", "values = values"),),
+        ("tests/test_editor_styles.py::test_hostile_line_styles_never_reach_the_payload",),
+        "a long odd dash list the loader doubled is lost",
+    ),
+    Mutation(
+        "editor-writes-round-caps",
+        "static/editor.js",
+        (('"stroke-linecap": s.linecap,', '"stroke-linecap": "round",'),),
+        ("tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",),
+        "the editor writes round caps again",
+    ),
+    Mutation(
+        "editor-writes-nonzero",
+        "static/editor.js",
+        (('if (s.fillRule !== "nonzero") attrs["fill-rule"] = s.fillRule;', ""),),
+        ("tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",),
+        "the editor drops fill-rule evenodd",
+    ),
+    Mutation(
+        "editor-drops-loaded-dashes",
+        "static/editor.js",
+        (("dashes: dashList(s.dashes),", "dashes: [],"),),
+        ("tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",),
+        "loaded strokes become solid",
+    ),
+    Mutation(
+        "editor-drops-loaded-miter-limit",
+        "static/editor.js",
+        (
+            (
+                "miterLimit: finite(s.miter_limit, 1, 1e6, LINE_DEFAULTS.miterLimit),",
+                "miterLimit: LINE_DEFAULTS.miterLimit,",
+            ),
+        ),
+        ("tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",),
+        "the miter limit is lost in the editor",
+    ),
+    Mutation(
+        "editor-new-stroke-not-round",
+        "static/editor.js",
+        (("fillOpacity: 0, ...LINE_DEFAULTS });", 'fillOpacity: 0, ...LINE_DEFAULTS, linecap: "butt" });'),),
+        ("tests/test_editor_styles.py::test_an_uploaded_sketchs_line_styles_survive_the_editor_and_the_run",),
+        "strokes drawn in the editor lose round caps",
+    ),
     # hardening, second round: exports and references
     Mutation(
         "export-gif-holds-every-frame",
