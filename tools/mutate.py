@@ -1229,11 +1229,12 @@ MUTATIONS = (
 
 
 def copy_repository(dest: Path) -> None:
-    """The working tree without git metadata, caches or outputs."""
+    """The working tree without git metadata, caches or outputs; links stay links (the package's
+    ``webapp/static`` points at the top-level ``static/``, so a mutant there reaches the package)."""
     ignore = shutil.ignore_patterns(
         ".git", "__pycache__", ".pytest_cache", "*.egg-info", "results", "out", "node_modules", ".venv"
     )
-    shutil.copytree(ROOT, dest, ignore=ignore)
+    shutil.copytree(ROOT, dest, ignore=ignore, symlinks=True)
 
 
 def apply(copy: Path, mutation: Mutation) -> str | None:
