@@ -19,11 +19,10 @@ from types import SimpleNamespace
 
 import anyio
 import httpx
-import numpy as np
 import pytest
 from fastapi import FastAPI, Request
 from fastapi.responses import PlainTextResponse, StreamingResponse
-from serving import TINY_RUNS, one_torch_thread  # noqa: F401  (autouse: one torch thread)
+from serving import RUN_FORM, TINY_RUNS, one_stroke_svg, one_torch_thread, running, uploads_in  # noqa: F401  (autouse: one torch thread)
 
 import livesketch
 from livesketch.errors import SketchError
@@ -67,29 +66,8 @@ def _services(results: Path, **settings) -> Services:
     return Services(config, runner, PriorProvider(results / "cache", "cpu"), ResultStore(results))
 
 
-def _sketch_svg() -> str:
-    sketch = livesketch.Sketch.from_strokes([np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float)])
-    return livesketch.static_animation(sketch, 1).frame_svg(0)
-
-
 def _form(svg: str, **changes) -> RunForm:
-    fields = dict(
-        svg=svg,
-        prompt="waving",
-        prior="default",
-        reference=None,
-        motion=0.5,
-        translation=1.0,
-        rotation=0.01,
-        scale=0.05,
-        shear=0.1,
-        steps=2,
-        frames=2,
-        fps=8,
-        seed=7,
-        loop=False,
-    )
-    return RunForm(**{**fields, **changes})
+    return RunForm(**{**RUN_FORM, "svg": svg, **changes})
 
 
 def _request(host: str, query: dict | None = None) -> SimpleNamespace:
@@ -203,27 +181,12 @@ def served(results: Path, **settings):
     """The app as launch.main serves it (uvicorn_config: the head deadline), logs to the root logger."""
     import uvicorn
 
-    before = os.environ.get("GRADIO_TEMP_DIR")
-    os.environ["GRADIO_TEMP_DIR"] = str(results / "uploads")
-    config = AppConfig(prior=TINY, results_dir=results, port=_free_port(), **{**TINY_RUNS, **settings})
-    app, services = create_app(config)
-    server = uvicorn.Server(uvicorn_config(app, config, log_level="warning", log_config=None))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 60
-    while not server.started or services.runner.busy():
-        assert time.monotonic() < deadline and thread.is_alive(), "the app did not start"
-        time.sleep(0.05)
-    try:
-        yield f"http://127.0.0.1:{config.port}", app, services
-    finally:
-        server.should_exit = True
-        thread.join(timeout=10)
-        services.runner.shutdown()
-        if before is None:
-            os.environ.pop("GRADIO_TEMP_DIR", None)
-        else:
-            os.environ["GRADIO_TEMP_DIR"] = before
+    with uploads_in(results):
+        config = AppConfig(prior=TINY, results_dir=results, port=_free_port(), **{**TINY_RUNS, **settings})
+        app, services = create_app(config)
+        server = uvicorn.Server(uvicorn_config(app, config, log_level="warning", log_config=None))
+        with running(server, services, 60):
+            yield f"http://127.0.0.1:{config.port}", app, services
 
 
 @pytest.fixture(scope="module")
@@ -321,7 +284,7 @@ def test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept(ser
     (path,) = httpx.post(f"{server.url}/gradio_api/upload", files={"files": ("f.png", _png(), "image/png")}).json()
     folder = str(Path(path).parent)
     reference = {"path": folder, "meta": {"_type": "gradio.FileData"}}
-    data = [_sketch_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False]
+    data = [one_stroke_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False]
     progress = _call_run(server.url, data)
     assert 'data-kind="error"' in progress and html.escape(NOT_A_FILE) in progress, progress
     blocks = next(r.app.get_blocks() for r in server.app.routes if hasattr(getattr(r, "app", None), "get_blocks"))
@@ -352,7 +315,7 @@ def test_a_fifo_named_as_an_upload_is_refused_without_a_hang(tmp_path, monkeypat
         assert len(answers) == 2, "a FIFO was opened"
         assert "no longer on the server" in answers[0][1] and "cannot be read" in answers[1][1]
         with pytest.raises(livesketch.LiveSketchError, match="must be an uploaded file"):
-            _form(_sketch_svg(), prior="fit", reference=str(fifo)).reference_path(services.config)
+            _form(one_stroke_svg(), prior="fit", reference=str(fifo)).reference_path(services.config)
     finally:
         try:  # a reader blocked in the FIFO (the failure above) gets its end of file
             os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
@@ -470,7 +433,7 @@ def test_the_parse_budget_refuses_a_costly_file_in_one_line():
     with pytest.raises(SketchError, match=r"takes more than 0.05 s to read") as walked:
         livesketch.load_svg(_circles(4000), clip_edge=False, time_budget_s=0.05)  # the walk alone
     assert "\n" not in str(cut.value) + str(walked.value)
-    assert livesketch.load_svg(_sketch_svg(), time_budget_s=30).num_strokes == 1
+    assert livesketch.load_svg(one_stroke_svg(), time_budget_s=30).num_strokes == 1
 
 
 def test_the_run_form_parses_within_the_servers_budget(tmp_path):
@@ -508,7 +471,7 @@ def test_one_visitors_parses_wait_in_their_own_line_not_in_anothers_way(tmp_path
         return load(source, **kwargs)
 
     monkeypatch.setattr(sketches.livesketch, "load_svg", held)
-    heavy = _sketch_svg().replace("<svg ", '<svg class="heavy" ')
+    heavy = one_stroke_svg().replace("<svg ", '<svg class="heavy" ')
     outcomes: list[str] = []
 
     def submit(svg: str, host: str) -> None:
@@ -522,7 +485,7 @@ def test_one_visitors_parses_wait_in_their_own_line_not_in_anothers_way(tmp_path
         while len(outcomes) < 4 and time.monotonic() < deadline:  # one parses, one waits, four are turned away
             time.sleep(0.02)
         assert len(outcomes) == 4 and all("faster than they can be read" in o for o in outcomes), outcomes
-        first = handlers.run_page(services, _form(_sketch_svg()), _request("203.0.113.5"))
+        first = handlers.run_page(services, _form(one_stroke_svg()), _request("203.0.113.5"))
         assert "Queued." in next(first)[0]  # while the heavy parse still holds its place
         assert not release.is_set() and services.runner.busy() == 1
         first.close()

@@ -16,6 +16,7 @@ import pytest
 from fastapi import FastAPI, Request
 from fastapi.responses import HTMLResponse, PlainTextResponse, Response
 from fastapi.testclient import TestClient
+from serving import RUN_FORM, one_stroke_svg
 
 import livesketch
 from livesketch.limits import LIMITS
@@ -145,11 +146,6 @@ def _services(tmp_path: Path, **settings) -> Services:
     )
 
 
-def _sketch_svg() -> str:
-    sketch = livesketch.Sketch.from_strokes([np.array([[20, 20], [60, 30], [90, 70], [120, 110]], float)])
-    return livesketch.static_animation(sketch, 1).frame_svg(0)
-
-
 WRONG_INPUTS = [
     (dict(seed=1e308), f"Seed must be a whole number from 0 to {LIMITS.seed}."),
     (dict(seed=None), "Seed must be a whole number"),
@@ -179,22 +175,7 @@ WRONG_INPUTS = [
 )
 def test_wrong_inputs_get_one_line_page_messages(tmp_path, changes, message):
     services = _services(tmp_path)
-    fields = dict(
-        svg=_sketch_svg(),
-        prompt="waving",
-        prior=DEFAULT_CHOICE,
-        reference=None,
-        motion=0.5,
-        translation=1.0,
-        rotation=0.01,
-        scale=0.05,
-        shear=0.1,
-        steps=2,
-        frames=2,
-        fps=8,
-        seed=7,
-        loop=False,
-    )
+    fields = {**RUN_FORM, "svg": one_stroke_svg(), "prior": DEFAULT_CHOICE}
     updates = list(handlers.run_page(services, RunForm(**{**fields, **changes})))
     assert len(updates) == 1 and 'data-kind="error"' in updates[0][0]
     assert html.escape(message) in updates[0][0], updates[0][0]
@@ -221,7 +202,7 @@ def test_the_run_handler_counts_runs_by_client_address(tmp_path):
     services = _services(tmp_path, runs_per_visitor=1)
     release = threading.Event()
     services.runner.submit(lambda ctx: release.wait(10), visitor="203.0.113.1")  # keeps the worker busy
-    form = RunForm(_sketch_svg(), "waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 7, False)
+    form = RunForm(one_stroke_svg(), "waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 7, False)
     first = handlers.run_page(services, form, fake_request({}, session="tab1"))
     assert "Queued." in next(first)[0]
     second = list(handlers.run_page(services, form, fake_request({}, session="tab2")))  # same address, new session
@@ -248,7 +229,7 @@ def test_svg_parses_wait_at_the_gate(tmp_path, monkeypatch):
         return load(*args, **kwargs)
 
     monkeypatch.setattr(sketches.livesketch, "load_svg", counting)
-    svg = _sketch_svg()
+    svg = one_stroke_svg()
     out: list[str] = []
     threads = [threading.Thread(target=lambda: out.append(handlers.describe_editor(services, svg))) for _ in range(6)]
     for t in threads:
@@ -273,7 +254,7 @@ def test_a_refused_upload_is_deleted_from_the_upload_folder(tmp_path, monkeypatc
 
 def test_start_up_clears_what_a_killed_server_left(tmp_path):
     store = ResultStore(tmp_path)
-    done = store.save(livesketch.static_animation(livesketch.load_svg(_sketch_svg()), 2))
+    done = store.save(livesketch.static_animation(livesketch.load_svg(one_stroke_svg()), 2))
     half_run = store.runs / "half"
     half_run.mkdir()
     (half_run / "animation.svg").write_text("<svg><path d='M 0 0 L", encoding="utf-8")
@@ -322,7 +303,7 @@ def test_limits_prior_choice_and_render_size_follow_the_device(tmp_path):
     # a hub model needs a GPU: unavailable on the CPU server, refused in one line there
     assert "no GPU" in capacity.unavailable(cpu, hub) and capacity.unavailable(gpu, hub) is None
     assert capacity.unavailable(cpu, TINY) is None and capacity.unavailable(cpu, str(tmp_path)) is None
-    form = RunForm(_sketch_svg(), "waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 7, False)
+    form = RunForm(one_stroke_svg(), "waving", DEFAULT_CHOICE, None, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 7, False)
     with pytest.raises(FormError, match="unavailable: this server has no GPU.*choose the toy prior"):
         form.request(cpu, sketch=None)
     assert form.request(gpu, sketch=None).prior == hub

@@ -9,7 +9,7 @@ import re
 import httpx
 import pytest
 import torch
-from serving import serve
+from serving import RUN_FORM, serve
 
 from livesketch.limits import LIMITS
 from livesketch.webapp.config import TINY
@@ -17,22 +17,7 @@ from livesketch.webapp.results import DOWNLOADS
 from livesketch.webapp.ui import EXAMPLES
 
 FORGED = 'javascript://evil.example"><script>alert(1)</script>'
-GOOD = dict(
-    svg=None,
-    prompt="A fish swimming.",
-    prior="default",
-    reference=None,
-    motion=0.5,
-    translation=1.0,
-    rotation=0.01,
-    scale=0.05,
-    shear=0.1,
-    steps=2,
-    frames=2,
-    fps=8,
-    seed=1,
-    loop=False,
-)
+GOOD = {**RUN_FORM, "prompt": "A fish swimming.", "seed": 1}
 
 
 @pytest.fixture(scope="module")

@@ -1062,7 +1062,7 @@ MUTATIONS = (
     Mutation(
         "api-animate-control",
         "livesketch/optim/animate.py",
-        (("    check_control(callback, cancel, out_dir, resume, pause_at)\n", "    pass\n"),),
+        (("    control.validate()\n", "    pass\n"),),
         (API + "test_animate_checks_every_argument_before_any_work",),
         "animate's callback, cancel, out_dir, resume and pause_at go unchecked",
     ),

@@ -17,7 +17,7 @@ import torch
 
 from livesketch import checks
 from livesketch.errors import AnimationError, PriorError, SketchError
-from livesketch.optim.config import AnimateConfig, _default_prior
+from livesketch.optim.config import AnimateConfig
 from livesketch.optim.loop import Control, Progress, run_passes
 from livesketch.optim.passes import LossFn, Pass, build_field, field_groups
 from livesketch.optim.provenance import base_info, fingerprint
@@ -44,18 +44,6 @@ def check_sketch(sketch: object) -> None:
 
     if not isinstance(sketch, (Sketch, str, os.PathLike, bytes, bytearray)):
         raise SketchError(f"the sketch must be a Sketch, an SVG path, SVG text or bytes, not {checks.shown(sketch)}")
-
-
-def check_control(callback: object, cancel: object, out_dir: object, resume: object, pause_at: object) -> None:
-    """The arguments animate and fit share: a callback, a cancel event, the output folder, resume
-    and pause_at, each of its type (a string callback or a float pause fails only mid-run)."""
-    checks.function_or_none(callback, "callback", error=AnimationError)
-    if cancel is not None and not callable(getattr(cancel, "is_set", None)):
-        raise AnimationError(f"cancel must be a threading.Event or None, not {checks.shown(cancel)}")
-    checks.optional_path(out_dir, "out_dir", error=AnimationError)
-    checks.flag(resume, "resume", error=AnimationError)
-    if pause_at is not None:
-        checks.whole(pause_at, "pause_at", 0, error=AnimationError)
 
 
 def check_prior(prior: object) -> None:
@@ -104,7 +92,8 @@ def animate(
     if not prompt.strip():
         raise AnimationError("the prompt is empty; describe the motion, e.g. --prompt 'The cat is playing.'")
     check_prior(prior)
-    check_control(callback, cancel, out_dir, resume, pause_at)
+    control = Control(callback, cancel, out_dir, resume, pause_at)
+    control.validate()
     if config is not None and not isinstance(config, AnimateConfig):
         raise AnimationError(f"config must be an AnimateConfig or None, not {checks.shown(config)}")
     config = config or AnimateConfig.for_prior(prior)
@@ -113,9 +102,9 @@ def animate(
     device = config.resolved_device()
     recipe = get_recipe(config.recipe)
     if prior is None or isinstance(prior, (str, Path)):
-        from livesketch.prior import load_prior
+        from livesketch.prior import default_prior, load_prior
 
-        name = str(prior) if prior is not None else _default_prior()
+        name = str(prior) if prior is not None else default_prior()
         prior = load_prior(
             name,
             device=str(device),
@@ -169,7 +158,7 @@ def animate(
             config,
             fingerprint=run_fingerprint,
             info=info,
-            control=Control(callback, cancel, out_dir, resume, pause_at),
+            control=control,
             generators=generators,
             clock=clock,
         )

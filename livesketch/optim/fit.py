@@ -30,7 +30,7 @@ import torch.nn.functional as F
 from livesketch import checks
 from livesketch.errors import AnimationError
 from livesketch.limits import LIMITS
-from livesketch.optim.animate import check_control, check_sketch, load_sketch
+from livesketch.optim.animate import check_sketch, load_sketch
 from livesketch.optim.config import RunSettings
 from livesketch.optim.loop import Control, Progress, run_passes
 from livesketch.optim.passes import Pass, build_field, field_groups
@@ -109,7 +109,8 @@ def fit(
         config, callback, cancel, out_dir, resume, pause_at: as for :func:`livesketch.animate`.
     """
     check_sketch(sketch)
-    config = _checked(config, reference, callback, cancel, out_dir, resume, pause_at)
+    control = Control(callback, cancel, out_dir, resume, pause_at)
+    config = _checked(config, reference, control)
     sketch = load_sketch(sketch)
     device = config.resolved_device()
     target = load_reference(reference, config.frames, config.size).to(device)
@@ -131,12 +132,12 @@ def fit(
         config,
         fingerprint=run_fingerprint,
         info=info,
-        control=Control(callback, cancel, out_dir, resume, pause_at),
+        control=control,
         generators={"augment": torch.Generator().manual_seed(config.seed + 1)},
     )
 
 
-def _checked(config: Any, reference: Any, *control: Any) -> FitConfig:
+def _checked(config: Any, reference: Any, control: Control) -> FitConfig:
     """The settings with ``frames`` known, once they and every other argument of :func:`fit` are
     valid: all but the frame count are checked before the reference is even opened to count its
     frames, so a bad value costs no decoding."""
@@ -145,7 +146,7 @@ def _checked(config: Any, reference: Any, *control: Any) -> FitConfig:
         raise AnimationError(f"config must be a FitConfig or None, not {checks.shown(config)}")
     if not isinstance(reference, np.ndarray):
         checks.path(reference, "reference", error=AnimationError)
-    check_control(*control)
+    control.validate()
     (config if config.frames is not None else replace(config, frames=1)).validate()
     config = config.for_reference(reference)
     config.validate()

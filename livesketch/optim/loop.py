@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
+from livesketch import checks
 from livesketch.errors import AnimationError
 from livesketch.field import DisplacementField
 from livesketch.metrics.pictures import write_pictures
@@ -236,6 +237,17 @@ class Control:
     resume: bool = False
     pause_at: int | None = None
 
+    def validate(self) -> None:
+        """Raise AnimationError (one line) unless each field has its type (a string callback or a
+        float pause would otherwise fail only mid-run)."""
+        checks.function_or_none(self.callback, "callback", error=AnimationError)
+        if self.cancel is not None and not callable(getattr(self.cancel, "is_set", None)):
+            raise AnimationError(f"cancel must be a threading.Event or None, not {checks.shown(self.cancel)}")
+        checks.optional_path(self.out_dir, "out_dir", error=AnimationError)
+        checks.flag(self.resume, "resume", error=AnimationError)
+        if self.pause_at is not None:
+            checks.whole(self.pause_at, "pause_at", 0, error=AnimationError)
+
 
 def run_passes(
     sketch: Sketch,
@@ -257,35 +269,31 @@ def run_passes(
     each step (one the prior also times its own parts with; a new one when None).
     """
     control = control or Control()
-    callback, cancel, out_dir, resume, pause_at = (
-        control.callback,
-        control.cancel,
-        control.out_dir,
-        control.resume,
-        control.pause_at,
-    )
-    out = Path(out_dir) if out_dir is not None else None
+    out = Path(control.out_dir) if control.out_dir is not None else None
     if out is not None:
         prepare_out_dir(out)
     run = Run(sketch, field_, passes, settings, fingerprint, info, generators, out, clock)
-    if resume and run.ckpt is not None and run.ckpt.exists():
+    if control.resume and run.ckpt is not None and run.ckpt.exists():
         run.restore()
     start = run.steps_done
     info.update(resumed_from=start or None)
     t_session = time.perf_counter()
     cancelled = False
+    pause_at = control.pause_at
     end = settings.steps if pause_at is None else min(settings.steps, max(pause_at, start))
     for step in range(start, end):
-        if cancel is not None and cancel.is_set():
+        if control.cancel is not None and control.cancel.is_set():
             cancelled = True
             break
         loss = run.step(step)
         done = run.steps_done
         if done % settings.checkpoint_every == 0 and done < settings.steps:
             run.checkpoint()
-        if callback is not None and (done % settings.preview_every == 0 or done == settings.steps):
+        if control.callback is not None and (done % settings.preview_every == 0 or done == settings.steps):
             rate = (time.perf_counter() - t_session) / (done - start)
-            callback(Progress(done, settings.steps, loss, rate * (settings.steps - done), lambda: run.animation(False)))
+            control.callback(
+                Progress(done, settings.steps, loss, rate * (settings.steps - done), lambda: run.animation(False))
+            )
     run.checkpoint()
     result = run.animation(cancelled)
     result.info["wall_s"] = round(time.perf_counter() - t_session, 3)
