@@ -451,7 +451,7 @@ def test_a_visitor_whose_share_is_full_costs_no_parse(tmp_path, monkeypatch):
     release = threading.Event()
     services.runner.submit(lambda ctx: release.wait(30), visitor="198.51.100.66")  # its one run
     parses = []
-    monkeypatch.setattr(sketches.livesketch, "load_svg", lambda *a, **k: parses.append(1))
+    monkeypatch.setattr(services.parse_gate.workers, "load", lambda *a, **k: parses.append(1))
     try:
         updates = list(handlers.run_page(services, _form(_circles(19_900)), _request("198.51.100.66")))
         assert "You already have 1 run(s)" in updates[0][0] and parses == []
@@ -460,39 +460,103 @@ def test_a_visitor_whose_share_is_full_costs_no_parse(tmp_path, monkeypatch):
         services.runner.shutdown()
 
 
-def test_one_visitors_parses_wait_in_their_own_line_not_in_anothers_way(tmp_path, monkeypatch):
-    services = _services(tmp_path, parse_concurrency=2, parse_budget_s=30)
-    load, release = sketches.livesketch.load_svg, threading.Event()
+def test_parses_run_in_a_worker_process_not_the_servers(tmp_path, monkeypatch):
+    services = _services(tmp_path)
 
-    def held(source, **kwargs):  # the heavy visitor's file: parsing until released
-        if "heavy" in source:
-            release.wait(30)
-            raise SketchError("the SVG takes more than 30 s to read")
-        return load(source, **kwargs)
+    def in_the_server(*args, **kwargs):
+        raise AssertionError("the server's own process parsed an SVG")
 
-    monkeypatch.setattr(sketches.livesketch, "load_svg", held)
-    heavy = one_stroke_svg().replace("<svg ", '<svg class="heavy" ')
+    monkeypatch.setattr(sketches.livesketch, "load_svg", in_the_server)
+    path = tmp_path / "one.svg"
+    path.write_text(one_stroke_svg(), encoding="utf-8")
+    try:
+        payload, message = handlers.load_upload(services, str(path), _request("203.0.113.5"))
+        assert json.loads(payload)["strokes"] and "Loaded into the editor." in message
+        assert "1 stroke" in handlers.describe_editor(services, one_stroke_svg(), _request("203.0.113.5"))
+        refused = list(handlers.run_page(services, _form("<svg"), _request("203.0.113.5")))[0][0]
+        assert "not well-formed XML" in refused  # the worker's one-line refusal, passed on
+    finally:
+        services.parse_gate.close()
+        services.runner.shutdown()
+
+
+def _one_long_path(segments: int) -> str:
+    """One path element of ``segments`` cubic segments: the loader's budget is checked between
+    elements, so reading this one element is a single stretch the loader cannot cut short."""
+    d = "M0 0 " + "c1 2 3 4 5 6 " * segments
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="{d}" fill="none" stroke="#000"/></svg>'
+    )
+
+
+def test_a_worker_past_its_budget_is_stopped_and_replaced(monkeypatch):
+    from livesketch.webapp import parsing
+
+    gate = parsing.ParseGate(1, wait_s=30)
+    try:
+        with gate.slot("198.51.100.7") as load:
+            assert load(one_stroke_svg(), max_bytes=5_000_000, time_budget_s=30).num_strokes == 1
+        first = gate.workers._workers[0]._process
+        monkeypatch.setattr(parsing, "GRACE_S", 0.0)
+        with pytest.raises(SketchError, match=r"^the SVG takes more than 0.01 s to read; simplify") as cut:
+            with gate.slot("198.51.100.7") as load:
+                load(_one_long_path(40_000), max_bytes=5_000_000, time_budget_s=0.01)
+        assert "\n" not in str(cut.value)
+        assert first.poll() is not None, "the overrunning worker still runs"
+        with gate.slot("198.51.100.7") as load:  # a fresh worker takes the next file
+            assert load(one_stroke_svg(), max_bytes=5_000_000, time_budget_s=30).num_strokes == 1
+        assert gate.workers._workers[0]._process.pid != first.pid
+    finally:
+        gate.close()
+
+
+def test_a_file_past_a_workers_memory_is_refused_in_one_line(monkeypatch):
+    from livesketch.webapp import parsing
+
+    monkeypatch.setattr(parsing, "WORKER_MEMORY_BYTES", 8 << 20)  # read when a worker starts
+    gate = parsing.ParseGate(1, wait_s=30)
+    try:
+        with pytest.raises(SketchError, match="needs more memory to read than this server gives one file"):
+            with gate.slot("198.51.100.7") as load:
+                load(_one_long_path(200_000), max_bytes=5_000_000, time_budget_s=60)
+        monkeypatch.setattr(parsing, "WORKER_MEMORY_BYTES", 1 << 30)
+        gate.workers._workers[0].stop()  # the next worker starts with the server's cap
+        with gate.slot("198.51.100.7") as load:
+            assert load(one_stroke_svg(), max_bytes=5_000_000, time_budget_s=30).num_strokes == 1
+    finally:
+        gate.close()
+
+
+def test_one_visitors_heavy_parses_wait_in_their_own_line_not_in_anothers_way(tmp_path):
+    """Six Run requests of 19,900 huge circles (1.3 MB, inside every cap: minutes of edge cutting)
+    from one visitor: two are read in its line, four turned away, and another visitor's run is
+    queued while they are still being read."""
+    from livesketch.webapp import parsing
+
+    services = _services(tmp_path, parse_concurrency=2, parse_budget_s=120)
+    heavy = _circles(19_900)
     outcomes: list[str] = []
 
     def submit(svg: str, host: str) -> None:
         outcomes.append(list(handlers.run_page(services, _form(svg), _request(host)))[0][0])
 
-    attacker = [threading.Thread(target=submit, args=(heavy, "198.51.100.66")) for _ in range(6)]
+    attacker = [threading.Thread(target=submit, args=(heavy, "198.51.100.66"), daemon=True) for _ in range(6)]
     try:
+        services.parse_gate.workers.warm()
         for t in attacker:
             t.start()
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while len(outcomes) < 4 and time.monotonic() < deadline:  # one parses, one waits, four are turned away
             time.sleep(0.02)
         assert len(outcomes) == 4 and all("faster than they can be read" in o for o in outcomes), outcomes
         first = handlers.run_page(services, _form(one_stroke_svg()), _request("203.0.113.5"))
-        assert "Queued." in next(first)[0]  # while the heavy parse still holds its place
-        assert not release.is_set() and services.runner.busy() == 1
+        assert "Queued." in next(first)[0]
+        assert len(outcomes) == 4, "the heavy files were read before the other visitor's run was queued"
         first.close()
     finally:
-        release.set()
+        services.parse_gate.close()  # the heavy parses end here, refused
         for t in attacker:
             t.join(timeout=30)
         services.runner.stop()  # the queued run need not go on
         services.runner.shutdown()
-    assert len(outcomes) == 6 and sum("takes more than 30 s" in o for o in outcomes) == 2
+    assert len(outcomes) == 6 and all(parsing.STOPPING in o for o in outcomes[4:]), outcomes

@@ -663,8 +663,8 @@ MUTATIONS = (
         "livesketch/webapp/handlers.py",
         (
             (
-                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s)",
-                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes)",
+                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s, load)",
+                "        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, None, load)",
             ),
         ),
         ("tests/test_harden_server.py::test_the_run_form_parses_within_the_servers_budget",),
@@ -674,8 +674,39 @@ MUTATIONS = (
         "no-visitor-line",
         "livesketch/webapp/parsing.py",
         (("        if visitor is None:\n            return None", "        if True:\n            return None"),),
-        ("tests/test_harden_server.py::test_one_visitors_parses_wait_in_their_own_line_not_in_anothers_way",),
+        ("tests/test_harden_server.py::test_one_visitors_heavy_parses_wait_in_their_own_line_not_in_anothers_way",),
         "one visitor's parses take every shared place",
+    ),
+    Mutation(
+        "parse-in-the-servers-process",
+        "livesketch/webapp/parsing.py",
+        (
+            (
+                "                    yield self.workers.load\n",
+                '                    yield __import__("livesketch").load_svg\n',
+            ),
+        ),
+        ("tests/test_harden_server.py::test_parses_run_in_a_worker_process_not_the_servers",),
+        "SVGs are parsed in the server's own process, holding its interpreter",
+    ),
+    Mutation(
+        "overrunning-worker-kept",
+        "livesketch/webapp/parsing.py",
+        (
+            (
+                "            if budget_s is not None and not self._conn.poll(budget_s + GRACE_S):",
+                "            if False:",
+            ),
+        ),
+        ("tests/test_harden_server.py::test_a_worker_past_its_budget_is_stopped_and_replaced",),
+        "a worker past its file's budget is waited for instead of stopped",
+    ),
+    Mutation(
+        "worker-memory-uncapped",
+        "livesketch/webapp/parsing.py",
+        (("    _cap_memory(memory_bytes)\n", "    pass\n"),),
+        ("tests/test_harden_server.py::test_a_file_past_a_workers_memory_is_refused_in_one_line",),
+        "a parse worker may take any memory",
     ),
     Mutation(
         "parse-before-share",

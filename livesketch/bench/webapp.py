@@ -35,8 +35,9 @@ def run(args: argparse.Namespace) -> int:
     import livesketch
     from livesketch.errors import LiveSketchError
     from livesketch.webapp.config import TINY, AppConfig
+    from livesketch.webapp.forms import DEFAULT_CHOICE
     from livesketch.webapp.handlers import RunForm, run_page
-    from livesketch.webapp.services import DEFAULT_CHOICE, create_services
+    from livesketch.webapp.services import create_services
 
     if args.runs < 2 or args.steps < 1:
         raise LiveSketchError("--runs must be at least 2 and --steps at least 1")

@@ -23,7 +23,12 @@ class Deadline:
     def check(self) -> None:
         """SketchError (one line) when the budget is spent."""
         if self.at is not None and time.monotonic() > self.at:
-            raise SketchError(
-                f"the SVG takes more than {self.seconds:g} s to read; "
-                "simplify the drawing (fewer or smaller shapes, fewer points) and try again"
-            )
+            raise over_budget(self.seconds)
+
+
+def over_budget(seconds: float) -> SketchError:
+    """The one-line refusal of a file that takes more than ``seconds`` to read."""
+    return SketchError(
+        f"the SVG takes more than {seconds:g} s to read; "
+        "simplify the drawing (fewer or smaller shapes, fewer points) and try again"
+    )

@@ -151,6 +151,8 @@ def parse_document(
             if root is None:
                 root = element
     except etree.XMLSyntaxError as exc:
+        if any(e.type == etree.ErrorTypes.ERR_NO_MEMORY for e in exc.error_log):
+            raise MemoryError("libxml2 ran out of memory") from None  # not the file's fault
         line = getattr(exc, "lineno", None)
         where = f" (line {int(line)})" if isinstance(line, int) else ""
         raise SketchError(f"the file is not well-formed XML{where}; export it again as plain SVG") from None

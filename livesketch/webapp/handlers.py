@@ -2,7 +2,8 @@
 
 Handlers return HTML built by views.py from numbers and the project's own text, never user markup.
 Every SVG parse waits for a place at the parse gate (Services.parse_gate: one at a time per
-visitor) and is refused past the parse budget (AppConfig.parse_budget_s).
+visitor), runs in one of the gate's worker processes and is refused past the parse budget
+(AppConfig.parse_budget_s).
 """
 
 from __future__ import annotations
@@ -68,8 +69,10 @@ def describe_editor(services: Services, svg: object, request: gr.Request | None 
         return gr.skip()  # a sketch on its way into the editor; its SVG follows as the next change
     config = services.config
     try:
-        with services.parse_gate.slot(visitor(request)):
-            return views.message(describe(sketch_from_editor(svg, config.max_upload_bytes, config.parse_budget_s)))
+        with services.parse_gate.slot(visitor(request)) as load:
+            return views.message(
+                describe(sketch_from_editor(svg, config.max_upload_bytes, config.parse_budget_s, load))
+            )
     except LiveSketchError as exc:
         return views.message(str(exc), "error")
 
@@ -86,8 +89,8 @@ def load_upload(services: Services, path: object, request: gr.Request | None = N
         return gr.skip(), views.message(gone, "error")
     config = services.config
     try:
-        with services.parse_gate.slot(visitor(request)):
-            sketch = read_upload(path, config.max_upload_bytes, config.parse_budget_s)
+        with services.parse_gate.slot(visitor(request)) as load:
+            sketch = read_upload(path, config.max_upload_bytes, config.parse_budget_s, load)
     except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
         return gr.skip(), views.message(gone, "error")
     except BusyError as exc:  # the file is fine: it stays for the next try
@@ -242,8 +245,8 @@ def _submit(services: Services, form: RunForm, request: gr.Request | None) -> st
     form.request(config, sketch=None)  # the cheap checks first: a refused form costs no parse
     who = visitor(request)
     services.runner.check_room(who)  # nor does a run the queue would refuse
-    with services.parse_gate.slot(who):
-        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s)
+    with services.parse_gate.slot(who) as load:
+        sketch = sketch_from_editor(form.svg, config.max_upload_bytes, config.parse_budget_s, load)
     return tracking.start(services, form.request(config, sketch), form.svg, who)
 
 
@@ -390,8 +393,9 @@ def reattach(services: Services, request: gr.Request | None) -> Iterator[tuple]:
         return
     config = services.config
     try:
-        with services.parse_gate.slot(visitor(request)):
-            editor = editor_payload(sketch_from_editor(data.get("svg"), config.max_upload_bytes, config.parse_budget_s))
+        with services.parse_gate.slot(visitor(request)) as load:
+            svg = data.get("svg")
+            editor = editor_payload(sketch_from_editor(svg, config.max_upload_bytes, config.parse_budget_s, load))
     except LiveSketchError:
         editor = gr.skip()
     first = True

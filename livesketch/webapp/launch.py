@@ -203,6 +203,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
         signal.signal(sig, lambda *_: None)
     server.run()
     services.runner.shutdown(timeout_s=GRACEFUL_S)  # the running job writes its checkpoint on the way out
+    services.parse_gate.close()
     log.info("stopped")
     # Everything is written. The event loop's idle worker threads (not daemons) would otherwise
     # hold the process up to their idle timeout, long after the server has closed.

@@ -7,6 +7,7 @@ are blocked outright), downloads go through the share route. guard.Guard wraps e
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import replace
 
 import gradio as gr
@@ -95,6 +96,7 @@ def create_app(config: AppConfig) -> tuple[FastAPI, Services]:
         mcp_server=False,
     )
     app.add_middleware(Guard, config=config)
+    threading.Thread(target=services.parse_gate.workers.warm, name="livesketch-parse-warm", daemon=True).start()
     if config.ray is None:  # a Ray pool warms up its own workers
         _warm_up(services)
     resume_unfinished(services)  # runs a stopped or killed server left: continued from their checkpoints

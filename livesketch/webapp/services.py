@@ -18,9 +18,9 @@ class Services:
     """Settings, the job worker, the prior cache, the result store, the run records, the measured
     step times and the SVG parse gate.
 
-    ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, so a
-    burst of large uploads queues instead of starving the page's other handlers, and gives each
-    visitor one of them at a time (parsing.ParseGate).
+    ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, in
+    worker processes of its own, so a burst of large uploads queues instead of starving the page's
+    other handlers, and gives each visitor one of them at a time (parsing.ParseGate).
     """
 
     config: AppConfig

@@ -21,6 +21,7 @@ from livesketch.errors import SketchError
 from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
 from livesketch.svg.style import MAX_DASHES
 from livesketch.svg.viewbox import parse_preserve_aspect_ratio
+from livesketch.webapp.parsing import Load
 from livesketch.webapp.share import DEFAULT_STEM, STEM, STEM_CHARS, file_stem
 
 _load_counter = itertools.count(1)
@@ -28,9 +29,10 @@ _load_counter = itertools.count(1)
 _EDITOR_NAME = re.compile(r'<svg xmlns="http://www\.w3\.org/2000/svg" data-sketch="(' + STEM.pattern + ')"')
 
 
-def read_upload(path: str | Path, max_bytes: int, budget_s: float | None = None) -> Sketch:
-    """Parse an uploaded SVG file (within ``budget_s`` seconds), refusing it before reading when it
-    is larger than ``max_bytes``."""
+def read_upload(path: str | Path, max_bytes: int, budget_s: float | None = None, load: Load | None = None) -> Sketch:
+    """Parse an uploaded SVG file (within ``budget_s`` seconds) with ``load`` (load_svg's arguments;
+    the parse gate's worker, or load_svg itself), refusing it before reading when it is larger than
+    ``max_bytes``."""
     size = Path(path).stat().st_size
     if size > max_bytes:
         raise SketchError(
@@ -38,16 +40,17 @@ def read_upload(path: str | Path, max_bytes: int, budget_s: float | None = None)
             "simplify the drawing or upload a smaller SVG."
         )
     # Bytes, not the path: the loader's messages then cannot repeat the uploaded file's name.
-    return livesketch.load_svg(Path(path).read_bytes(), max_bytes=max_bytes, time_budget_s=budget_s)
+    return (load or livesketch.load_svg)(Path(path).read_bytes(), max_bytes=max_bytes, time_budget_s=budget_s)
 
 
-def sketch_from_editor(svg: object, max_bytes: int, budget_s: float | None = None) -> Sketch:
-    """The sketch in the editor (its SVG string), parsed with the hardened loader within ``budget_s`` seconds."""
+def sketch_from_editor(svg: object, max_bytes: int, budget_s: float | None = None, load: Load | None = None) -> Sketch:
+    """The sketch in the editor (its SVG string), parsed with the hardened loader within ``budget_s``
+    seconds (by ``load``, as :func:`read_upload`)."""
     if svg is not None and not isinstance(svg, str):  # the API takes any JSON
         raise SketchError("The sketch must be the editor's SVG text: draw, upload an SVG or pick an example first.")
     if not svg or not svg.lstrip().startswith("<"):
         raise SketchError("The editor is empty: draw a sketch, upload an SVG or pick an example first.")
-    return livesketch.load_svg(svg, max_bytes=max_bytes, time_budget_s=budget_s)
+    return (load or livesketch.load_svg)(svg, max_bytes=max_bytes, time_budget_s=budget_s)
 
 
 def _rgb255(values: np.ndarray) -> list[int]:
