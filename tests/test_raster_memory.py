@@ -56,12 +56,13 @@ def test_inside_tiles_match_a_dense_winding_count(budget):
     got = inside_tiles(a, b, polygon, len(polys), grid, tile, budget)
     assert torch.all(got.key[1:] > got.key[:-1])
     for k, poly in enumerate(polys):
-        want = _dense_winding(poly, size) != 0
+        want = np.clip(_dense_winding(poly, size), -2, 2)  # what the fill's boundary test tells apart
         tiles = want.reshape(grid, tile, grid, tile).transpose(0, 2, 1, 3).reshape(grid * grid, tile * tile)
         keys = torch.arange(grid * grid) + k * grid * grid
         assert np.array_equal(got.lookup(keys).numpy(), tiles)
         kept = set((got.key[(got.key // (grid * grid)) == k] % (grid * grid)).tolist())
         assert kept == set(np.nonzero(tiles.any(1))[0].tolist())
+    assert got.winding.abs().max() == 2  # the polygons wind twice somewhere: the clamp is tested
 
 
 def test_fill_working_memory_is_batched_within_the_budget(monkeypatch):

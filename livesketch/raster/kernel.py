@@ -7,6 +7,18 @@ memory lean. Backward works on slots, and only on the pixels where the coverage 
 each it recomputes the offset to its nearest piece. Where pieces tie for the minimum (a pixel
 nearest to a vertex two pieces share) the lowest-numbered one gets the whole gradient, which
 reaches the shared vertex either way, so it is counted once, not once per piece.
+
+A fill's ramp is ``ramp(+-d, h)`` with ``d`` the distance to the nearest edge that bounds the
+fill there, signed by whether the pixel centre is inside. An edge bounds a non-zero fill only
+where the winding number is 0 on one side of it: crossing a directed edge changes the winding
+by 1, the side with ``cross(e, p - q) < 0`` (``q`` the nearest point, ``e`` the edge) being the
+higher one, so at a pixel of winding ``w`` the edge bounds the fill when ``w = 0``, or ``w = 1``
+on the higher side, or ``w = -1`` on the lower one; edges between two inside regions (a star's
+inner pentagon, two overlapping loops) are left out, as cairo leaves no seam there. Every edge
+bounds an even-odd fill. The pixel's own winding is the one beside its nearest edge (the segment
+to it crosses no other edge), so the test is exact for the edge that decides the ramp except
+where two edges are both within the ramp of a pixel and a region between them is thinner than
+that (a sliver or a crossing point).
 """
 
 from __future__ import annotations
@@ -32,6 +44,19 @@ from livesketch.raster.winding import inside_tiles
 _FAR2 = 1e8
 
 
+def _side_code(winding: torch.Tensor, evenodd: torch.Tensor | None, dtype: torch.dtype) -> torch.Tensor:
+    """Per fill slot pixel, ``u`` such that an edge bounds the fill there iff ``u * cross >= 0``.
+
+    ``winding`` (S, T) int8 as :class:`~livesketch.raster.winding.InsideTiles` keeps it; ``u`` is 0
+    (every edge) at winding 0 and in even-odd fills (``evenodd`` (S,) bool, None: none), -1 at
+    winding 1 (the lower side is outside), +1 at winding -1, NaN deeper inside (no edge).
+    """
+    u = torch.where(winding.abs() > 1, torch.nan, -winding.to(dtype))
+    if evenodd is not None:
+        u.masked_fill_(evenodd[:, None], 0.0)
+    return u
+
+
 @dataclass
 class Scene:
     """One chunk of frames, flattened: the non-differentiable description of its pieces.
@@ -51,6 +76,8 @@ class Scene:
         fill: the value of every channel where nothing is drawn: 1 (white) or 0 (transparent).
         fill_budget: bytes of working memory the winding count of the fills may use at once.
         fill_evenodd: (fills,) bool, the fills painted by the even-odd rule; None when all are non-zero.
+        fill_nonzero: whether any fill is painted by the non-zero rule (only those need the test
+            of which edges bound them); known on the host.
     """
 
     frames: int
@@ -66,6 +93,7 @@ class Scene:
     fill: float
     fill_budget: int
     fill_evenodd: torch.Tensor | None = None
+    fill_nonzero: bool = True
 
     @property
     def background(self) -> torch.Tensor:
@@ -124,7 +152,34 @@ class RasterFunction(torch.autograd.Function):
 
         ox, oy = tile_offsets(tile, a.dtype, a.device)
         cx, cy = (pairs.tx * tile).to(a.dtype)[:, None], (pairs.ty * tile).to(a.dtype)[:, None]
-        d2, _, _, _ = nearest_on_piece(piece_columns(a, b, pairs.piece), ox, oy, cx, cy)
+        columns = piece_columns(a, b, pairs.piece)
+        d2, dx, dy, _ = nearest_on_piece(columns, ox, oy, cx, cy)
+
+        slot_layer = slot_key % layers
+        slot_frame = torch.div(slot_key, layers * tiles, rounding_mode="floor")
+        slot_tile = torch.div(slot_key, layers, rounding_mode="floor") % tiles
+        slot_stroke = torch.div(slot_layer, 2, rounding_mode="floor")
+        slot_is_stroke = (slot_layer % 2 == 1)[:, None]
+        if inside is not None:
+            k = scene.fill_of_stroke[slot_stroke].clamp(min=0)
+            winding = inside.lookup((slot_frame * fills + k) * tiles + slot_tile)
+            sign = torch.where(winding != 0, 1.0, -1.0).to(a.dtype)
+            if scene.fill_nonzero:
+                # Fill edges are the last pieces, so their pairs are the last rows (pairs follow pieces).
+                first = int(torch.searchsorted(pairs.piece, int(is_stroke.sum())))
+                evenodd = None if scene.fill_evenodd is None else scene.fill_evenodd[k]
+                u = _side_code(winding, evenodd, a.dtype).index_select(0, pair_slot[first:])
+                _, _, ex, ey, _ = (c[first:] for c in columns)
+                # A pixel centre on the edge's line takes the side the winding count gave it: left
+                # of the crossing (then below, for a level edge), as if moved by (-1, 1e-6) * 1e-20 px.
+                tie = (ey + ex * 1e-6) * 1e-20
+                cross = dy[first:].mul_(ex).addcmul_(ey, dx[first:], value=-1).add_(tie).mul_(u)
+                d2[first:].masked_fill_((cross >= 0).logical_not_(), _FAR2)
+                del u, cross
+            del winding
+        else:
+            sign = d2.new_ones((len(slot_key), tile * tile))
+        del dx, dy, columns
         index = pair_slot[:, None].expand_as(d2)
         d2min = torch.full((len(slot_key), tile * tile), _FAR2, dtype=a.dtype, device=a.device)
         d2min.scatter_reduce_(0, index, d2, reduce="amin")
@@ -138,18 +193,7 @@ class RasterFunction(torch.autograd.Function):
             nearest = torch.full(d2min.shape, npairs, dtype=torch.int32, device=a.device)
             nearest.scatter_reduce_(0, index, candidate, reduce="amin")
         d = d2min.sqrt()
-
-        slot_layer = slot_key % layers
-        slot_frame = torch.div(slot_key, layers * tiles, rounding_mode="floor")
-        slot_tile = torch.div(slot_key, layers, rounding_mode="floor") % tiles
-        slot_stroke = torch.div(slot_layer, 2, rounding_mode="floor")
-        slot_is_stroke = (slot_layer % 2 == 1)[:, None]
         r = radii[slot_frame, slot_stroke].clamp(min=0)[:, None]
-        if inside is not None:
-            k = scene.fill_of_stroke[slot_stroke].clamp(min=0)
-            sign = torch.where(inside.lookup((slot_frame * fills + k) * tiles + slot_tile), 1.0, -1.0).to(a.dtype)
-        else:
-            sign = torch.ones_like(d)
         coverage = torch.where(slot_is_stroke, stroke_coverage(d, r, h), ramp(sign * d, h))
         opacity = scene.opacities[slot_layer][:, None]
         alpha = opacity * coverage

@@ -3,15 +3,19 @@
 Every edge adds its direction (+1 down, -1 up) to the pixels of each row it crosses that lie to
 the right of the crossing; a running sum along the row is then each pixel's winding number. This
 is a scanline count, O(edges x rows crossed + pixels), not edges x pixels. Inside-ness is a step,
-so it carries no gradient; the differentiable part of a fill is its anti-aliased boundary.
+so it carries no gradient; the differentiable part of a fill is its anti-aliased boundary. The
+winding numbers are kept clamped to -2 .. 2, which is all the boundary test needs: an edge bounds
+a non-zero fill at a pixel of winding ``w`` only when one side of it has winding 0, so only
+``w = 0`` and ``w = +-1`` are told apart from "deep inside".
 
 Memory follows the fills' area, never their number times the canvas: each polygon is counted
 only over the tiles of its bounding box (left of the box its winding number is 0), the boxes of
 one batch are laid end to end in one flat buffer, and polygons are taken in batches whose buffers
 fit a byte budget. Along any scanline the crossings of a closed polygon sum to zero, so one flat
 running sum over the whole buffer gives every row's prefix sums without resetting at row starts.
-Only the tiles holding an inside pixel are kept, with one bit per pixel. A polygon filled by the
-even-odd rule is inside where its winding number is odd (the same count, its lowest bit).
+Only the tiles holding an inside pixel are kept, with one byte per pixel. A polygon filled by the
+even-odd rule is inside where its winding number is odd (the same count, its lowest bit, kept as
+0 or 1).
 """
 
 from __future__ import annotations
@@ -20,8 +24,8 @@ from dataclasses import dataclass
 
 import torch
 
-#: bytes of working memory per pixel of a bounding box: int32 deltas, int32 running sum, bool
-#: winding, the int64 gather index and the gathered bool.
+#: bytes of working memory per pixel of a bounding box: int32 deltas, int32 running sum, int8
+#: clamped winding, the int64 gather index and the gathered int8.
 BYTES_PER_BOX_PIXEL = 4 + 4 + 1 + 8 + 1
 
 
@@ -31,18 +35,20 @@ class InsideTiles:
 
     Attributes:
         key: (K,) sorted ``polygon * tiles + tile`` (tile = row * grid + column).
-        bits: (K, tile * tile) bool, pixel centres inside, row-major within the tile.
+        winding: (K, tile * tile) int8 winding numbers of the pixel centres, row-major within the
+            tile: clamped to -2 .. 2 for non-zero polygons, 0 or 1 for even-odd ones; a pixel
+            centre is inside where it is not 0.
     """
 
     key: torch.Tensor
-    bits: torch.Tensor
+    winding: torch.Tensor
 
     def lookup(self, key: torch.Tensor) -> torch.Tensor:
-        """(Q, tile * tile) inside bits of the tiles ``key`` (Q,); all False for tiles not kept."""
+        """(Q, tile * tile) int8 winding numbers of the tiles ``key`` (Q,); all 0 for tiles not kept."""
         if len(self.key) == 0:
-            return torch.zeros((len(key), self.bits.shape[1]), dtype=torch.bool, device=key.device)
+            return torch.zeros((len(key), self.winding.shape[1]), dtype=torch.int8, device=key.device)
         at = torch.searchsorted(self.key, key).clamp(max=len(self.key) - 1)
-        return self.bits[at] & (self.key[at] == key)[:, None]
+        return self.winding[at] * (self.key[at] == key)[:, None]
 
 
 def _boxes(
@@ -90,7 +96,7 @@ def inside_tiles(
         order = torch.argsort(polygon, stable=True)
         edge_start = torch.searchsorted(polygon[order], torch.arange(polygons + 1, device=device)).tolist()
         area_host = area.tolist()
-        keys, bits = [], []
+        keys, windings = [], []
         first = 0
         while first < polygons:
             last, total = first, 0
@@ -99,16 +105,16 @@ def inside_tiles(
                 last += 1
             if total:
                 args = (a, b, polygon, order[edge_start[first] : edge_start[last]], first, last, tlo, span, area, tile)
-                key, bit = _batch(*args, grid) if evenodd is None else _batch(*args, grid, evenodd=evenodd)
+                key, wind = _batch(*args, grid) if evenodd is None else _batch(*args, grid, evenodd=evenodd)
                 keys.append(key)
-                bits.append(bit)
+                windings.append(wind)
             first = last
         if not keys:
             return InsideTiles(
                 torch.zeros(0, dtype=torch.long, device=device),
-                torch.zeros((0, tile * tile), dtype=torch.bool, device=device),
+                torch.zeros((0, tile * tile), dtype=torch.int8, device=device),
             )
-        return InsideTiles(torch.cat(keys), torch.cat(bits))
+        return InsideTiles(torch.cat(keys), torch.cat(windings))
 
 
 def _parity(winding: torch.Tensor, odd: torch.Tensor, offset: torch.Tensor, box_area: torch.Tensor) -> None:
@@ -129,7 +135,7 @@ def _parity(winding: torch.Tensor, odd: torch.Tensor, offset: torch.Tensor, box_
 
 
 def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid, evenodd=None):
-    """Keys and bits of the inside tiles of polygons ``first .. last - 1`` (edges ``edges``);
+    """Keys and winding numbers of the inside tiles of polygons ``first .. last - 1`` (edges ``edges``);
     ``evenodd`` as :func:`inside_tiles`."""
     device = a.device
     ids = torch.arange(first, last, device=device)
@@ -160,7 +166,7 @@ def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid, eveno
     del delta
     if evenodd is not None:
         _parity(winding, evenodd[first:last], offset, box_area)
-    inside = winding != 0
+    clamped = winding.clamp_(-2, 2).to(torch.int8)
     del winding
 
     # Gather each box tile's pixels: tile (ty, tx) of box k, pixel (oy, ox).
@@ -172,7 +178,7 @@ def _batch(a, b, polygon, edges, first, last, tlo, span, area, tile, grid, eveno
     o = torch.arange(tile, device=device)
     oy, ox = o.repeat_interleave(tile), o.repeat(tile)
     flat = (offset[k] + ty * tile * (cols[k] + 1) + tx * tile)[:, None] + oy * (cols[k] + 1)[:, None] + ox
-    bit = inside[flat]
-    keep = bit.any(dim=1)
+    wind = clamped[flat]
+    keep = wind.any(dim=1)
     tile_id = (tlo[first:last, 1][k] + ty) * grid + (tlo[first:last, 0][k] + tx)
-    return (ids[k] * (grid * grid) + tile_id)[keep], bit[keep]
+    return (ids[k] * (grid * grid) + tile_id)[keep], wind[keep]
