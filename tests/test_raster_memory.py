@@ -57,12 +57,13 @@ def test_inside_tiles_match_a_dense_winding_count(budget):
     assert torch.all(got.key[1:] > got.key[:-1])
     for k, poly in enumerate(polys):
         want = np.clip(_dense_winding(poly, size), -2, 2)  # what the fill's boundary test tells apart
+        assert bool(got.deep[k]) == bool((np.abs(want) == 2).any())  # whose edges the kernel tests
         tiles = want.reshape(grid, tile, grid, tile).transpose(0, 2, 1, 3).reshape(grid * grid, tile * tile)
         keys = torch.arange(grid * grid) + k * grid * grid
         assert np.array_equal(got.lookup(keys).numpy(), tiles)
         kept = set((got.key[(got.key // (grid * grid)) == k] % (grid * grid)).tolist())
         assert kept == set(np.nonzero(tiles.any(1))[0].tolist())
-    assert got.winding.abs().max() == 2  # the polygons wind twice somewhere: the clamp is tested
+    assert got.winding.abs().max() == 2 and not got.deep.all()  # some wind twice, some do not
 
 
 def test_fill_working_memory_is_batched_within_the_budget(monkeypatch):

@@ -14,11 +14,13 @@ where the winding number is 0 on one side of it: crossing a directed edge change
 by 1, the side with ``cross(e, p - q) < 0`` (``q`` the nearest point, ``e`` the edge) being the
 higher one, so at a pixel of winding ``w`` the edge bounds the fill when ``w = 0``, or ``w = 1``
 on the higher side, or ``w = -1`` on the lower one; edges between two inside regions (a star's
-inner pentagon, two overlapping loops) are left out, as cairo leaves no seam there. Every edge
-bounds an even-odd fill. The pixel's own winding is the one beside its nearest edge (the segment
-to it crosses no other edge), so the test is exact for the edge that decides the ramp except
-where two edges are both within the ramp of a pixel and a region between them is thinner than
-that (a sliver or a crossing point).
+inner pentagon, two overlapping loops) are left out, as cairo leaves no seam there. Only a
+polygon with a pixel centre of winding +-2 has such edges in sight, so only its edges are
+tested; every edge bounds an even-odd fill (its winding is kept as a parity, never 2). The
+pixel's own winding is the one beside its nearest edge (the segment to it crosses no other
+edge), so the test is exact for the edge that decides the ramp except where two edges are both
+within the ramp of a pixel and a region between them is thinner than that (a sliver or a
+crossing point), and where edges coincide (a path traced twice, a cut to a hole).
 """
 
 from __future__ import annotations
@@ -44,17 +46,13 @@ from livesketch.raster.winding import inside_tiles
 _FAR2 = 1e8
 
 
-def _side_code(winding: torch.Tensor, evenodd: torch.Tensor | None, dtype: torch.dtype) -> torch.Tensor:
-    """Per fill slot pixel, ``u`` such that an edge bounds the fill there iff ``u * cross >= 0``.
-
-    ``winding`` (S, T) int8 as :class:`~livesketch.raster.winding.InsideTiles` keeps it; ``u`` is 0
-    (every edge) at winding 0 and in even-odd fills (``evenodd`` (S,) bool, None: none), -1 at
-    winding 1 (the lower side is outside), +1 at winding -1, NaN deeper inside (no edge).
+def _side_code(winding: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+    """Per slot pixel of a non-zero fill, ``u`` such that an edge bounds the fill there iff
+    ``u * cross >= 0``: 0 (every edge) at winding 0, -1 at winding 1 (the lower side is outside),
+    +1 at winding -1, NaN deeper inside (no edge). ``winding`` (S, T) int8 as
+    :class:`~livesketch.raster.winding.InsideTiles` keeps it.
     """
-    u = torch.where(winding.abs() > 1, torch.nan, -winding.to(dtype))
-    if evenodd is not None:
-        u.masked_fill_(evenodd[:, None], 0.0)
-    return u
+    return torch.where(winding.abs() > 1, torch.nan, -winding.to(dtype))
 
 
 @dataclass
@@ -76,8 +74,6 @@ class Scene:
         fill: the value of every channel where nothing is drawn: 1 (white) or 0 (transparent).
         fill_budget: bytes of working memory the winding count of the fills may use at once.
         fill_evenodd: (fills,) bool, the fills painted by the even-odd rule; None when all are non-zero.
-        fill_nonzero: whether any fill is painted by the non-zero rule (only those need the test
-            of which edges bound them); known on the host.
     """
 
     frames: int
@@ -93,7 +89,6 @@ class Scene:
     fill: float
     fill_budget: int
     fill_evenodd: torch.Tensor | None = None
-    fill_nonzero: bool = True
 
     @property
     def background(self) -> torch.Tensor:
@@ -164,17 +159,20 @@ class RasterFunction(torch.autograd.Function):
             k = scene.fill_of_stroke[slot_stroke].clamp(min=0)
             winding = inside.lookup((slot_frame * fills + k) * tiles + slot_tile)
             sign = torch.where(winding != 0, 1.0, -1.0).to(a.dtype)
-            if scene.fill_nonzero:
-                # Fill edges are the last pieces, so their pairs are the last rows (pairs follow pieces).
-                first = int(torch.searchsorted(pairs.piece, int(is_stroke.sum())))
-                evenodd = None if scene.fill_evenodd is None else scene.fill_evenodd[k]
-                u = _side_code(winding, evenodd, a.dtype).index_select(0, pair_slot[first:])
-                _, _, ex, ey, _ = (c[first:] for c in columns)
+            # Fill edges are the last pieces, so their pairs are the last rows (pairs follow pieces);
+            # only the edges of polygons that wind twice somewhere can lie between two inside regions.
+            first = int(torch.searchsorted(pairs.piece, int(is_stroke.sum())))
+            piece = pairs.piece[first:]
+            polygon = scene.frame[piece] * fills + scene.fill_of_stroke[stroke_of[piece]]
+            rows = inside.deep[polygon].nonzero()[:, 0] + first
+            if len(rows):
+                u = _side_code(winding, a.dtype).index_select(0, pair_slot[rows])
+                _, _, ex, ey, _ = (c[rows] for c in columns)
                 # A pixel centre on the edge's line takes the side the winding count gave it: left
                 # of the crossing (then below, for a level edge), as if moved by (-1, 1e-6) * 1e-20 px.
                 tie = (ey + ex * 1e-6) * 1e-20
-                cross = dy[first:].mul_(ex).addcmul_(ey, dx[first:], value=-1).add_(tie).mul_(u)
-                d2[first:].masked_fill_((cross >= 0).logical_not_(), _FAR2)
+                cross = dy[rows].mul_(ex).addcmul_(ey, dx[rows], value=-1).add_(tie).mul_(u)
+                d2[rows] = d2[rows].masked_fill_((cross >= 0).logical_not_(), _FAR2)
                 del u, cross
             del winding
         else:

@@ -39,7 +39,6 @@ class Rasterizer:
         self._layout = Layout.from_sketch(sketch)
         self._fills = self._layout.num_fills
         self._evenodd = bool(self._layout.fill_evenodd.any())  # known here, so no render waits on the device
-        self._nonzero = not bool(self._layout.fill_evenodd.all())
         self._unstroked = bool(np.any(np.asarray(sketch.opacities) <= 0))
         self._cache: dict[tuple, Layout] = {}
 
@@ -168,7 +167,6 @@ class Rasterizer:
             fill=0.0 if alpha else 1.0,
             fill_budget=cfg.memory // FILL_SHARE,
             fill_evenodd=layout.fill_evenodd if self._evenodd else None,
-            fill_nonzero=self._nonzero,
         )
         image = RasterFunction.apply(a, b, widths * (self.scale / 2), scene)
         inner = self.size * ss

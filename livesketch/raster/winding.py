@@ -6,7 +6,9 @@ is a scanline count, O(edges x rows crossed + pixels), not edges x pixels. Insid
 so it carries no gradient; the differentiable part of a fill is its anti-aliased boundary. The
 winding numbers are kept clamped to -2 .. 2, which is all the boundary test needs: an edge bounds
 a non-zero fill at a pixel of winding ``w`` only when one side of it has winding 0, so only
-``w = 0`` and ``w = +-1`` are told apart from "deep inside".
+``w = 0`` and ``w = +-1`` are told apart from "deep inside". A polygon none of whose pixel centres
+winds twice (every simple one) has no edge between two inside regions that a pixel centre could
+see, so the polygons that do are marked: only their edges need that test.
 
 Memory follows the fills' area, never their number times the canvas: each polygon is counted
 only over the tiles of its bounding box (left of the box its winding number is 0), the boxes of
@@ -38,10 +40,12 @@ class InsideTiles:
         winding: (K, tile * tile) int8 winding numbers of the pixel centres, row-major within the
             tile: clamped to -2 .. 2 for non-zero polygons, 0 or 1 for even-odd ones; a pixel
             centre is inside where it is not 0.
+        deep: (polygons,) bool, the polygons with a pixel centre of winding +-2 or more.
     """
 
     key: torch.Tensor
     winding: torch.Tensor
+    deep: torch.Tensor
 
     def lookup(self, key: torch.Tensor) -> torch.Tensor:
         """(Q, tile * tile) int8 winding numbers of the tiles ``key`` (Q,); all 0 for tiles not kept."""
@@ -109,12 +113,11 @@ def inside_tiles(
                 keys.append(key)
                 windings.append(wind)
             first = last
-        if not keys:
-            return InsideTiles(
-                torch.zeros(0, dtype=torch.long, device=device),
-                torch.zeros((0, tile * tile), dtype=torch.int8, device=device),
-            )
-        return InsideTiles(torch.cat(keys), torch.cat(windings))
+        key = torch.cat(keys) if keys else torch.zeros(0, dtype=torch.long, device=device)
+        wind = torch.cat(windings) if keys else torch.zeros((0, tile * tile), dtype=torch.int8, device=device)
+        deep = torch.zeros(polygons, dtype=torch.bool, device=device)
+        deep[torch.div(key, grid * grid, rounding_mode="floor")[(wind.abs() > 1).any(1)]] = True
+        return InsideTiles(key, wind, deep)
 
 
 def _parity(winding: torch.Tensor, odd: torch.Tensor, offset: torch.Tensor, box_area: torch.Tensor) -> None:
