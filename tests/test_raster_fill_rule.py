@@ -36,22 +36,25 @@ def _doc(d: str, rule: str) -> str:
     )
 
 
-def _coverages(d: str, rule: str) -> tuple[np.ndarray, np.ndarray]:
-    """(ours, cairo's) coverage of a black fill on white, (SIZE, SIZE) in [0, 1]."""
+def _coverages(d: str, rule: str, size: int = SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """(ours, cairo's) coverage of a black fill on white, (size, size) in [0, 1]."""
     svg = _doc(d, rule)
+    sketch = load_svg(svg)
     with torch.no_grad():
-        image = Rasterizer(load_svg(svg), SIZE)(torch.tensor(load_svg(svg).points, dtype=torch.float32))
+        image = Rasterizer(sketch, size)(torch.tensor(sketch.points, dtype=torch.float32))
     ours = 1 - image[0].mean(0).double().numpy()
-    return ours, 1 - cairo_render(svg, SIZE).mean(2)
+    return ours, 1 - cairo_render(svg, size).mean(2)
 
 
-def test_a_self_overlapping_non_zero_star_has_no_seam() -> None:
-    ours, cairo = _coverages(STAR, "nonzero")
+@pytest.mark.parametrize("size", [SIZE, SIZE // 2])  # at half size a pixel centre lies on an inner edge
+def test_a_self_overlapping_non_zero_star_has_no_seam(size: int) -> None:
+    ours, cairo = _coverages(STAR, "nonzero", size)
     solid = cairo >= 0.98
-    assert solid[128, 128] and solid.sum() > 10_000  # the centre, which winds twice, is painted
+    assert solid[size // 2, size // 2] and solid.sum() > size * size // 7  # the centre, which winds twice
     assert ours[solid].min() >= 0.98  # before: 0.51 on the inner pentagon's edges
     diff = np.abs(ours - cairo)
-    assert diff.max() < 0.2 and diff.mean() < 5e-4  # before: 0.49 and 1.0e-3
+    # Edge pixels are a 1 / size share of the image. Before, at 256 px: 0.49 and 1.0e-3.
+    assert diff.max() < 0.2 and diff.mean() < 0.13 / size
 
 
 def test_an_even_odd_star_is_hollow_like_cairos() -> None:

@@ -46,6 +46,8 @@ FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
 #: the API fuzz tests, and its table of the values an attack run reported
 API = "tests/test_harden_api.py::"
 API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
+#: cairo parity of self-overlapping and even-odd fills
+FILL_RULE = "tests/test_raster_fill_rule.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1224,6 +1226,71 @@ MUTATIONS = (
             "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
         ),
         "the rasterizer fills every path by the non-zero rule",
+    ),
+    Mutation(
+        "fill-ramp-on-every-edge",
+        "livesketch/raster/kernel.py",
+        (("            if len(rows):\n", "            if False:\n"),),
+        (
+            FILL_RULE + "test_a_self_overlapping_non_zero_star_has_no_seam",
+            FILL_RULE + "test_two_overlapping_squares_in_one_path",
+        ),
+        "a fill's ramp uses every edge again, the inner ones too (the seam)",
+    ),
+    Mutation(
+        "fill-ramp-side-flipped",
+        "livesketch/raster/kernel.py",
+        (
+            (
+                "return torch.where(winding.abs() > 1, torch.nan, -winding.to(dtype))",
+                "return torch.where(winding.abs() > 1, torch.nan, winding.to(dtype))",
+            ),
+        ),
+        (
+            FILL_RULE + "test_a_self_overlapping_non_zero_star_has_no_seam",
+            FILL_RULE + "test_two_overlapping_squares_in_one_path",
+        ),
+        "the boundary test takes the higher side of an edge for the lower one",
+    ),
+    Mutation(
+        "fill-ramp-tie-ignored",
+        "livesketch/raster/kernel.py",
+        ((".add_(tie).mul_(u)", ".mul_(u)"),),
+        (FILL_RULE + "test_a_self_overlapping_non_zero_star_has_no_seam",),
+        "a pixel centre on an inner edge's line counts it as a boundary (a half-grey pixel)",
+    ),
+    Mutation(
+        "fill-deep-never",
+        "livesketch/raster/winding.py",
+        (("[(wind.abs() > 1).any(1)]] = True", "[(wind.abs() > 1).any(1)]] = False"),),
+        (
+            FILL_RULE + "test_a_self_overlapping_non_zero_star_has_no_seam",
+            "tests/test_raster_memory.py::test_inside_tiles_match_a_dense_winding_count",
+        ),
+        "no polygon is marked as winding twice, so no inner edge is left out",
+    ),
+    Mutation(
+        "fill-deep-always",
+        "livesketch/raster/winding.py",
+        (
+            (
+                "deep = torch.zeros(polygons, dtype=torch.bool, device=device)",
+                "deep = torch.ones(polygons, dtype=torch.bool, device=device)",
+            ),
+        ),
+        ("tests/test_raster_memory.py::test_inside_tiles_match_a_dense_winding_count",),
+        "every polygon's edges get the boundary test (simple fills pay for it)",
+    ),
+    Mutation(
+        "fill-rules-swapped",
+        "livesketch/raster/layout.py",
+        (('[filled] == "evenodd"', '[filled] == "nonzero"'),),
+        (
+            FILL_RULE + "test_an_even_odd_star_is_hollow_like_cairos",
+            FILL_RULE + "test_a_self_overlapping_non_zero_star_has_no_seam",
+            FILL_RULE + "test_the_even_odd_rule_survives_load_export_and_reload",
+        ),
+        "even-odd fills are drawn by the non-zero rule and non-zero ones by the even-odd rule",
     ),
 )
 
