@@ -222,6 +222,11 @@ def test_progress_callback_every_n_steps(sketch):
     assert [p.step for p in got] == [3, 6, 7]
     assert all(p.total == 7 and math.isfinite(p.loss) and p.eta_s >= 0 for p in got)
     assert got[-1].eta_s == 0
+    per_step = got[-1].animation.info["timings_ms"]["per_step"]
+    for p in got:  # the time left is this run's own median step time times the steps left
+        assert p.measured == p.step
+        assert p.step_s == pytest.approx(float(np.median(per_step[: p.step])) / 1000.0)
+        assert p.eta_s == pytest.approx(p.step_s * (p.total - p.step))
     assert isinstance(got[0].animation, livesketch.Animation) and got[0].animation.frames.shape == (
         FRAMES,
         sketch.num_points,

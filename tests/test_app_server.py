@@ -9,6 +9,7 @@ from __future__ import annotations
 import gc
 import importlib.util
 import json
+import re
 import threading
 import time
 import zipfile
@@ -333,7 +334,7 @@ def test_leaving_the_page_keeps_the_run_another_page_reattaches_and_cancel_keeps
     run_id = ""
     for update in updates:
         run_id = update[8] if isinstance(update[8], str) and update[8] else run_id
-        if "<progress" in str(update[0]):
+        if re.search(r'<progress max="\d+" value="[1-9]', str(update[0])):  # a step done (the bar shows from 0)
             break
     updates.close()  # what Gradio does with the generator of a page that went away
     time.sleep(0.5)
@@ -471,7 +472,7 @@ def test_expected_times_come_from_measured_steps_and_warn_above_ten_minutes(tmp_
         TINY, services.config.size, 8, [4000.0, 400.0, 400.0]
     )  # the first step aside: 0.05 s per frame-step
     shown = expected_time(services, DEFAULT_CHOICE, 100, 8)
-    assert "about 40 s (100 steps at 0.40 s per step, measured here)" in shown and 'data-kind="info"' in shown
+    assert "about 40 s (100 steps at 0.40 s per step, a guess" in shown and 'data-kind="info"' in shown  # 2 steps
     slow = expected_time(services, DEFAULT_CHOICE, 1000, 24)  # 1000 x 24 x 0.05 = 20 min
     assert "about 20 min 00 s" in slow and "over 10 minutes" in slow and 'data-kind="error"' in slow
     assert StepTimes(tmp_path).per_frame_step(TINY, services.config.size) == pytest.approx(0.05)  # kept across restarts

@@ -55,12 +55,22 @@ if TYPE_CHECKING:
     from livesketch.sketch import Sketch
 
 
+#: steps of this session whose median time the time left is reckoned from
+RECENT_STEPS = 20
+
+
 @dataclass
 class Progress:
     """What the progress callback receives every ``preview_every`` steps.
 
     ``animation`` (the frames so far as a livesketch.Animation) is built on first access only, so
     a callback that just moves a progress bar costs nothing.
+
+    ``step_s`` is the median wall time of this session's last ``RECENT_STEPS`` steps (a median,
+    so the first step's one-off set-up and a passing stall do not set the pace), ``measured`` how
+    many steps this session has timed, and ``eta_s = step_s x (total - step)``, the time left at
+    this run's own pace. Every pass of a step is inside its time, so a recipe of two passes is
+    reckoned at its own cost.
     """
 
     step: int
@@ -68,6 +78,8 @@ class Progress:
     loss: float
     eta_s: float
     build: Callable[[], Any] = field(repr=False)
+    step_s: float | None = None
+    measured: int = 0
     _animation: Any = field(default=None, init=False, repr=False)
 
     @property
@@ -278,6 +290,7 @@ def run_passes(
     start = run.steps_done
     info.update(resumed_from=start or None)
     t_session = time.perf_counter()
+    timed_before = len(run.timings.get("step", []))  # a resumed run's earlier sessions ran at another pace
     cancelled = False
     pause_at = control.pause_at
     end = settings.steps if pause_at is None else min(settings.steps, max(pause_at, start))
@@ -290,9 +303,18 @@ def run_passes(
         if done % settings.checkpoint_every == 0 and done < settings.steps:
             run.checkpoint()
         if control.callback is not None and (done % settings.preview_every == 0 or done == settings.steps):
-            rate = (time.perf_counter() - t_session) / (done - start)
+            session = run.timings["step"][timed_before:]
+            step_s = float(np.median(session[-RECENT_STEPS:])) / 1000.0
             control.callback(
-                Progress(done, settings.steps, loss, rate * (settings.steps - done), lambda: run.animation(False))
+                Progress(
+                    done,
+                    settings.steps,
+                    loss,
+                    step_s * (settings.steps - done),
+                    lambda: run.animation(False),
+                    step_s=step_s,
+                    measured=len(session),
+                )
             )
     run.checkpoint()
     result = run.animation(cancelled)

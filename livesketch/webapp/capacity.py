@@ -11,7 +11,15 @@ average of the measurements weighted by their steps, over the last ``MEMORY_STEP
 finished run of 100 steps outweighs the warm-up's 3. A step renders
 and scores every frame, so its time grows with the frame count; the expected time of a run is
 ``steps x frames x seconds per step and frame``. The page shows it before Run and warns above
-``WARN_S``.
+``WARN_S``. The same figure is also kept per frame count (``prior@size/frames``): an estimate for a
+frame count measured over at least ``MEASURED_STEPS`` steps is "measured here"; one scaled from
+other frame counts, or from the warm-up's few steps only, is said to be a guess.
+
+During a run the time left is :func:`remaining_s`: the run's own pace (the median of its recent
+steps) blended with the stored one, ``s = w x own + (1 - w) x stored`` seconds per step with
+``w = min(n / OWN_STEPS, 1)`` after ``n`` timed steps, times the steps left. The stored figure sets
+the estimate before the first step and fades out over the first ``OWN_STEPS``: a stored figure can
+be several times off (the warm-up's few steps on a busy machine), a run's own median is not.
 """
 
 from __future__ import annotations
@@ -35,6 +43,10 @@ WARN_S = 600
 MEMORY_STEPS = 300
 #: the step times file holds a few entries per prior and size; anything larger is not one
 MAX_TABLE_BYTES = 1_000_000
+#: steps an estimate must be measured over (at this frame count) not to be called a guess
+MEASURED_STEPS = 20
+#: timed steps after which a run's time left is reckoned from its own pace alone
+OWN_STEPS = 5
 
 
 def has_gpu(config: AppConfig) -> bool:
@@ -108,8 +120,8 @@ class StepTimes:
         self._table: dict[str, list[float]] = read_table(self.path)
 
     @staticmethod
-    def key(prior: str, size: int) -> str:
-        return f"{prior}@{int(size)}"
+    def key(prior: str, size: int, frames: int | None = None) -> str:
+        return f"{prior}@{int(size)}" + (f"/{int(frames)}" if frames is not None else "")
 
     def per_frame_step(self, prior: str, size: int) -> float | None:
         """Seconds per step and frame measured for ``prior`` at ``size`` px, or None."""
@@ -124,12 +136,10 @@ class StepTimes:
             return
         value, weight = statistics.fmean(steps) / 1000.0 / frames, len(steps)
         with self._lock:
-            old, old_weight = self._table.get(self.key(prior, size), (0.0, 0))
-            old_weight = min(old_weight, max(MEMORY_STEPS - weight, 0))
-            self._table[self.key(prior, size)] = [
-                (old * old_weight + value * weight) / (old_weight + weight),
-                old_weight + weight,
-            ]
+            for key in (self.key(prior, size), self.key(prior, size, frames)):
+                old, old_weight = self._table.get(key, (0.0, 0))
+                old_weight = min(old_weight, max(MEMORY_STEPS - weight, 0))
+                self._table[key] = [(old * old_weight + value * weight) / (old_weight + weight), old_weight + weight]
             tmp = self.path.with_name(self.path.name + ".tmp")
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -140,5 +150,27 @@ class StepTimes:
 
     def expected_s(self, prior: str, size: int, steps: int, frames: int) -> float | None:
         """Expected seconds of a run of ``steps`` steps of ``frames`` frames, or None when unmeasured."""
-        per = self.per_frame_step(prior, size)
-        return None if per is None else per * steps * frames
+        per = self.step_s(prior, size, frames)
+        return None if per is None else per * steps
+
+    def step_s(self, prior: str, size: int, frames: int) -> float | None:
+        """Expected seconds per step of ``frames`` frames: that frame count's own figure, else the
+        per-frame figure scaled to it; None when unmeasured."""
+        entry = self._table.get(self.key(prior, size, frames)) or self._table.get(self.key(prior, size))
+        return float(entry[0]) * frames if entry else None
+
+    def measured(self, prior: str, size: int, frames: int) -> bool:
+        """Whether the estimate for ``frames`` frames was measured at that frame count over at
+        least MEASURED_STEPS steps (else it is a guess)."""
+        entry = self._table.get(self.key(prior, size, frames))
+        return entry is not None and entry[1] >= MEASURED_STEPS
+
+
+def remaining_s(step: int, total: int, own_s: float | None, measured: int, stored_s: float | None) -> float | None:
+    """Seconds left after ``step`` of ``total`` steps: the run's own median step time ``own_s``
+    (over ``measured`` steps) blended with the stored ``stored_s`` (module docstring); None with neither."""
+    left = max(int(total) - int(step), 0)
+    w = min(int(measured) / OWN_STEPS, 1.0) if own_s is not None else 0.0
+    if stored_s is None:
+        return None if w == 0 else own_s * left
+    return (w * own_s + (1 - w) * stored_s if w else stored_s) * left

@@ -70,7 +70,9 @@ class AppConfig:
         request_timeout_s: seconds a client has to send a request's headers, and the longest pause
             in its body (which must also average guard.MIN_BODY_RATE bytes a second after that
             long); a slower client is cut off, so trickling connections cannot pile up.
-        preview_every: steps between streamed previews.
+        preview_every: steps between streamed previews (the bar moves at every step).
+        stall_s: seconds without a step (or a status line) after which the page says the run
+            has not advanced and the server is busy (the run goes on).
         checkpoint_every: steps between a run's checkpoints (what a restart resumes from).
         steps, frames, fps: the page's defaults for those controls.
         max_steps, max_frames, max_fps: the largest values the page (and its API) accepts (a
@@ -101,6 +103,7 @@ class AppConfig:
     parse_budget_s: float = 10.0
     request_timeout_s: float = 20.0
     preview_every: int = 10
+    stall_s: float = 40.0
     checkpoint_every: int = 100
     steps: int = 500
     frames: int = 24
@@ -122,6 +125,8 @@ class AppConfig:
                 f"fix --public-url or ${ENV_PUBLIC_URL}"
             )
         self.public_url = url
+        if not self.stall_s > 0:
+            raise SetupError(f"stall_s must be a positive number of seconds, not {self.stall_s!r}")
         cpu = self.cpu_limits
         if not all(
             s <= LIMITS.steps and f <= LIMITS.frames and 8 <= z <= LIMITS.size

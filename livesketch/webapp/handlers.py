@@ -23,6 +23,7 @@ from livesketch.webapp import capacity, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices, regular_file
 from livesketch.webapp.parsing import BusyError
+from livesketch.webapp.phases import Phase, phase
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
 from livesketch.webapp.runs import FIT, render_size
@@ -49,6 +50,7 @@ OUTPUTS = (
     "motion_view",
     "run_id",
     "run_button",
+    "run_state",
 )
 #: seconds between two looks at a watched run's record
 WATCH_POLL_S = 0.25
@@ -199,8 +201,10 @@ def expected_time(services: Services, choice: object, steps: object, frames: obj
     name = choice_prior(config, choice)
     if name != FIT and capacity.unavailable(config, name):
         return views.message("This prior is unavailable here; choose the toy prior or fit.", "error")
-    seconds = services.step_times.expected_s(name, render_size(name, config), int(steps), int(frames))
-    return views.expected_time(seconds, int(steps), capacity.WARN_S)
+    size = render_size(name, config)
+    seconds = services.step_times.expected_s(name, size, int(steps), int(frames))
+    measured = services.step_times.measured(name, size, int(frames))
+    return views.expected_time(seconds, int(steps), capacity.WARN_S, measured)
 
 
 def share_url(config: AppConfig, request: gr.Request | None, result_id: str) -> str:
@@ -270,7 +274,8 @@ def watch_run(
     """The page's view of the run ``run_id``, from its record, until the run ends.
 
     Progress, the latest preview, then the result (a cancelled run's last state, marked partial).
-    Run is disabled, saying why, while the run goes on.
+    Run is disabled, saying why, while the run goes on. The run's phase (phases.py) goes to the
+    hidden ``run_state`` too, whose change refreshes "Your runs", so the list says what the line says.
     """
     shown: tuple | None = None
     preview_step = 0
@@ -282,7 +287,8 @@ def watch_run(
                 run_id="",
             )
             return
-        seen = (status.state, status.step, status.position, status.message, status.preview, status.result)
+        now = phase(status, services.clock(), services.config.stall_s)
+        seen = (now, status.step, status.eta_s, status.preview, status.result)
         if seen != shown:
             shown = seen
             changed = {}
@@ -291,7 +297,7 @@ def watch_run(
                 svg = services.records.preview(run_id)
                 if svg:
                     changed["preview"] = views.animation_img(svg, f"preview at step {status.preview}")
-            yield _status_view(services, request, run_id, status, changed)
+            yield _status_view(services, request, run_id, status, changed, now)
         if status.final:
             return
         if services.runner.stopping:  # open event streams must end for the server to stop
@@ -307,23 +313,22 @@ def watch_run(
 
 
 def _status_view(
-    services: Services, request: gr.Request | None, run_id: str, status: RunStatus, changed: dict
+    services: Services, request: gr.Request | None, run_id: str, status: RunStatus, changed: dict, now: Phase
 ) -> tuple:
-    """The page's outputs for one state of a run."""
+    """The page's outputs for one state of a run, in its phase ``now``."""
     busy = gr.update(interactive=False, value=BUSY_LABEL)
-    if status.state == "queued":
-        line = (
-            f"Waiting for the GPU: {status.position} run(s) ahead."
-            if status.position
-            else (status.message or "Queued.")
-        )
-        return _updates(progress=views.message(line), run_id=run_id, run_button=busy, **changed)
+    mark = f"{now.key}: {now.words}"
+    if now.key == "waiting":
+        line = views.message(now.line, state=now.key)
+        return _updates(progress=line, run_id=run_id, run_button=busy, run_state=mark, **changed)
     if status.state in ("running", "interrupted", "cancelling"):
-        if status.step and status.state == "running":
-            bar = views.progress_bar(status.step, status.total, status.eta_s, status.note)
+        if status.state == "running" and status.total:  # the bar from the start, its ETA the stored pace until step 1
+            bar = views.progress_bar(status.step, status.total, status.eta_s, status.note, now.key, now.line)
         else:
-            bar = views.message(status.message or "Starting.")
-        return _updates(progress=bar, banner=prior_banner(services), run_id=run_id, run_button=busy, **changed)
+            bar = views.message(now.line or "Starting.", state=now.key)
+        return _updates(
+            progress=bar, banner=prior_banner(services), run_id=run_id, run_button=busy, run_state=mark, **changed
+        )
     ready = gr.update(interactive=True, value="Run")
     stored = services.store.get(status.result) if status.result else None
     if status.state == "failed" or (status.state == "done" and stored is None):
@@ -331,13 +336,17 @@ def _status_view(
             status.message or "The run stopped unexpectedly; the server log has the details. Try again."
         )
         return _updates(
-            progress=views.message(text, "error"), banner=prior_banner(services), run_id=run_id, run_button=ready
+            progress=views.message(text, "error", state=now.key),
+            banner=prior_banner(services),
+            run_id=run_id,
+            run_button=ready,
+            run_state=mark,
         )
     if stored is None:  # cancelled before it started, or while its last state is being saved
         note = status.message or (
             f"Cancelled at step {status.step} of {status.total}." if status.step else "Cancelled before it started."
         )
-        return _updates(progress=views.message(note), run_id=run_id, run_button=ready)
+        return _updates(progress=views.message(note, state=now.key), run_id=run_id, run_button=ready, run_state=mark)
     if status.partial:
         note = f"cancelled at step {status.step} of {status.total}: the result below is its last state (partial)"
     elif status.resumed_from:
@@ -346,11 +355,20 @@ def _status_view(
         note = "done"
     note = f"{note}. {status.note}" if status.note else note
     stem = editor_stem((services.records.request(run_id) or {}).get("svg"))
-    return _finish(services, request, stored, status.step, status.total, note, stem, run_id=run_id, run_button=ready)
+    return _finish(
+        services, request, stored, status, note, stem, now.key, run_id=run_id, run_button=ready, run_state=mark
+    )
 
 
 def _finish(
-    services: Services, request: gr.Request | None, stored: Result, step: int, total: int, note: str, stem: str, **more
+    services: Services,
+    request: gr.Request | None,
+    stored: Result,
+    status: RunStatus,
+    note: str,
+    stem: str,
+    state: str,
+    **more,
 ) -> tuple:
     """The result (its downloads named ``stem``-..., sketches.editor_stem) with ``note`` beside the bar."""
     url = share_url(services.config, request, stored.id)
@@ -358,7 +376,7 @@ def _finish(
     vb = animation.sketch.viewbox
     return _updates(
         **more,
-        progress=views.progress_bar(step, total, None, note),
+        progress=views.progress_bar(status.step, status.total, None, note, state),
         preview="",  # the result takes the preview's place, right under Run
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
         downloads=views.download_links(stored.id, stem),
@@ -415,12 +433,12 @@ def my_runs(services: Services, ids_json: object, request: gr.Request | None = N
         if status is None:
             continue
         stored = services.store.get(status.result) if status.result else None
+        now = phase(status, services.clock(), services.config.stall_s)
         rows.append(
             views.RunRow(
                 run_id=run_id,
-                state="partial" if status.partial else status.state,
-                step=status.step,
-                total=status.total,
+                state=now.key,
+                words=now.words,
                 prompt=str((services.records.request(run_id) or {}).get("prompt", "")),
                 share=share_url(services.config, request, stored.id) if stored else "",
                 thumbnail=share_path(stored.id) if stored else "",

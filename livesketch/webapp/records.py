@@ -65,6 +65,8 @@ class RunStatus:
         preview: the step of the latest ``preview.svg`` (0: none yet).
         resumes: how often a start-up resumed it (bounded: a run that kills the server is not
             resumed for ever).
+        advanced: when (the server's clock, seconds) the run last showed a sign of life: its
+            start, a status line, a step; how long it has been silent is read from it (phases.py).
     """
 
     state: str = "queued"
@@ -79,6 +81,7 @@ class RunStatus:
     resumed_from: int | None = None
     preview: int = 0
     resumes: int = 0
+    advanced: float = 0.0
     updated: float = 0.0
 
     @property
@@ -100,6 +103,7 @@ _TYPES = {
     "resumed_from": (int, type(None)),
     "preview": (int,),
     "resumes": (int,),
+    "advanced": (int, float),
     "updated": (int, float),
 }
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from livesketch import AnimateConfig, FitConfig, animate, fit
 from livesketch.defaults import GlobalWeights
 from livesketch.errors import AnimationError, LiveSketchError
 from livesketch.optim.config import RunSettings
-from livesketch.optim.loop import Progress
+from livesketch.optim.loop import RECENT_STEPS, Progress
 from livesketch.prior.recommended import recommended
 from livesketch.sketch import Sketch
 from livesketch.webapp.capacity import StepTimes, limits
@@ -70,6 +71,36 @@ def render_size(prior: str, app: AppConfig) -> int:
     return min(int(own or app.size), limits(app).size)
 
 
+def preview_due(step: int, total: int, every: int) -> bool:
+    """Whether the page gets a preview (the animation so far) at ``step`` of ``total``."""
+    return step % max(int(every), 1) == 0 or step >= total
+
+
+def _reporter(ctx: JobContext, every: int) -> Callable[[Progress], None]:
+    """The optimiser's callback: every step to the page, the animation only with a preview
+    (preview_due), so a step's event carries numbers alone (and a Ray worker ships no more)."""
+
+    def report(progress: Progress) -> None:
+        if not preview_due(progress.step, progress.total, every):
+            progress = Progress(
+                progress.step,
+                progress.total,
+                progress.loss,
+                progress.eta_s,
+                build=_no_preview,
+                step_s=progress.step_s,
+                measured=progress.measured,
+            )
+        ctx.progress(progress)
+
+    return report
+
+
+def _no_preview() -> None:
+    """The animation of a step that has no preview: none is built."""
+    return None
+
+
 def settings(request: RunRequest, app: AppConfig) -> RunSettings:
     """The optimiser's settings for ``request`` on this server (FitConfig for ``fit``)."""
     common = dict(
@@ -83,7 +114,7 @@ def settings(request: RunRequest, app: AppConfig) -> RunSettings:
         scale=float(request.scale),
         shear=float(request.shear),
         loop=bool(request.loop),
-        preview_every=app.preview_every,
+        preview_every=1,  # every step moves the page's bar; the previews come every app.preview_every
         checkpoint_every=app.checkpoint_every,
         device=app.device,
     )
@@ -162,7 +193,7 @@ def _optimise(
             request.sketch,
             request.reference,
             config=config,
-            callback=ctx.progress,
+            callback=_reporter(ctx, app.preview_every),
             cancel=ctx.cancel,
             out_dir=run,
             resume=resume,
@@ -172,7 +203,7 @@ def _optimise(
         request.prompt,
         prior=prior,
         config=config,
-        callback=ctx.progress,
+        callback=_reporter(ctx, app.preview_every),
         cancel=ctx.cancel,
         out_dir=run,
         resume=resume,
@@ -197,8 +228,11 @@ def _in_gpu_calls(
     def report(animation: object) -> None:
         done, losses = animation.info["steps_done"], animation.info["loss"]
         loss = float(np.mean([v[-1] for v in losses.values() if v])) if losses else float("nan")
-        eta = (config.steps - done) * (step_s or 0.0)
-        ctx.progress(Progress(done, config.steps, loss, eta, build=lambda: animation))
+        per_step = animation.info["timings_ms"]["per_step"]
+        own = float(np.median(per_step[-RECENT_STEPS:])) / 1000.0 if per_step else step_s
+        eta = (config.steps - done) * (own or 0.0)
+        measured = len(per_step) if per_step else 0
+        ctx.progress(Progress(done, config.steps, loss, eta, lambda: animation, step_s=own, measured=measured))
 
     chunk = Chunk(request, config, run, str(app.results_dir))
     return run_in_calls(spaces, chunk, step_s, resume, report, ctx.cancel)

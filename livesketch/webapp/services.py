@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from livesketch.webapp.capacity import StepTimes
@@ -21,12 +23,16 @@ class Services:
     ``parse_gate`` bounds how many SVG parses (pure-Python work holding a core) run at once, so a
     burst of large uploads queues instead of starving the page's other handlers, and gives each
     visitor one of them at a time (parsing.ParseGate).
+
+    ``clock`` (seconds) times a run's signs of life in its record and how long it has been silent
+    (phases.py); tests drive a fake one.
     """
 
     config: AppConfig
     runner: JobRunner
     priors: PriorProvider
     store: ResultStore
+    clock: Callable[[], float] = time.time
     records: RunRecords = field(init=False)
     step_times: StepTimes = field(init=False)
     parse_gate: ParseGate = field(init=False)

@@ -5,6 +5,11 @@ The data flow: the page's RunRequest -> :func:`start` (the record, the job, a fo
 the job's events -> :func:`follow` writes them into the record (records.py) -> any page that knows
 the id reads the record (handlers.watch_run). The page is a reader only, so closing or reloading
 it changes nothing about the run; only Cancel (by run id) stops it.
+
+Every step reaches the record (the bar moves from step 1); a preview is written every
+``AppConfig.preview_every`` steps and at the last. The time left written with each step is
+capacity.remaining_s: this run's own pace blended with the one stored for its settings. Each status
+line and step also stamps ``advanced`` (Services.clock), from which the page tells a stalled run.
 """
 
 from __future__ import annotations
@@ -14,9 +19,10 @@ import threading
 from pathlib import Path
 
 from livesketch.errors import LiveSketchError
+from livesketch.webapp.capacity import remaining_s
 from livesketch.webapp.jobs import Job, JobEvent
 from livesketch.webapp.records import RunRecords, RunStatus
-from livesketch.webapp.runs import NOTE, RunRequest, make_task, render_size
+from livesketch.webapp.runs import NOTE, RunRequest, make_task, preview_due, render_size
 from livesketch.webapp.services import Services
 from livesketch.webapp.sketches import sketch_from_editor
 
@@ -51,8 +57,18 @@ def start(services: Services, request: RunRequest, svg: str, visitor: str | None
     task = make_task(request, services.priors, services.store, services.config, run_id=run_id)
     job = services.runner.submit(task, owner=run_id, visitor=visitor)  # no room: no record either
     services.records.create(run_id, request_data(request, svg))
+    stored = _stored_step_s(services, request.prior, request.frames)
+    eta = stored * request.steps if stored is not None else None
+    services.records.update(run_id, total=int(request.steps), eta_s=eta)  # the bar's length before step 1
     _follow_in_background(services, run_id, job)
     return run_id
+
+
+def _stored_step_s(services: Services, prior: object, frames: object) -> float | None:
+    """The stored seconds per step for a run of ``prior`` with ``frames`` frames here, or None."""
+    if not isinstance(prior, str) or not isinstance(frames, int):
+        return None
+    return services.step_times.step_s(prior, render_size(prior, services.config), frames)
 
 
 def _follow_in_background(services: Services, run_id: str, job: Job) -> None:
@@ -65,25 +81,42 @@ def follow(services: Services, run_id: str, job: Job) -> None:
     """Write every event of ``job`` into the record of ``run_id`` until its end (a failed write,
     e.g. a full disk, is logged and the run goes on: this thread must live to write the final
     state, or the run's pages wait for ever)."""
+    try:
+        asked = services.records.request(run_id) or {}
+        stored = _stored_step_s(services, asked.get("prior"), asked.get("frames"))
+    except Exception:
+        log.exception("reading the request of run %s failed", run_id)
+        stored = None
     for event in job.stream():
         try:
-            _record(services, run_id, job, event)
+            _record(services, run_id, job, event, stored)
         except Exception:
             log.exception("writing the record of run %s failed", run_id)
 
 
-def _record(services: Services, run_id: str, job: Job, event: JobEvent) -> None:
-    records = services.records
+def _record(services: Services, run_id: str, job: Job, event: JobEvent, stored_s: float | None = None) -> None:
+    records, now = services.records, services.clock()
     if event.kind == "queued":
         records.update(run_id, state="queued", position=event.position)
     elif event.kind == "status" and event.message.startswith(NOTE):
-        records.update(run_id, state="running", position=0, note=event.message[len(NOTE) :])
+        records.update(run_id, state="running", position=0, advanced=now, note=event.message[len(NOTE) :])
     elif event.kind == "status":
-        records.update(run_id, state="running", position=0, message=event.message)
+        records.update(run_id, state="running", position=0, advanced=now, message=event.message)
     elif event.kind == "progress":
         p = event.progress
-        records.write_preview(run_id, p.animation.to_svg(), p.step)
-        records.update(run_id, state="running", position=0, step=p.step, total=p.total, eta_s=p.eta_s)
+        if preview_due(p.step, p.total, services.config.preview_every):
+            records.write_preview(run_id, p.animation.to_svg(), p.step)
+        own, measured = getattr(p, "step_s", None), getattr(p, "measured", 0)
+        records.update(
+            run_id,
+            state="running",
+            position=0,
+            advanced=now,
+            message="",  # the bar says where the run is; the next status line (packing) comes after it
+            step=p.step,
+            total=p.total,
+            eta_s=remaining_s(p.step, p.total, own, measured, stored_s),
+        )
     elif event.kind == "done":
         info = getattr(event.animation, "info", {}) or {}
         try:  # before the record turns final, so the page's next estimate has it; never instead of it

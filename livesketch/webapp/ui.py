@@ -178,6 +178,8 @@ def build_page(services: Services) -> gr.Blocks:
                 # right under Run, so a phone (one column) shows the result where the run started
                 result = gr.HTML(elem_id="result")
                 run_id = gr.Textbox(visible=False, elem_id="run-id")
+                # the run's phase (phases.py): when it changes, "Your runs" is read again
+                run_state = gr.Textbox(visible=False, elem_id="run-state")
         gr.Markdown("## Result")
         with gr.Row():
             with gr.Column():
@@ -219,7 +221,7 @@ def build_page(services: Services) -> gr.Blocks:
             form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
             yield from handlers.run_page(services, form, request)
 
-        run_outputs = [progress, preview, result, downloads, share, embed, banner, motion_view, run_id, run]
+        run_outputs = [progress, preview, result, downloads, share, embed, banner, motion_view, run_id, run, run_state]
 
         def my_runs(ids, request: gr.Request):
             return handlers.my_runs(services, ids, request)
@@ -236,7 +238,7 @@ def build_page(services: Services) -> gr.Blocks:
             show_progress="hidden",
             api_visibility="private",
         )
-        # "Your runs": refreshed on load, when a run starts (its id arrives) and when it ends
+        # "Your runs": refreshed on load, when a run starts (its id arrives), as its phase changes and when it ends
         list_runs = dict(
             fn=my_runs,
             inputs=run_id,
@@ -275,6 +277,7 @@ def build_page(services: Services) -> gr.Blocks:
 
         cancel.click(on_cancel, run_id, None, concurrency_limit=None, show_progress="hidden", api_name="cancel")
         run_id.change(**list_runs)
+        run_state.change(**list_runs)
 
         def on_reattach(request: gr.Request):
             yield from handlers.reattach(services, request)

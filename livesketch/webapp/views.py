@@ -53,14 +53,18 @@ def _duration(seconds: float) -> str:
     return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{max(seconds, 1)} s"
 
 
-def expected_time(seconds: float | None, steps: int, warn_s: float) -> str:
-    """The expected time of a run before Run: measured here, or said to be unmeasured; a warning above ``warn_s``."""
+def expected_time(seconds: float | None, steps: int, warn_s: float, measured: bool = True) -> str:
+    """The expected time of a run before Run: measured here, a guess (said so), or said to be
+    unmeasured; a warning above ``warn_s``."""
     if seconds is None:
         return message("Expected time: not measured on this server yet for these settings (the first run measures it).")
-    text = (
-        f"Expected time on this server: about {_duration(seconds)} "
-        f"({steps} steps at {seconds / steps:.2f} s per step, measured here)."
+    basis = (
+        "measured here"
+        if measured
+        else "a guess: these settings were timed only briefly or with another frame count; a run measures them"
     )
+    per = f"{steps} steps at {seconds / steps:.2f} s per step"
+    text = f"Expected time on this server: about {_duration(seconds)} ({per}, {basis})."
     if seconds > warn_s:
         return message(
             text + f" That is over {warn_s // 60:.0f} minutes: lower the steps or frames for a quicker result.", "error"
@@ -68,22 +72,29 @@ def expected_time(seconds: float | None, steps: int, warn_s: float) -> str:
     return message(text)
 
 
-def progress_bar(step: int, total: int, eta_s: float | None = None, note: str = "") -> str:
-    """A progress bar with the step count and the time left."""
+def progress_bar(
+    step: int, total: int, eta_s: float | None = None, note: str = "", state: str = "", line: str = ""
+) -> str:
+    """A progress bar with the step count and the time left, marked with the run's phase
+    ``state`` (phases.py), and its sentence ``line`` below (e.g. that no step came for a while)."""
     total = max(int(total), 1)
     step = min(max(int(step), 0), total)
     parts = [f"step {step} / {total}", _eta(eta_s), html.escape(note)]
     text = " · ".join(p for p in parts if p)
+    mark = f' data-state="{html.escape(state, quote=True)}"' if state else ""
+    below = f'<div class="ls-progress-line">{html.escape(line)}</div>' if line else ""
     return (
-        f'<div class="ls-progress" data-step="{step}" data-total="{total}">'
-        f'<progress max="{total}" value="{step}"></progress><span>{text}</span></div>'
+        f'<div class="ls-progress" data-step="{step}" data-total="{total}"{mark}>'
+        f'<progress max="{total}" value="{step}"></progress><span>{text}</span>{below}</div>'
     )
 
 
-def message(text: str, kind: str = "info") -> str:
-    """One line of status (``info``, ``error`` or ``done``), escaped."""
+def message(text: str, kind: str = "info", state: str = "") -> str:
+    """One line of status (``info``, ``error`` or ``done``), escaped; ``state``: the phase of the
+    run it is about, if any."""
     kind = kind if kind in {"info", "error", "done"} else "info"
-    return f'<div class="ls-message ls-{kind}" data-kind="{kind}">{html.escape(text)}</div>'
+    mark = f' data-state="{html.escape(state, quote=True)}"' if state else ""
+    return f'<div class="ls-message ls-{kind}" data-kind="{kind}"{mark}>{html.escape(text)}</div>'
 
 
 def notice(text: str, detail: str = "") -> str:
@@ -125,28 +136,15 @@ def download_links(result_id: str, stem: str = DEFAULT_STEM) -> str:
 
 @dataclass(frozen=True)
 class RunRow:
-    """One line of "Your runs": a run this browser started (ids from its local storage)."""
+    """One line of "Your runs": a run this browser started (ids from its local storage), in its
+    phase ``state`` called ``words`` (phases.py: what its progress line says too)."""
 
     run_id: str
     state: str
-    step: int
-    total: int
+    words: str
     prompt: str
     share: str = ""
     thumbnail: str = ""
-
-
-#: what each state is called in "Your runs"
-STATE_WORDS = {
-    "queued": "waiting",
-    "running": "running",
-    "interrupted": "interrupted (resumes when the server is back)",
-    "cancelling": "cancelling",
-    "done": "done",
-    "partial": "cancelled (partial result)",
-    "cancelled": "cancelled",
-    "failed": "failed",
-}
 
 
 def runs_list(rows: list[RunRow]) -> str:
@@ -156,9 +154,7 @@ def runs_list(rows: list[RunRow]) -> str:
     items = []
     for row in rows:
         reopen = html.escape(f"?run={row.run_id}", quote=True)
-        words = STATE_WORDS.get(row.state, row.state)
-        if row.state in ("running", "interrupted") and row.total:
-            words += f", step {int(row.step)} / {int(row.total)}"
+        words = row.words
         thumb = (
             f'<img src="{html.escape(row.thumbnail, quote=True)}" width="64" height="64" alt="animation of this run">'
             if row.thumbnail
