@@ -415,6 +415,53 @@ def test_reloading_mid_run_reattaches_and_the_result_appears(page):
     other.context.close()
 
 
+def test_a_stalled_run_says_so_with_its_bar_at_step_1_and_the_list_agrees(page, server, monkeypatch):
+    import threading
+
+    from livesketch.webapp import tracking
+
+    services = server[1]
+    release = threading.Event()
+    make_task = tracking.make_task
+
+    def stalling(*args, **kwargs):  # the run's first step, then no step until the test lets it go on
+        task = make_task(*args, **kwargs)
+
+        def run(ctx):
+            report = ctx.progress
+
+            def held(progress):
+                report(progress)
+                if progress.step == 1:
+                    release.wait(60)
+
+            ctx.progress = held
+            return task(ctx)
+
+        return run
+
+    monkeypatch.setattr(tracking, "make_task", stalling)
+    monkeypatch.setattr(services.config, "stall_s", 2.0)
+    try:
+        start_run(page, 4)
+        bar = page.locator("#progress progress")
+        expect(bar).to_be_visible(timeout=60_000)
+        expect(bar).to_have_attribute("value", "1", timeout=WAIT)  # a bar at step 1
+        expect(page.locator("#progress")).to_contain_text("step 1 / 4", timeout=WAIT)
+        expect(page.locator("#progress")).to_contain_text(
+            re.compile(r"No step for \d+ s: the server is busy; the run goes on\."), timeout=WAIT
+        )
+        expect(page.locator("#progress .ls-progress")).to_have_attribute("data-state", "stalled")
+        expect(page.locator("#my-runs li").first).to_have_attribute("data-state", "stalled", timeout=WAIT)
+        expect(page.locator("#my-runs li").first).to_contain_text("stalled: the server is busy")
+    finally:
+        release.set()
+    expect(page.locator("#result img")).to_be_visible(timeout=90_000)
+    expect(page.locator("#progress")).not_to_contain_text("No step for")
+    expect(page.locator("#progress")).to_contain_text("step 4 / 4", timeout=WAIT)
+    expect(page.locator("#my-runs li").first).to_have_attribute("data-state", "done", timeout=WAIT)
+
+
 def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, tmp_path):
     with serve(tmp_path / "results", str(tmp_path / "missing-prior"), max_upload_bytes=MAX_UPLOAD) as (url, _):
         page = browser.new_page(viewport={"width": 1280, "height": 1000})

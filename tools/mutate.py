@@ -46,6 +46,8 @@ FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
 #: the API fuzz tests, and its table of the values an attack run reported
 API = "tests/test_harden_api.py::"
 API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
+#: the page's progress: a bar from step 1, its time left, the stall notice, the queue position
+PROGRESS = "tests/test_app_progress.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1224,6 +1226,58 @@ MUTATIONS = (
             "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
         ),
         "the rasterizer fills every path by the non-zero rule",
+    ),
+    Mutation(
+        "eta-ignores-own-steps",
+        "livesketch/webapp/tracking.py",
+        (('own, measured = getattr(p, "step_s", None), getattr(p, "measured", 0)', "own, measured = None, 0"),),
+        (PROGRESS + "test_the_bar_shows_from_the_start_and_the_time_left_follows_the_runs_own_steps",),
+        "the page's time left ignores the run's own step times (the stored pace only)",
+    ),
+    Mutation(
+        "eta-loop-session-average",
+        "livesketch/optim/loop.py",
+        (
+            (
+                "step_s = float(np.median(session[-RECENT_STEPS:])) / 1000.0",
+                "step_s = (time.perf_counter() - t_session) / (done - start)",
+            ),
+        ),
+        ("tests/test_animator.py::test_progress_callback_every_n_steps",),
+        "the optimiser's time left is the session's average pace, not its recent median step",
+    ),
+    Mutation(
+        "stall-notice-never-shown",
+        "livesketch/webapp/phases.py",
+        (("        if status.advanced and silent >= stall_s:\n", "        if False:\n"),),
+        (PROGRESS + "test_a_run_without_steps_for_the_stall_time_says_so_and_the_notice_goes_with_the_next_step",),
+        "a run silent for the stall time reads as running",
+    ),
+    Mutation(
+        "queue-position-off-by-one",
+        "livesketch/webapp/jobs.py",
+        (("            job.position = ahead + i\n", "            job.position = ahead + i + 1\n"),),
+        (PROGRESS + "test_waiting_runs_show_how_many_runs_are_ahead_in_the_line_and_the_list",),
+        "a waiting run counts one run more ahead of it than there are",
+    ),
+    Mutation(
+        "runs-list-own-state",
+        "livesketch/webapp/handlers.py",
+        (
+            (
+                "                state=now.key,\n                words=now.words,\n",
+                "                state=status.state,\n                words=status.state,\n",
+            ),
+        ),
+        (PROGRESS + "test_waiting_runs_show_how_many_runs_are_ahead_in_the_line_and_the_list",),
+        "\"Your runs\" shows the record's raw state, not the progress line's phase",
+    ),
+    Mutation(
+        "progress-only-at-previews",
+        "livesketch/webapp/runs.py",
+        (("        preview_every=1,", "        preview_every=app.preview_every,"),),
+        (PROGRESS + "test_the_web_app_run_reports_every_step_and_builds_an_animation_only_for_previews",),
+        "the page hears of a step only with a preview (no bar for the first preview_every steps)",
     ),
 )
 
