@@ -57,10 +57,13 @@ class ExportLimits:
             4096 px pass, 20,000 at 512 px do not.
         min_fps, max_fps: the frame rates a GIF and an MP4 can both play; a GIF's delay is whole
             hundredths of a second, so 100 fps is its fastest, and a frame shown 100 s is the slowest.
+        min_side, max_side: the longer side in pixels of a GIF's or MP4's frames.
     """
 
     frames: int = 10_000
     pixels: int = 2**32
+    min_side: int = 16
+    max_side: int = 4096
     min_fps: float = 0.01
     max_fps: float = 100.0
 

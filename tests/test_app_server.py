@@ -95,13 +95,14 @@ def test_share_route_serves_locked_down_svg_and_404s(tmp_path):
         "animation.lottie",
         "animation.mp4",
         "animation.svg",
+        "animation_css.svg",
         "frames",
         "frames.zip",
         "motion.svg",
         "onion.svg",
     ]
     assert (stored.directory / "animation.lottie").read_bytes()[:2] == b"PK"
-    assert [p.name for p in stored.downloads()][:3] == ["animation.svg", "animation.json", "animation.lottie"]
+    assert [p.name for p in stored.downloads()][:3] == ["animation.svg", "animation_css.svg", "animation.json"]
     with zipfile.ZipFile(stored.directory / "frames.zip") as zf:
         assert sorted(zf.namelist()) == ["frames/frame_000.svg", "frames/frame_001.svg", "frames/frame_002.svg"]
 

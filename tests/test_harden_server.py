@@ -292,8 +292,9 @@ def test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept(ser
     assert Path(folder).is_dir()
     # the reference box and the SVG upload refuse it too, in one line, and delete nothing
     _, note = handlers.reference_frames(server.services, folder, _request("198.51.100.7"))
-    _, message = handlers.load_upload(server.services, folder, _request("198.51.100.7"))
+    _, message, box = handlers.load_upload(server.services, folder, _request("198.51.100.7"))
     assert "cannot be read" in note and "no longer on the server" in message and Path(path).is_file()
+    assert box is None  # the file box is emptied
 
 
 def test_a_fifo_named_as_an_upload_is_refused_without_a_hang(tmp_path, monkeypatch):

@@ -247,8 +247,9 @@ def test_a_refused_upload_is_deleted_from_the_upload_folder(tmp_path, monkeypatc
     big = tmp_path / "uploads" / "h" / "big.svg"
     big.parent.mkdir(parents=True)
     big.write_text("<svg xmlns='http://www.w3.org/2000/svg'>" + " " * 2_000 + "</svg>")
-    _, message = handlers.load_upload(services, str(big))
+    _, message, box = handlers.load_upload(services, str(big))
     assert "Upload refused" in message and "limit" in message and not big.exists()
+    assert box is None  # the file box no longer names the refused file
     services.runner.shutdown()
 
 
@@ -312,7 +313,7 @@ def test_limits_prior_choice_and_render_size_follow_the_device(tmp_path):
 def test_an_upload_gone_from_the_server_is_a_one_line_message(tmp_path):
     services = _services(tmp_path / "results")
     gone = tmp_path / "uploads" / "h" / "fish.svg"  # what another instance's clean-up leaves behind
-    editor, message = handlers.load_upload(services, str(gone))
+    editor, message, box = handlers.load_upload(services, str(gone))
     assert "no longer on the server" in message and "\n" not in message
     assert str(tmp_path) not in message and "Errno" not in message and "fish" not in message
     services.runner.shutdown()
@@ -353,7 +354,7 @@ def test_an_upload_message_names_what_was_dropped_in_the_users_words(tmp_path):
         '<svg xmlns="http://www.w3.org/2000/svg" width="100" height="100"><style>@font-face{font-family:Zq9Secret}'
         '.a{stroke:red}</style><text>Zq9Secret</text><path class="a" d="M 10 10 L 90 90"/></svg>'
     )
-    _, message = handlers.load_upload(services, str(svg))
+    _, message, _ = handlers.load_upload(services, str(svg))
     assert "Loaded into the editor" in message
     assert "the &lt;style&gt; sheet&#x27;s @font-face rule was ignored" in message and "1 text element(s)" in message
     assert "Zq9Secret" not in message and "max_" not in message

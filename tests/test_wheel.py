@@ -22,7 +22,7 @@ import httpx
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STATIC = ("editor.js", "editor.css", "numbers.js")
+STATIC = ("editor.js", "editor.css", "numbers.js", "copy.js", "reveal.js")
 #: what a build neither needs nor may pick up (a stale build/ would put deleted modules in the wheel)
 NOT_SOURCES = shutil.ignore_patterns(
     ".git", "build", "dist", "*.egg-info", "__pycache__", ".venv", ".pytest_cache", "results", "out"

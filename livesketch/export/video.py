@@ -27,8 +27,9 @@ from livesketch.limits import EXPORT_LIMITS
 
 def frame_size(animation: Animated, size: int) -> tuple[int, int]:
     """(width, height) in pixels: the longer side is ``size``, both even (H.264 needs that)."""
-    if not isinstance(size, (int, np.integer)) or not 16 <= size <= 4096:
-        raise AnimationError("size must be a whole number of pixels from 16 to 4096")
+    lo, hi = EXPORT_LIMITS.min_side, EXPORT_LIMITS.max_side
+    if not isinstance(size, (int, np.integer)) or not lo <= size <= hi:
+        raise AnimationError(f"size must be a whole number of pixels from {lo} to {hi}")
     vb = animation.sketch.viewbox
     longest = max(vb.doc_width, vb.doc_height)
     width = max(2, int(round(size * vb.doc_width / longest / 2)) * 2)

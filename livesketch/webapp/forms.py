@@ -18,15 +18,27 @@ from livesketch.errors import LiveSketchError
 from livesketch.limits import LIMITS
 from livesketch.webapp import capacity
 from livesketch.webapp.config import TOY, AppConfig
+from livesketch.webapp.results import EXPORT_SIDES
 from livesketch.webapp.runs import FIT, RunRequest
 
 #: the prior radio's value for the configured prior (the others are "toy" and "fit")
 DEFAULT_CHOICE = "default"
 NOT_A_FILE = "The reference video must be an uploaded file: upload a GIF, MP4 or animated SVG."
+#: the video size radio's value for the sketch's own size (the others are EXPORT_SIDES as text)
+SKETCH_SIZE = "sketch"
+#: (label, value) of the video size radio: the GIF's and MP4's longer side
+VIDEO_SIZES = [(f"Sketch size (at most {max(EXPORT_SIDES)} px)", SKETCH_SIZE)] + [
+    (f"{side} px", str(side)) for side in EXPORT_SIDES
+]
 
 
 class FormError(LiveSketchError):
-    """A page input cannot be used; the message says which control and what to enter."""
+    """A page input cannot be used; the message says which control and what to enter, ``field``
+    names the control when the page clears the message once it is filled (views.FIELDS)."""
+
+    def __init__(self, message: str, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 def regular_file(path: str | Path) -> bool:
@@ -120,6 +132,7 @@ class RunForm:
     fps: object
     seed: object
     loop: object
+    video_size: object = SKETCH_SIZE
 
     def numbers(self, config: AppConfig) -> dict[str, float | int]:
         """The numeric inputs, checked (FormError on the first wrong one)."""
@@ -144,7 +157,7 @@ class RunForm:
             raise FormError("The prompt must be text: describe the motion, e.g. 'The cat is playing.'")
         prompt = (self.prompt or "").strip()
         if needed and not prompt:
-            raise FormError("The prompt is empty: describe the motion, e.g. 'The cat is playing.'")
+            raise FormError("The prompt is empty: describe the motion, e.g. 'The cat is playing.'", field="prompt")
         if len(prompt) > config.max_prompt_chars:
             raise FormError(
                 f"The prompt is {len(prompt)} characters, over the {config.max_prompt_chars} limit: "
@@ -184,6 +197,14 @@ class RunForm:
             raise FormError("Loop must be true or false.")
         return self.loop
 
+    def export_size(self) -> int | None:
+        """The video size radio: the GIF's and MP4's longer side, None for the sketch's own."""
+        sides = {value: int(value) for _, value in VIDEO_SIZES if value != SKETCH_SIZE}
+        if self.video_size != SKETCH_SIZE and self.video_size not in sides:
+            shown = ", ".join(value for _, value in VIDEO_SIZES[1:])
+            raise FormError(f"Video size must be the sketch's size or one of {shown} px.")
+        return sides.get(self.video_size)
+
     def request(self, config: AppConfig, sketch: object) -> RunRequest:
         """Check everything but the sketch (parsed by the caller) into a RunRequest."""
         name = self.prior_name(config)
@@ -194,5 +215,6 @@ class RunForm:
             prior=name,
             reference=self.reference_path(config) if name == FIT else None,
             loop=self.loop_flag(),
+            export_size=self.export_size(),
             **numbers,
         )

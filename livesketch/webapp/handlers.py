@@ -75,30 +75,33 @@ def describe_editor(services: Services, svg: object, request: gr.Request | None 
 
 
 def load_upload(services: Services, path: object, request: gr.Request | None = None) -> tuple:
-    """(editor payload, message) for an uploaded or example SVG; a refused file leaves the editor as it is.
+    """(editor payload, message, file box) for an uploaded or example SVG; a refused file leaves the
+    editor as it is and empties the file box (which would otherwise name a file the editor does not hold).
 
     A refused upload is deleted at once: it would only take room in the upload store.
     """
     if not path or not isinstance(path, str):
-        return gr.skip(), gr.skip()
+        return gr.skip(), gr.skip(), gr.skip()
     gone = "Upload refused: the file is no longer on the server; upload it (or pick the example) again."
     if not regular_file(path):  # expired, or a path the client named that is no uploaded file
-        return gr.skip(), views.message(gone, "error")
+        return gr.skip(), views.message(gone, "error"), None
     config = services.config
     try:
         with services.parse_gate.slot(visitor(request)):
             sketch = read_upload(path, config.max_upload_bytes, config.parse_budget_s)
     except OSError:  # gone from the upload store (expired, or its folder removed) or unreadable
-        return gr.skip(), views.message(gone, "error")
-    except BusyError as exc:  # the file is fine: it stays for the next try
-        return gr.skip(), views.message(str(exc), "error")
+        return gr.skip(), views.message(gone, "error"), None
+    except BusyError as exc:  # the file is fine: it stays in the store for the next try
+        return gr.skip(), views.message(str(exc), "error"), None
     except SketchError as exc:
         if Path(path).resolve().is_relative_to(Path(get_upload_folder()).resolve()):
             Path(path).unlink(missing_ok=True)
-        return gr.skip(), views.message(f"Upload refused: {exc}", "error")
+        return gr.skip(), views.message(f"Upload refused: {exc}", "error"), None
     # downloads are named after the file (fish.svg: fish-animation.svg); the editor keeps the name
-    return editor_payload(sketch, file_stem(Path(path).name)), views.message(
-        "Loaded into the editor." + warnings_line(sketch)
+    return (
+        editor_payload(sketch, file_stem(Path(path).name)),
+        views.message("Loaded into the editor." + warnings_line(sketch)),
+        gr.skip(),
     )
 
 
@@ -256,7 +259,7 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
     try:
         run_id = _submit(services, form, request)
     except LiveSketchError as exc:
-        yield _updates(progress=views.message(str(exc), "error"))
+        yield _updates(progress=views.message(str(exc), "error", getattr(exc, "field", None)))
         return
     yield _updates(
         progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="", run_id=run_id
@@ -361,7 +364,7 @@ def _finish(
         progress=views.progress_bar(step, total, None, note),
         preview="",  # the result takes the preview's place, right under Run
         result=views.animation_img(stored.svg.read_text(encoding="utf-8"), "the animated sketch"),
-        downloads=views.download_links(stored.id, stem),
+        downloads=views.download_links(stored.id, stem, [path.name for path in stored.downloads()]),
         share=url,
         embed=views.embed_snippet(url, vb.doc_width, vb.doc_height),
         banner=prior_banner(services),

@@ -2,12 +2,13 @@
 
 Layout: a run works in ``<results_dir>/runs/<token>/`` (its checkpoint, then its outputs). Once
 complete it is *published*: the dotLottie written, frames zipped, the run's own files dropped, and
-the folder renamed to ``<results_dir>/a/<id>/`` holding animation.svg, animation.json (Lottie),
-animation.lottie (dotLottie), animation.mp4, animation.gif, frames/, frames.zip and the pictures
-motion.svg and onion.svg. A rename within one file system is atomic, so ``a/`` only ever holds
-complete results: a server killed mid-write leaves its debris in ``runs/``, which the next start-up
-clears (folders with a checkpoint, from a server stopped mid-run, are kept). Nothing is kept in
-memory, so share links survive a restart.
+the folder renamed to ``<results_dir>/a/<id>/`` holding animation.svg (SMIL), animation_css.svg
+(CSS keyframes), animation.json (Lottie), animation.lottie (dotLottie), animation.mp4, animation.gif
+(both at the size :func:`export_side` picks: the sketch's own unless the user chose another),
+frames/, frames.zip and the pictures motion.svg and onion.svg. A rename within one file system is
+atomic, so ``a/`` only ever holds complete results: a server killed mid-write leaves its debris in
+``runs/``, which the next start-up clears (folders with a checkpoint, from a server stopped mid-run,
+are kept). Nothing is kept in memory, so share links survive a restart.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from livesketch import Animation
-from livesketch.export import dotlottie
+from livesketch.export import dotlottie, outputs
+from livesketch.limits import EXPORT_LIMITS
 from livesketch.metrics.pictures import MOTION_SVG, ONION_SVG, write_pictures
 from livesketch.optim.checkpoint import CHECKPOINT, RUN_JSON
 from livesketch.webapp.config import SetupError
@@ -35,12 +37,30 @@ ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{22}")
 #: what a result offers for download, with its media type (nothing else is ever served)
 DOWNLOADS = {
     "animation.svg": "image/svg+xml",
+    "animation_css.svg": "image/svg+xml",
     "animation.json": "application/json",
     "animation.lottie": "application/zip",
     "animation.mp4": "video/mp4",
     "animation.gif": "image/gif",
     "frames.zip": "application/zip",
 }
+#: downloads added after results were first stored: a result published before them lacks them and
+#: is kept (its page lists the downloads it has)
+LATER_DOWNLOADS = frozenset({"animation_css.svg"})
+#: the longer sides of a GIF and MP4 the page offers beside the sketch's own; the largest also caps
+#: the sketch's own (a 3000 px document gets 1024 px videos)
+EXPORT_SIDES = (512, 1024)
+
+
+def export_side(animation: Animation, side: int | None = None) -> int:
+    """The longer side in pixels of a result's GIF and MP4: ``side``, or by default the sketch's own
+    (its document's longer side, the size its SVG, its Lottie and the embed code have), rounded and
+    kept within ``EXPORT_LIMITS.min_side`` and ``max(EXPORT_SIDES)``."""
+    if side is not None:
+        return side
+    vb = animation.sketch.viewbox
+    own = round(max(float(vb.doc_width), float(vb.doc_height)))
+    return min(max(own, EXPORT_LIMITS.min_side), max(EXPORT_SIDES))
 
 
 def new_id() -> str:
@@ -70,8 +90,9 @@ class Result:
         return self.directory / ONION_SVG
 
     def downloads(self) -> list[Path]:
-        """The files offered for download, in the order the page lists them."""
-        return [self.directory / name for name in DOWNLOADS]
+        """The files offered for download, in the order the page lists them (a result published
+        before one of LATER_DOWNLOADS existed lacks it)."""
+        return [self.directory / name for name in DOWNLOADS if (self.directory / name).is_file()]
 
 
 class ResultStore:
@@ -102,7 +123,8 @@ class ResultStore:
         if kept:
             log.info("%d interrupted run(s) kept with their checkpoint in %s", kept, self.runs)
         for entry in self.root.iterdir():
-            if ID_PATTERN.fullmatch(entry.name) and not all((entry / name).is_file() for name in DOWNLOADS):
+            required = (name for name in DOWNLOADS if name not in LATER_DOWNLOADS)
+            if ID_PATTERN.fullmatch(entry.name) and not all((entry / name).is_file() for name in required):
                 _remove(entry)
 
     def new_run(self, run_id: str | None = None) -> Path:
@@ -124,15 +146,18 @@ class ResultStore:
             return None
         return Result(result_id, self.root / result_id)
 
-    def publish(self, run: Path, animation: Animation) -> Result:
+    def publish(self, run: Path, animation: Animation, export_size: int | None = None) -> Result:
         """Turn the finished run folder ``run`` of ``animation`` into a result.
 
-        The run wrote animation.svg, animation.json, frames/, the GIF, the MP4 and the pictures
-        (motion.svg, onion.svg: animate and fit write them beside their outputs); the dotLottie and
-        frames.zip are added here.
+        The run wrote animation.svg, animation.json, frames/ and the pictures (motion.svg,
+        onion.svg: animate and fit write them beside their outputs); the dotLottie, the CSS SVG and
+        frames.zip are added here, and the GIF and MP4 written (again: a run writes them at the
+        library's 512 px) ``export_side(animation, export_size)`` pixels wide, from one pass over
+        the frames (the SMIL SVG is rewritten on the way, the same text).
         """
         try:
             dotlottie.write(animation, run / "animation.lottie")
+            outputs.save(animation, run, {"css", "gif", "mp4"}, export_side(animation, export_size))
             with zipfile.ZipFile(run / "frames.zip", "w", compression=zipfile.ZIP_DEFLATED) as zf:
                 for frame in sorted((run / "frames").glob("*.svg")):
                     zf.write(frame, arcname=f"frames/{frame.name}")
@@ -148,17 +173,17 @@ class ResultStore:
             raise
         return Result(result_id, self.root / result_id)
 
-    def save(self, animation: Animation, *, export_size: int = 512) -> Result:
-        """Write every output of ``animation`` (as a run does at its end, the GIF and MP4
-        ``export_size`` pixels wide) and publish it."""
+    def save(self, animation: Animation, *, export_size: int | None = None) -> Result:
+        """Write every output of ``animation`` (as a run does at its end) and publish it, the GIF
+        and MP4 ``export_side(animation, export_size)`` pixels wide."""
         run = self.new_run()
         try:
-            animation.save(run, size=export_size)
+            animation.save(run, gif=False, mp4=False)
             write_pictures(animation, run)
         except BaseException:
             _remove(run)
             raise
-        return self.publish(run, animation)
+        return self.publish(run, animation, export_size)
 
     def file(self, result_id: str, name: str = "animation.svg") -> Path | None:
         """The download ``name`` of ``result_id``, or None for a malformed or unknown id or name."""

@@ -44,7 +44,8 @@ class RunRequest:
     """What the user asked for (already validated by the page).
 
     ``prior`` is a prior name for :class:`PriorProvider` or :data:`FIT`; ``reference`` is the
-    uploaded video for ``fit``. The rest have their AnimateConfig meaning.
+    uploaded video for ``fit``; ``export_size`` is the longer side of the GIF and MP4 (None: the
+    sketch's own, results.export_side). The rest have their AnimateConfig meaning.
     """
 
     sketch: Sketch
@@ -61,6 +62,7 @@ class RunRequest:
     fps: float = 8.0
     seed: int = 1000
     loop: bool = False
+    export_size: int | None = None
 
 
 def render_size(prior: str, app: AppConfig) -> int:
@@ -120,7 +122,7 @@ class RunTask:
             kept = ctx.stopping and bool(animation.info.get("cancelled"))
             if not kept:  # finished, or cancelled by the user: its last state is a (partial) result
                 ctx.status("Packing the downloads.")
-                ctx.result = self.store.publish(run, animation)
+                ctx.result = self.store.publish(run, animation, request.export_size)
             return animation
         except LiveSketchError as exc:  # e.g. a non-finite loss naming its checkpoint: no server path in the page
             raise type(exc)(str(exc).replace(str(run), "the run's folder")) from None

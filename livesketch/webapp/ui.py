@@ -15,14 +15,25 @@ from gradio_client.utils import is_http_url_like
 from livesketch.defaults import GlobalWeights
 from livesketch.webapp import handlers, views
 from livesketch.webapp.config import TOY
-from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices, regular_file
+from livesketch.webapp.forms import (
+    DEFAULT_CHOICE,
+    SKETCH_SIZE,
+    VIDEO_SIZES,
+    RunForm,
+    number_fields,
+    prior_choices,
+    regular_file,
+)
 from livesketch.webapp.services import Services
 
-#: editor.js, editor.css, numbers.js: package data (in the repository a link to the top-level static/)
+#: editor.js, editor.css and the page's scripts: package data (in the repository a link to the top-level static/)
 STATIC = Path(__file__).resolve().parent / "static"
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
+#: typing a prompt clears the progress line when it says the prompt is empty (views.message's data-field)
+CLEAR_PROMPT_ERROR_JS = """(text, shown) =>
+  (text || "").trim() && String(shown || "").includes('data-field="prompt"') ? "" : shown"""
 #: the browser's side of "Your runs": keep a run id (newest first) in local storage, put it in the
 #: page's address (a reload reattaches), and hand the kept ids to the server's list
 REMEMBER_RUN_JS = f"""(id) => {{
@@ -51,14 +62,9 @@ def example_rows() -> list[list[str]]:
 
 
 def copy_button(label: str, target: str) -> gr.Button:
-    """A button named for what it copies: the text box ``target``'s value, copied in the browser."""
-    button = gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
-    script = (
-        f"() => {{ const box = document.querySelector('#{target} textarea, #{target} input'); "
-        "if (box && box.value) navigator.clipboard.writeText(box.value); }"
-    )
-    button.click(None, None, None, js=script)
-    return button
+    """A button named for what it copies: the text box ``target``'s value, copied in the browser
+    (static/feedback.js copies on click and says whether it did)."""
+    return gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
 
 
 class UploadField(gr.File):
@@ -169,6 +175,13 @@ def build_page(services: Services) -> gr.Blocks:
                         info="The last frame returns to the first, for a seamless loop.",
                         elem_id="loop",
                     )
+                    video_size = gr.Radio(
+                        VIDEO_SIZES,
+                        value=SKETCH_SIZE,
+                        label="Video size",
+                        info="The longer side of the GIF and MP4.",
+                        elem_id="video-size",
+                    )
                 with gr.Row():
                     run = gr.Button("Run", variant="primary", elem_id="run")
                     cancel = gr.Button("Cancel", elem_id="cancel")
@@ -182,7 +195,8 @@ def build_page(services: Services) -> gr.Blocks:
         with gr.Row():
             with gr.Column():
                 gr.Markdown(
-                    "Downloads, named after the sketch: animated SVG, Lottie (.json, .lottie), MP4, GIF, frames"
+                    "Downloads, named after the sketch: animated SVG (SMIL, and CSS keyframes), Lottie (.json, "
+                    ".lottie), MP4, GIF, frames"
                 )
                 downloads = gr.HTML(elem_id="downloads")
             with gr.Column():
@@ -211,12 +225,15 @@ def build_page(services: Services) -> gr.Blocks:
             return handlers.reference_frames(services, path, request)
 
         editor.change(on_editor, editor, sketch_info, trigger_mode="always_last", **parsing)
-        upload.change(on_upload, upload, [editor, upload_info], **parsing)
+        # a refusal beside the upload box, or the loaded sketch in the editor (and Run), scrolled into view
+        upload.change(on_upload, upload, [editor, upload_info, upload], **parsing).then(
+            None, None, None, js=(STATIC / "reveal.js").read_text(encoding="utf-8"), show_progress="hidden"
+        )
         # fit makes as many frames as the reference has: the slider shows it before Run
         reference.change(on_reference, reference, [frames, reference_info], **parsing)
 
-        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, request: gr.Request):
-            form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp)
+        def on_run(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, vs, request: gr.Request):
+            form = RunForm(svg, text, choice, ref, mo, tr, ro, sc, sh, st, fr, fp, sd, lp, vs)
             yield from handlers.run_page(services, form, request)
 
         run_outputs = [progress, preview, result, downloads, share, embed, banner, motion_view, run_id, run]
@@ -262,6 +279,7 @@ def build_page(services: Services) -> gr.Blocks:
                 fps,
                 seed,
                 loop,
+                video_size,
             ],
             run_outputs,
             concurrency_limit=None,  # the job layer queues runs itself, with positions and "queue full"
@@ -293,6 +311,9 @@ def build_page(services: Services) -> gr.Blocks:
         page.load(**timing)
         # A number box shows what will run: typed values are brought into the control's range and step.
         page.load(None, None, None, js=(STATIC / "numbers.js").read_text(encoding="utf-8"))
+        # Copy buttons say whether they copied.
+        page.load(None, None, None, js=(STATIC / "copy.js").read_text(encoding="utf-8"))
+        prompt.input(None, [prompt, progress], progress, js=CLEAR_PROMPT_ERROR_JS, show_progress="hidden")
         # Enter in the prompt presses Run in the browser: the same event, nothing wired twice
         prompt.submit(None, None, None, js="() => document.querySelector('#run').click()")
         prior_choice.change(

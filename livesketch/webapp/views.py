@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import html
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from livesketch.webapp.results import DOWNLOADS
@@ -80,10 +81,16 @@ def progress_bar(step: int, total: int, eta_s: float | None = None, note: str = 
     )
 
 
-def message(text: str, kind: str = "info") -> str:
-    """One line of status (``info``, ``error`` or ``done``), escaped."""
+#: the controls a message may be about (``data-field``: the page clears it once that control is fixed)
+FIELDS = ("prompt",)
+
+
+def message(text: str, kind: str = "info", field: str | None = None) -> str:
+    """One line of status (``info``, ``error`` or ``done``), escaped; ``field`` names the control
+    (of FIELDS) it is about."""
     kind = kind if kind in {"info", "error", "done"} else "info"
-    return f'<div class="ls-message ls-{kind}" data-kind="{kind}">{html.escape(text)}</div>'
+    about = f' data-field="{field}"' if field in FIELDS else ""
+    return f'<div class="ls-message ls-{kind}" data-kind="{kind}"{about}>{html.escape(text)}</div>'
 
 
 def notice(text: str, detail: str = "") -> str:
@@ -111,14 +118,17 @@ def embed_snippet(url: str, width: float, height: float | None = None) -> str:
     return f'<img src="{html.escape(url, quote=True)}" width="{w}" height="{h}" alt="animated sketch">'
 
 
-def download_links(result_id: str, stem: str = DEFAULT_STEM) -> str:
-    """Links to a result's downloads, through the share route's locked-down download path, each
-    named after the sketch (``fish-animation.svg``; share.file_stem makes ``stem`` safe)."""
+def download_links(result_id: str, stem: str = DEFAULT_STEM, names: Iterable[str] = tuple(DOWNLOADS)) -> str:
+    """Links to a result's downloads ``names`` (of results.DOWNLOADS, in its order), through the
+    share route's locked-down download path, each named after the sketch (``fish-animation.svg``;
+    share.file_stem makes ``stem`` safe)."""
+    kept = set(names)
     links = "".join(
         f'<li><a href="{html.escape(download_path(result_id, name, stem), quote=True)}" '
         f'download="{html.escape(download_name(stem, name))}">'
         f"{html.escape(download_name(stem, name))}</a></li>"
         for name in DOWNLOADS
+        if name in kept
     )
     return f'<ul class="ls-downloads">{links}</ul>'
 
