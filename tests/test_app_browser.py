@@ -185,13 +185,14 @@ def test_the_run_api_works_through_gradio_client(server):
     )
     final = job.result(timeout=90)
     assert re.search(r"/a/[A-Za-z0-9_-]{22}\.svg$", final[4])
-    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9.-]+)"', final[3])
+    links = re.findall(r'href="(/a/[A-Za-z0-9_-]{22}/[a-z0-9._-]+)"', final[3])
     names = [
         "sketch-animation.gif",
         "sketch-animation.json",
         "sketch-animation.lottie",
         "sketch-animation.mp4",
         "sketch-animation.svg",
+        "sketch-animation_css.svg",
         "sketch-frames.zip",
     ]
     assert sorted(link.rsplit("/", 1)[1] for link in links) == names
