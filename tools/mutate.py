@@ -46,6 +46,9 @@ FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
 #: the API fuzz tests, and its table of the values an attack run reported
 API = "tests/test_harden_api.py::"
 API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
+#: the page's downloads and signals, without and with a browser
+PAGE_DOWNLOADS = "tests/test_page_downloads.py::"
+PAGE_FEEDBACK = "tests/test_app_feedback.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1224,6 +1227,107 @@ MUTATIONS = (
             "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
         ),
         "the rasterizer fills every path by the non-zero rule",
+    ),
+    Mutation(
+        "page-video-512-again",
+        "livesketch/webapp/results.py",
+        (
+            (
+                'outputs.save(animation, run, {"css", "gif", "mp4"}, export_side(animation, export_size))',
+                'outputs.save(animation, run, {"css", "gif", "mp4"}, 512)',
+            ),
+        ),
+        (
+            PAGE_DOWNLOADS + "test_the_gif_and_mp4_are_the_sketch_size_unless_another_is_picked",
+            PAGE_FEEDBACK + "test_downloads_are_the_sketch_size_with_a_css_svg_and_copy_buttons_confirm",
+        ),
+        "a result's GIF and MP4 are 512 px whatever the sketch's size",
+    ),
+    Mutation(
+        "page-video-size-ignored",
+        "livesketch/webapp/forms.py",
+        (("            export_size=self.export_size(),\n", "            export_size=None,\n"),),
+        (PAGE_DOWNLOADS + "test_the_video_size_choice_is_the_sketch_size_or_one_offered",),
+        "the Video size picked is ignored (always the sketch's own)",
+    ),
+    Mutation(
+        "page-css-download-missing",
+        "livesketch/webapp/results.py",
+        (('    "animation_css.svg": "image/svg+xml",\n', ""),),
+        (
+            PAGE_DOWNLOADS + "test_a_result_offers_the_css_animated_svg_beside_the_smil_one",
+            PAGE_FEEDBACK + "test_downloads_are_the_sketch_size_with_a_css_svg_and_copy_buttons_confirm",
+        ),
+        "the page offers no CSS-animated SVG",
+    ),
+    Mutation(
+        "page-css-not-written",
+        "livesketch/webapp/results.py",
+        (('outputs.save(animation, run, {"css", "gif", "mp4"},', 'outputs.save(animation, run, {"gif", "mp4"},'),),
+        (PAGE_DOWNLOADS + "test_a_result_offers_the_css_animated_svg_beside_the_smil_one",),
+        "a published result has no CSS-animated SVG",
+    ),
+    Mutation(
+        "page-old-results-dropped",
+        "livesketch/webapp/results.py",
+        (
+            (
+                "required = (name for name in DOWNLOADS if name not in LATER_DOWNLOADS)",
+                "required = iter(DOWNLOADS)",
+            ),
+        ),
+        (PAGE_DOWNLOADS + "test_a_result_stored_before_the_css_svg_is_kept_and_lists_what_it_has",),
+        "a restart deletes every result stored before the CSS SVG was offered",
+    ),
+    Mutation(
+        "page-refusal-keeps-file-box",
+        "livesketch/webapp/handlers.py",
+        (
+            (
+                'return gr.skip(), views.message(f"Upload refused: {exc}", "error"), None',
+                'return gr.skip(), views.message(f"Upload refused: {exc}", "error"), gr.skip()',
+            ),
+        ),
+        (
+            "tests/test_server_guard.py::test_a_refused_upload_is_deleted_from_the_upload_folder",
+            PAGE_FEEDBACK + "test_a_refused_upload_is_shown_beside_its_box_which_is_emptied",
+        ),
+        "a refused upload's name stays in the file box",
+    ),
+    Mutation(
+        "page-refusal-out-of-view",
+        "static/reveal.js",
+        (('      refusal.scrollIntoView({ block: "nearest" });\n', ""),),
+        (PAGE_FEEDBACK + "test_a_refused_upload_is_shown_beside_its_box_which_is_emptied",),
+        "a refusal stays below the fold under the upload box",
+    ),
+    Mutation(
+        "page-example-out-of-view",
+        "static/reveal.js",
+        (("      window.scrollBy({ top: top - (window.innerHeight - (bottom - top)) / 2 });\n", ""),),
+        (PAGE_FEEDBACK + "test_an_example_click_brings_the_editor_and_run_into_view",),
+        "a picked example leaves the editor and Run off screen",
+    ),
+    Mutation(
+        "page-copy-never-confirms",
+        "static/copy.js",
+        (('      say(button, "Copied", SHOWN_MS);\n', ""),),
+        (PAGE_FEEDBACK + "test_downloads_are_the_sketch_size_with_a_css_svg_and_copy_buttons_confirm",),
+        "a copy button copies without a word",
+    ),
+    Mutation(
+        "page-copy-refusal-silent",
+        "static/copy.js",
+        (("      return commandCopy(text);\n", "      return true;\n"),),
+        (PAGE_FEEDBACK + "test_downloads_are_the_sketch_size_with_a_css_svg_and_copy_buttons_confirm",),
+        "a refused clipboard is reported as copied",
+    ),
+    Mutation(
+        "page-prompt-error-stays",
+        "livesketch/webapp/ui.py",
+        (("""includes('data-field="prompt"') ? "" : shown""", """includes('data-field="prompt"') ? shown : shown"""),),
+        (PAGE_FEEDBACK + "test_the_empty_prompt_error_clears_once_a_prompt_is_typed",),
+        "the empty-prompt error stays after a prompt is typed",
     ),
 )
 
