@@ -139,7 +139,8 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
             except httpx.HTTPError:
                 time.sleep(0.3)
         # The editor reaches the browser inline: editor.js as the editor's js_on_load, editor.css in
-        # the page's css, numbers.js as the page's load script (all in Gradio's config).
+        # the page's css, numbers.js and copy.js as the page's load scripts, reveal.js after an upload
+        # (all in Gradio's config).
         assert 'class=\\"ls-editor\\"' in page.text or 'class="ls-editor"' in page.text
         first_line = (ROOT / "static" / "editor.js").read_text(encoding="utf-8").splitlines()[0]
         assert json.dumps(first_line)[1:-1] in page.text  # the page carries the config; /config is the exact copy
@@ -147,9 +148,9 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
         scripts = [c.get("props", {}).get("js_on_load") for c in config["components"]]
         assert (ROOT / "static" / "editor.js").read_text(encoding="utf-8") in scripts
         assert (ROOT / "static" / "editor.css").read_text(encoding="utf-8").strip() in config["css"]
-        assert json.dumps((ROOT / "static" / "numbers.js").read_text(encoding="utf-8").strip())[1:-1] in json.dumps(
-            config["dependencies"]
-        )
+        for script in ("numbers.js", "copy.js", "reveal.js"):
+            text = (ROOT / "static" / script).read_text(encoding="utf-8").strip()
+            assert json.dumps(text)[1:-1] in json.dumps(config["dependencies"]), script
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)

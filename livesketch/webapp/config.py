@@ -76,7 +76,7 @@ class AppConfig:
         max_steps, max_frames, max_fps: the largest values the page (and its API) accepts (a
             public server's policy; steps and frames within livesketch.limits.LIMITS).
         size: side in pixels the frames are rendered at for the prior (the GIF and MP4 are the
-            library's default 512 px, written by the run itself).
+            sketch's own size or the Video size picked, results.export_side).
         cpu_limits: the limits (steps, frames, render size) on a server without a GPU, in place
             of max_steps, max_frames and size (see livesketch.webapp.capacity).
         ray: None runs on this machine; ``auto`` or a Ray cluster address sends runs to a pool of
