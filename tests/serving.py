@@ -33,6 +33,7 @@ RUN_FORM = dict(
     fps=8,
     seed=7,
     loop=False,
+    video_size="sketch",
 )
 
 

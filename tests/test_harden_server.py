@@ -284,7 +284,7 @@ def test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept(ser
     (path,) = httpx.post(f"{server.url}/gradio_api/upload", files={"files": ("f.png", _png(), "image/png")}).json()
     folder = str(Path(path).parent)
     reference = {"path": folder, "meta": {"_type": "gradio.FileData"}}
-    data = [one_stroke_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False]
+    data = [one_stroke_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False, "sketch"]
     progress = _call_run(server.url, data)
     assert 'data-kind="error"' in progress and html.escape(NOT_A_FILE) in progress, progress
     blocks = next(r.app.get_blocks() for r in server.app.routes if hasattr(getattr(r, "app", None), "get_blocks"))

@@ -51,6 +51,7 @@ def run(url: str, headers: dict | None = None, **changes):
         (dict(svg={"svg": "<svg/>"}), "The sketch must be the editor&#x27;s SVG text"),
         (dict(steps=10**9), "Steps must be a whole number from 1 to 1000."),
         (dict(prompt="x" * 5000), "over the 2000 limit"),
+        (dict(video_size="4096"), "Video size must be the sketch&#x27;s size or one of 512, 1024 px."),
     ],
 )
 def test_api_inputs_of_any_type_get_the_page_messages(server, changes, message):
