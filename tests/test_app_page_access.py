@@ -101,7 +101,15 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
     names = [links.nth(i).get_attribute("download") for i in range(links.count())]
     assert names == [
         f"fish-224-{n}"
-        for n in ("animation.svg", "animation.json", "animation.lottie", "animation.mp4", "animation.gif", "frames.zip")
+        for n in (
+            "animation.svg",
+            "animation_css.svg",
+            "animation.json",
+            "animation.lottie",
+            "animation.mp4",
+            "animation.gif",
+            "frames.zip",
+        )
     ]
     assert page.locator("#downloads button").count() == 0  # a list of links: nothing to remove
     with page.expect_download() as info:
@@ -110,7 +118,7 @@ def test_a_224_px_sketch_comes_back_224_px_with_its_widths_and_its_name(browser,
     saved = etree.fromstring(Path(info.value.path()).read_bytes())
     assert (saved.get("width"), saved.get("viewBox")) == ("224", "0 0 224 224")
     with page.expect_download() as info:
-        links.nth(1).click()
+        page.locator('#downloads a[download$="-animation.json"]').click()
     lottie = json.loads(Path(info.value.path()).read_text())
     assert (lottie["w"], lottie["h"]) == (224, 224)
     embed = page.locator("#embed textarea, #embed input").first.input_value()

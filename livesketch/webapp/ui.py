@@ -63,7 +63,7 @@ def example_rows() -> list[list[str]]:
 
 def copy_button(label: str, target: str) -> gr.Button:
     """A button named for what it copies: the text box ``target``'s value, copied in the browser
-    (static/feedback.js copies on click and says whether it did)."""
+    (static/copy.js copies on click and says whether it did)."""
     return gr.Button(label, size="sm", elem_id=f"copy-{target}", elem_classes=["ls-copy"])
 
 
