@@ -284,7 +284,7 @@ def test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept(ser
     (path,) = httpx.post(f"{server.url}/gradio_api/upload", files={"files": ("f.png", _png(), "image/png")}).json()
     folder = str(Path(path).parent)
     reference = {"path": folder, "meta": {"_type": "gradio.FileData"}}
-    data = [one_stroke_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False]
+    data = [one_stroke_svg(), "", "fit", reference, 0.5, 1.0, 0.01, 0.05, 0.1, 2, 2, 8, 1, False, "sketch"]
     progress = _call_run(server.url, data)
     assert 'data-kind="error"' in progress and html.escape(NOT_A_FILE) in progress, progress
     blocks = next(r.app.get_blocks() for r in server.app.routes if hasattr(getattr(r, "app", None), "get_blocks"))
@@ -292,8 +292,9 @@ def test_a_folder_under_the_uploads_is_refused_as_a_reference_and_never_kept(ser
     assert Path(folder).is_dir()
     # the reference box and the SVG upload refuse it too, in one line, and delete nothing
     _, note = handlers.reference_frames(server.services, folder, _request("198.51.100.7"))
-    _, message = handlers.load_upload(server.services, folder, _request("198.51.100.7"))
+    _, message, box = handlers.load_upload(server.services, folder, _request("198.51.100.7"))
     assert "cannot be read" in note and "no longer on the server" in message and Path(path).is_file()
+    assert box is None  # the file box is emptied
 
 
 def test_a_fifo_named_as_an_upload_is_refused_without_a_hang(tmp_path, monkeypatch):
@@ -470,7 +471,7 @@ def test_parses_run_in_a_worker_process_not_the_servers(tmp_path, monkeypatch):
     path = tmp_path / "one.svg"
     path.write_text(one_stroke_svg(), encoding="utf-8")
     try:
-        payload, message = handlers.load_upload(services, str(path), _request("203.0.113.5"))
+        payload, message, _ = handlers.load_upload(services, str(path), _request("203.0.113.5"))
         assert json.loads(payload)["strokes"] and "Loaded into the editor." in message
         assert "1 stroke" in handlers.describe_editor(services, one_stroke_svg(), _request("203.0.113.5"))
         refused = list(handlers.run_page(services, _form("<svg"), _request("203.0.113.5")))[0][0]

@@ -22,7 +22,7 @@ import httpx
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STATIC = ("editor.js", "editor.css", "numbers.js")
+STATIC = ("editor.js", "editor.css", "numbers.js", "copy.js", "reveal.js")
 #: what a build neither needs nor may pick up (a stale build/ would put deleted modules in the wheel)
 NOT_SOURCES = shutil.ignore_patterns(
     ".git", "build", "dist", "*.egg-info", "__pycache__", ".venv", ".pytest_cache", "results", "out"
@@ -139,7 +139,8 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
             except httpx.HTTPError:
                 time.sleep(0.3)
         # The editor reaches the browser inline: editor.js as the editor's js_on_load, editor.css in
-        # the page's css, numbers.js as the page's load script (all in Gradio's config).
+        # the page's css, numbers.js and copy.js as the page's load scripts, reveal.js after an upload
+        # (all in Gradio's config).
         assert 'class=\\"ls-editor\\"' in page.text or 'class="ls-editor"' in page.text
         first_line = (ROOT / "static" / "editor.js").read_text(encoding="utf-8").splitlines()[0]
         assert json.dumps(first_line)[1:-1] in page.text  # the page carries the config; /config is the exact copy
@@ -147,9 +148,9 @@ def test_the_wheel_ships_the_editor_and_serves_it_from_a_fresh_venv(tmp_path):
         scripts = [c.get("props", {}).get("js_on_load") for c in config["components"]]
         assert (ROOT / "static" / "editor.js").read_text(encoding="utf-8") in scripts
         assert (ROOT / "static" / "editor.css").read_text(encoding="utf-8").strip() in config["css"]
-        assert json.dumps((ROOT / "static" / "numbers.js").read_text(encoding="utf-8").strip())[1:-1] in json.dumps(
-            config["dependencies"]
-        )
+        for script in ("numbers.js", "copy.js", "reveal.js"):
+            text = (ROOT / "static" / script).read_text(encoding="utf-8").strip()
+            assert json.dumps(text)[1:-1] in json.dumps(config["dependencies"]), script
     finally:
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)
