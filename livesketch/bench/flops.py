@@ -4,12 +4,13 @@ One pass of a recipe is run the way ``animate`` runs it, under :class:`~livesket
 
 - ``render``: the displacement field and the rasterizer (and the augmentation), on the CPU with
   real tensors (binning depends on the points), for a paper-like sketch of 16 cubic strokes;
-- ``encode``: the VAE (or TAESD) encoder with gradients, on ``meta`` tensors at the run dtype
-  and the recipe's chunking;
+- ``encode``: the VAE (or TAESD) encoder, on ``meta`` tensors at the run dtype and the recipe's
+  chunking, with gradients for the recipe's ``encoder_grad_frames`` (or ``--encoder-grad-frames``)
+  frames and without for the others;
 - ``unet``: noise, the UNet on [unconditional, conditional] without gradients, guidance and the
   SDS surrogate, on ``meta`` tensors;
-- ``backward``: through the encoder (recomputing it when checkpointed) and the rasterizer and
-  field; ``backward_parts`` splits it;
+- ``backward``: through the encoder for the frames with gradients (recomputing it when
+  checkpointed) and the rasterizer and field; ``backward_parts`` splits it;
 - ``optimizer``: Adam, counted by hand at :data:`ADAM_FLOPS_PER_PARAM` per parameter stepped.
 
 A step is the recipe's passes; the animation is ``steps`` steps (the prompt's text encoding,
@@ -49,6 +50,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="off",
         help="recompute the encoder in the backward pass (default off: what auto picks on a big GPU)",
     )
+    p.add_argument(
+        "--encoder-grad-frames",
+        type=int,
+        default=None,
+        metavar="K",
+        help="encoder gradients for K of the frames (default: the recipe's; the frame count: all)",
+    )
     p.set_defaults(func=run)
 
 
@@ -61,8 +69,10 @@ def count(
     encoder: str = "vae",
     dtype: str = "float16",
     checkpointing: str = "off",
+    encoder_grad_frames: int | None = None,
 ) -> dict:
-    """Count one pass of ``recipe`` and scale it to a step and an animation; the JSON-ready dict."""
+    """Count one pass of ``recipe`` and scale it to a step and an animation; the JSON-ready dict
+    (``encoder_grad_frames`` None: the recipe's)."""
     import torch
 
     from livesketch.bench.cost import CostMode, ToMeta, fused_attention, storage_bytes
@@ -76,6 +86,7 @@ def count(
     from livesketch.raster import Rasterizer
 
     plan = RECIPES[recipe]
+    grad_frames = encoder_grad_frames if encoder_grad_frames is not None else plan.encoder_grad_frames
     torch_dtype = getattr(torch, dtype)
     prior = random_prior(
         arch,
@@ -86,6 +97,7 @@ def count(
         chunk_size=plan.encoder_chunk,
         checkpointing=checkpointing,
     )
+    prior.grad_frames = grad_frames
     sketch = bench_sketch()
     config = AnimateConfig(recipe=recipe, frames=frames, size=size, device="cpu")
     field_ = build_field(sketch, config)
@@ -138,6 +150,7 @@ def count(
         "dtype": dtype,
         "chunk": plan.encoder_chunk,
         "checkpointed": checkpointing == "on",
+        "encoder_grad_frames": min(grad_frames or frames, frames),
         "steps": plan.steps,
         "passes_per_step": passes,
         "per_step_tflop": {k: _sig(per_step[k]) for k in PARTS},
@@ -169,6 +182,6 @@ def _sig(x: float) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Print :func:`count`'s result as one JSON line."""
-    keys = ("frames", "size", "recipe", "encoder", "dtype", "checkpointing")
+    keys = ("frames", "size", "recipe", "encoder", "dtype", "checkpointing", "encoder_grad_frames")
     print(json.dumps(count(args.arch, **{k: getattr(args, k) for k in keys})))
     return 0

@@ -220,6 +220,7 @@ def follow(
             in (
                 "recipe",
                 "steps",
+                "encoder_grad_frames",
                 "frames",
                 "size",
                 "guidance_local",
@@ -258,6 +259,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--prior", default="toy", help="the prior (default toy: the vocabulary is the toy prior's)")
     p.add_argument("--recipe", default=None, help="optimisation recipe: paper or fast (default paper)")
     p.add_argument("--steps", type=int, default=None, help="optimisation steps (default: the prior's recommended)")
+    p.add_argument(
+        "--encoder-grad-frames",
+        type=int,
+        default=None,
+        metavar="K",
+        help="encoder gradients for K random frames of each SDS evaluation (default: the recipe's)",
+    )
     p.add_argument("--seed", type=int, default=None, help="seed of every animation (default the animator's)")
     p.add_argument(
         "--lr-local", type=float, default=None, help="local learning rate (default: the prior's recommended)"
@@ -284,6 +292,7 @@ def overrides(args: argparse.Namespace) -> dict:
     given = (
         ("recipe", args.recipe),
         ("steps", args.steps),
+        ("encoder_grad_frames", args.encoder_grad_frames),
         ("seed", args.seed),
         ("lr_local", args.lr_local),
         ("lr_global", args.lr_global),

@@ -93,6 +93,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="recompute the encoder in the backward pass: auto = only when memory is short (default auto)",
     )
     a.add_argument(
+        "--encoder-grad-frames",
+        type=int,
+        default=None,
+        metavar="K",
+        help="back-propagate through the encoder for K random frames of each SDS evaluation, encoding the others "
+        "without gradients; the frame count or more: every frame (default: the recipe's)",
+    )
+    a.add_argument(
         "--dtype",
         choices=("auto", "float16", "bfloat16", "float32"),
         default="auto",
@@ -196,6 +204,8 @@ def _animate(args: argparse.Namespace) -> int:
         settings.update(motion=args.motion, lr_local=None)  # the knob replaces a prior's own local rate
     if args.steps is not None:
         settings["steps"] = args.steps
+    if args.encoder_grad_frames is not None:
+        settings["encoder_grad_frames"] = args.encoder_grad_frames
     config = AnimateConfig.for_prior(args.prior, **settings)
     _check(config, args.out)
     bar = _Bar(config.steps, "animate")

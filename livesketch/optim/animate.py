@@ -23,6 +23,7 @@ from livesketch.optim.passes import LossFn, Pass, build_field, field_groups
 from livesketch.optim.provenance import base_info, fingerprint
 from livesketch.optim.recipes import get_recipe
 from livesketch.optim.timing import StepClock, clocked
+from livesketch.prior.base import encoder_gradients
 
 if TYPE_CHECKING:
     from livesketch.prior.base import Prior
@@ -150,7 +151,7 @@ def animate(
     # the prior generator's device is part of its saved state: a resume must draw on the same one
     extra = {"prompt": prompt, "prior": prior.name, "prior_device": str(prior_device)}
     run_fingerprint = fingerprint("animate", sketch, config, extra)
-    with clocked(prior, clock):
+    with clocked(prior, clock), encoder_gradients(prior, config.encoder_grad_frames):
         return run_passes(
             sketch,
             field_,

@@ -169,6 +169,9 @@ class AnimateConfig(RunSettings):
             ``on``, ``off`` or ``auto`` (only when its activations would not fit in free memory).
         dtype: when animate loads the prior: ``auto`` (float16 on CUDA, float32 on CPU),
             ``float16``, ``bfloat16`` (GPUs that have it) or ``float32``.
+        encoder_grad_frames: how many frames of each SDS evaluation get gradients through the
+            encoder (random ones, the others encoded without); None: the recipe's (and a recipe's
+            None: every frame). ``frames`` or more is every frame.
     """
 
     steps: int | None = None
@@ -180,10 +183,13 @@ class AnimateConfig(RunSettings):
     encoder: str = "vae"
     checkpointing: str = "auto"
     dtype: str = "auto"
+    encoder_grad_frames: int | None = None
 
     def __post_init__(self) -> None:
         if self.steps is None:
             self.steps = get_recipe(self.recipe).steps
+        if self.encoder_grad_frames is None:
+            self.encoder_grad_frames = get_recipe(self.recipe).encoder_grad_frames
 
     @classmethod
     def for_prior(cls, prior: Any, **overrides: Any) -> AnimateConfig:
@@ -215,6 +221,8 @@ class AnimateConfig(RunSettings):
             raise AnimationError(f"motion must be between 0 and 1, not {checks.shown(self.motion)}")
         for name in ("guidance_local", "guidance_global"):
             checks.number(getattr(self, name), name, 0, LIMITS.guidance, error=AnimationError)
+        if self.encoder_grad_frames is not None:
+            checks.whole(self.encoder_grad_frames, "encoder_grad_frames", 1, LIMITS.frames, error=AnimationError)
 
 
 def _default_prior() -> str:

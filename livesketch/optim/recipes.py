@@ -19,6 +19,11 @@ than 500 keeps it under a quarter of ``paper``'s FLOPs even when the encoder mus
 checkpointed (34.4 TFLOP per evaluation). Its encoder runs two frames at a time
 (``encoder_chunk``), which bounds the checkpointed encode's activations to two frames'.
 
+``encoder_grad_frames`` k: each evaluation back-propagates through the VAE encoder for k random
+frames of the F only and encodes the others without gradients (4D-fy's trick,
+:mod:`livesketch.prior.latents`); None: every frame. The backward pass then costs the encoder's for
+k frames and keeps k frames' activations, so the encoder need not be checkpointed to fit.
+
 Whether ``fast`` follows prompts as well as ``paper`` is measured with the toy prior's
 ``livesketch bench follow``; switching is this config change only.
 """
@@ -55,6 +60,8 @@ class Recipe:
     passes: tuple[PassPlan, ...]
     #: frames per VAE-encoder chunk when animate loads the prior itself
     encoder_chunk: int = 4
+    #: frames of each evaluation that get encoder gradients (None: all)
+    encoder_grad_frames: int | None = None
 
     @property
     def evaluations(self) -> int:

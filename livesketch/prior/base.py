@@ -7,8 +7,9 @@ to the frames is the SDS gradient. Anything that implements :class:`Prior` can d
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import torch
 
@@ -62,3 +63,10 @@ class Prior(Protocol):
     ) -> torch.Tensor:
         """A scalar whose gradient w.r.t. ``frames`` (F, 3, H, W) in [0, 1] is the SDS gradient."""
         ...
+
+
+def encoder_gradients(prior: Any, frames: int | None) -> contextlib.AbstractContextManager:
+    """``prior.encoder_gradients(frames)`` (encoder gradients for ``frames`` frames of each
+    evaluation) when the prior encodes frames itself; nothing for a prior without an encoder."""
+    accept = getattr(prior, "encoder_gradients", None)
+    return accept(frames) if callable(accept) else contextlib.nullcontext()

@@ -2,7 +2,9 @@
 
 Frames -> native resolution -> 2x-1 -> encode (the VAE, or TAESD; chunked, checkpointed when memory
 asks for it, with gradients) -> SDS with the frozen UNet. The text encoder is loaded only to encode
-a prompt and freed straight after; the VAE's decoder is dropped (SDS never decodes). On CUDA the
+a prompt and freed straight after; the VAE's decoder is dropped (SDS never decodes). With
+``grad_frames`` k the encoder records gradients for k random frames of each evaluation only
+(:mod:`livesketch.prior.latents`), drawn from the evaluation's generator. On CUDA the
 encoder runs channels-last (cuDNN's fastest layout for fp16/bf16 convolutions) and
 ``torch.backends.cudnn.benchmark`` is switched on: every step has the same shapes, so the
 convolution algorithms are searched once. ``load_prior`` (loading.py) builds one from a checkpoint.
@@ -23,7 +25,7 @@ from transformers import CLIPTextModel, CLIPTokenizer
 from livesketch.errors import PriorError
 from livesketch.prior.base import PromptEmbedding, SDSConfig
 from livesketch.prior.frames import fit_frames
-from livesketch.prior.latents import encode_latents
+from livesketch.prior.latents import choose_grad_frames, encode_latents
 from livesketch.prior.memory import free_bytes, saved_bytes_per_frame, should_checkpoint
 from livesketch.prior.prompts import read_prompt
 from livesketch.prior.sds import SDSStep, check_config, score_distillation
@@ -47,12 +49,15 @@ class DiffusersPrior:
         sds: SDSConfig = SDSConfig(),
         chunk_size: int = 4,
         checkpointing: str = "auto",
+        grad_frames: int | None = None,
     ) -> None:
         """Wrap loaded components; ``text_encoder`` loads (tokenizer, encoder) on demand.
 
         ``checkpointing``: ``on``/``off`` forces recomputing the encoder in the backward pass;
-        ``auto`` decides at the first encode from the measured activation size and the free
-        memory (:mod:`livesketch.prior.memory`).
+        ``auto`` decides at the first encode from the measured activation size of the frames that
+        keep gradients and the free memory (:mod:`livesketch.prior.memory`). ``grad_frames``: how
+        many frames of an evaluation get encoder gradients (None: all; ``encoder_gradients``
+        changes it for a run).
         """
         check_config(sds, scheduler.config.num_train_timesteps)
         self.name = name
@@ -66,7 +71,8 @@ class DiffusersPrior:
         self.chunk_size = chunk_size
         should_checkpoint(checkpointing, 0, 0)  # rejects an unknown policy now
         self.checkpointing = checkpointing
-        self._checkpointed: bool | None = None
+        self.grad_frames = grad_frames
+        self._checkpointed: dict[int, bool] = {}  # auto's decision per number of frames with gradients
         if isinstance(vae, AutoencoderKL):
             vae.decoder = vae.post_quant_conv = None  # 49M parameters SDS never uses
         if self.device.type == "cuda":
@@ -119,13 +125,24 @@ class DiffusersPrior:
     @property
     def checkpointed(self) -> bool:
         """Whether the encoder is recomputed in the backward pass (``auto`` decided once, here)."""
-        if self._checkpointed is None:
+        frames = min(self.grad_frames or self.num_frames, self.num_frames)
+        if frames not in self._checkpointed:
             if self.checkpointing == "auto":
-                kept = saved_bytes_per_frame(self.vae, self.resolution, self.dtype) * self.num_frames
-                self._checkpointed = should_checkpoint("auto", kept, free_bytes(self.device))
+                kept = saved_bytes_per_frame(self.vae, self.resolution, self.dtype) * frames
+                self._checkpointed[frames] = should_checkpoint("auto", kept, free_bytes(self.device))
             else:
-                self._checkpointed = should_checkpoint(self.checkpointing, 0, 0)
-        return self._checkpointed
+                self._checkpointed[frames] = should_checkpoint(self.checkpointing, 0, 0)
+        return self._checkpointed[frames]
+
+    @contextlib.contextmanager
+    def encoder_gradients(self, frames: int | None) -> Iterator[None]:
+        """Give ``frames`` frames of each evaluation encoder gradients (None: all) while the block
+        runs (a run's setting on a prior loaded once for many runs)."""
+        previous, self.grad_frames = self.grad_frames, frames
+        try:
+            yield
+        finally:
+            self.grad_frames = previous
 
     def encode_frames(self, frames: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """Latents (1, C, F, h, w) of frames (F, 3, H, W) in [0, 1], differentiable w.r.t. ``frames``."""
@@ -134,7 +151,12 @@ class DiffusersPrior:
         if self.device.type == "cuda":
             images = images.contiguous(memory_format=torch.channels_last)
         latents = encode_latents(
-            self.vae, images, chunk_size=self.chunk_size, checkpointed=self.checkpointed, generator=generator
+            self.vae,
+            images,
+            chunk_size=self.chunk_size,
+            checkpointed=self.checkpointed,
+            generator=generator,
+            grad_frames=choose_grad_frames(images.shape[0], self.grad_frames, generator),
         )
         return latents.permute(1, 0, 2, 3).unsqueeze(0)
 
@@ -202,6 +224,7 @@ class DiffusersPrior:
             "dtype": str(self.dtype).removeprefix("torch."),
             "encoder": type(self.vae).__name__,
             "checkpointing": self.checkpointing,
+            "grad_frames": self.grad_frames,
             "parameters": {
                 "unet": sum(p.numel() for p in self.unet.parameters()),
                 "vae": sum(p.numel() for p in self.vae.parameters()),
