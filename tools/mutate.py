@@ -1225,6 +1225,88 @@ MUTATIONS = (
         ),
         "the rasterizer fills every path by the non-zero rule",
     ),
+    Mutation(
+        "grad-subset-ignored",
+        "livesketch/prior/latents.py",
+        (("    if grad_frames is None:\n        out = _encode_chunks", "    if True:\n        out = _encode_chunks"),),
+        (
+            "tests/test_encoder_subset.py::test_only_the_chosen_frames_encoder_path_gets_a_gradient",
+            "tests/test_encoder_subset.py::test_the_prior_differentiates_k_frames_a_step_chosen_afresh_from_its_generator",
+        ),
+        "every frame gets encoder gradients whatever k is",
+    ),
+    Mutation(
+        "grad-subset-none",
+        "livesketch/prior/latents.py",
+        (("chosen[grad_frames.cpu()] = True", "chosen[grad_frames.cpu()] = False"),),
+        ("tests/test_encoder_subset.py::test_only_the_chosen_frames_encoder_path_gets_a_gradient",),
+        "no frame gets encoder gradients when k < F",
+    ),
+    Mutation(
+        "grad-subset-unordered",
+        "livesketch/prior/latents.py",
+        (("return torch.cat([kept, rest])[order]", "return torch.cat([kept, rest])"),),
+        ("tests/test_encoder_subset.py::test_only_the_chosen_frames_encoder_path_gets_a_gradient",),
+        "the latents come back with the frames with gradients first, not in frame order",
+    ),
+    Mutation(
+        "grad-subset-rest-dropped",
+        "livesketch/prior/latents.py",
+        (("return torch.cat([kept, rest])[order]", "return torch.cat([kept, torch.zeros_like(rest)])[order]"),),
+        ("tests/test_encoder_subset.py::test_only_the_chosen_frames_encoder_path_gets_a_gradient",),
+        "the frames encoded without gradients are dropped (zero latents)",
+    ),
+    Mutation(
+        "grad-subset-fixed-choice",
+        "livesketch/prior/latents.py",
+        (
+            (
+                "torch.randperm(frames, generator=generator, device=device)[:k]",
+                "torch.arange(frames, device=device)[:k]",
+            ),
+        ),
+        (
+            "tests/test_encoder_subset.py::test_the_choice_is_k_distinct_frames_varying_per_step_and_reproducible",
+            "tests/test_encoder_subset.py::test_the_prior_differentiates_k_frames_a_step_chosen_afresh_from_its_generator",
+        ),
+        "the same first k frames get encoder gradients every step",
+    ),
+    Mutation(
+        "grad-subset-draws-at-full",
+        "livesketch/prior/latents.py",
+        (("    if k is None or k >= frames:\n        return None", "    if k is None:\n        return None"),),
+        (
+            "tests/test_encoder_subset.py::test_k_of_at_least_the_frame_count_draws_nothing",
+            "tests/test_encoder_subset.py::test_k_at_least_the_frame_count_is_the_full_path_exactly",
+        ),
+        "k >= F still draws a choice (the generator's later draws differ from the full path's)",
+    ),
+    Mutation(
+        "grad-subset-not-passed",
+        "livesketch/optim/animate.py",
+        (("encoder_gradients(prior, config.encoder_grad_frames)", "encoder_gradients(prior, None)"),),
+        ("tests/test_encoder_subset.py::test_the_run_passes_its_setting_to_the_prior_and_records_it",),
+        "animate never hands the run's encoder_grad_frames to the prior",
+    ),
+    Mutation(
+        "grad-subset-unchecked",
+        "livesketch/optim/config.py",
+        (
+            (
+                'checks.whole(self.encoder_grad_frames, "encoder_grad_frames", 1, LIMITS.frames, error=AnimationError)',
+                "pass",
+            ),
+        ),
+        ("tests/test_encoder_subset.py::test_the_setting_defaults_to_the_recipes_and_is_validated",),
+        "encoder_grad_frames 0, 2.5 or a string pass validation",
+    ),
+    Mutation(
+        "grad-subset-uncounted",
+        "livesketch/bench/flops.py",
+        (("prior.grad_frames = grad_frames", "prior.grad_frames = None"),),
+        ("tests/test_encoder_subset.py::test_bench_flops_counts_the_encoder_backward_for_k_frames_only",),
+        "bench flops counts the encoder backward for every frame whatever k is",
+    ),
 )
 
 
