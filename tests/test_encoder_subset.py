@@ -212,3 +212,12 @@ def test_bench_flops_counts_the_encoder_backward_for_k_frames_only():
     assert one["per_step_tflop"]["encode"] == full["per_step_tflop"]["encode"]  # every frame is still encoded
     assert one["backward_parts_tflop"]["encode"] == pytest.approx(full["backward_parts_tflop"]["encode"] / 4, rel=0.02)
     assert one["peak_gb"] < full["peak_gb"]
+
+
+@pytest.mark.timeout(900)  # two meta-device counts of the full model: ~30 s of CPU, more on a loaded box
+def test_four_frames_with_encoder_gradients_meet_both_goals_at_once():
+    """The issue's goals at 24 frames, 256 px, fp16 (ModelScope's configs), with 4D-fy's k = 4."""
+    paper = count(recipe="paper", checkpointing="off", encoder_grad_frames=4)
+    assert paper["animation_pflop"] <= 56 and paper["peak_gb"] <= 6
+    fast = count(recipe="fast", checkpointing="on", encoder_grad_frames=4)
+    assert fast["animation_pflop"] <= 10 and fast["peak_gb"] <= 4
