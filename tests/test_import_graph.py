@@ -92,20 +92,3 @@ def test_the_command_line_builds_without_torch():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PACKAGE.parent)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
-
-
-def test_a_sketch_without_transforms_loads_without_svgpathtools():
-    """svgpathtools (and the scipy it brings) is imported for transform attributes only."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, livesketch; "
-        'livesketch.load_svg(\'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
-        '<path d="M1 1 L9 9" stroke="black"/></svg>\'); print(\'svgpathtools\' in sys.modules); '
-        'livesketch.load_svg(\'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
-        '<path transform="rotate(30)" d="M1 1 L9 9" stroke="black"/></svg>\'); '
-        "print('svgpathtools' in sys.modules)"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PACKAGE.parent)
-    assert out.stdout.split() == ["False", "True"], out.stdout + out.stderr

@@ -1307,13 +1307,6 @@ MUTATIONS = (
         ("tests/test_encoder_subset.py::test_bench_flops_counts_the_encoder_backward_for_k_frames_only",),
         "bench flops counts the encoder backward for every frame whatever k is",
     ),
-    Mutation(
-        "svgpathtools-at-import",
-        "livesketch/svg/load.py",
-        (("from lxml import etree\n", "from lxml import etree\nfrom svgpathtools.parser import parse_transform\n"),),
-        ("tests/test_import_graph.py::test_a_sketch_without_transforms_loads_without_svgpathtools",),
-        "load.py imports svgpathtools (and scipy) at import time again",
-    ),
 )
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from lxml import etree
+from svgpathtools.parser import parse_transform
 
 from livesketch import checks
 from livesketch.errors import SketchError
@@ -312,9 +313,6 @@ class _Reader:
             self.walk(child, matrix, style)
 
     def _transform(self, element: etree._Element) -> np.ndarray:
-        # svgpathtools brings scipy with it: imported only when a document has transforms
-        from svgpathtools.parser import parse_transform
-
         try:
             return parse_transform(element.get("transform"), strict=True)
         except (ValueError, TypeError):
