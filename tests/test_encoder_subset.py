@@ -221,3 +221,19 @@ def test_four_frames_with_encoder_gradients_meet_both_goals_at_once():
     assert paper["animation_pflop"] <= 56 and paper["peak_gb"] <= 6
     fast = count(recipe="fast", checkpointing="on", encoder_grad_frames=4)
     assert fast["animation_pflop"] <= 10 and fast["peak_gb"] <= 4
+
+
+def test_auto_checkpointing_weighs_only_the_frames_with_gradients(monkeypatch):
+    from livesketch.prior import diffusers_prior
+    from livesketch.prior.memory import saved_bytes_per_frame
+
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        auto = random_prior("tiny", device="cpu", dtype=torch.float32, frames=6, checkpointing="auto")
+    per_frame = saved_bytes_per_frame(auto.vae, auto.resolution, torch.float32)
+    # free memory for three frames' activations (at half of it): six must be recomputed, two need not
+    monkeypatch.setattr(diffusers_prior, "free_bytes", lambda device: 2 * 3 * per_frame)
+    assert auto.checkpointed
+    with auto.encoder_gradients(2):
+        assert not auto.checkpointed
+    assert auto.checkpointed

@@ -1307,6 +1307,13 @@ MUTATIONS = (
         ("tests/test_encoder_subset.py::test_bench_flops_counts_the_encoder_backward_for_k_frames_only",),
         "bench flops counts the encoder backward for every frame whatever k is",
     ),
+    Mutation(
+        "grad-subset-auto-all-frames",
+        "livesketch/prior/diffusers_prior.py",
+        (("frames = min(self.grad_frames or self.num_frames, self.num_frames)", "frames = self.num_frames"),),
+        ("tests/test_encoder_subset.py::test_auto_checkpointing_weighs_only_the_frames_with_gradients",),
+        "auto checkpointing weighs every frame's activations though only k keep them",
+    ),
 )
 
 

@@ -4,8 +4,9 @@ Without checkpointing, every activation the encoder's backward needs stays alive
 until the backward pass. Their size is measured, not guessed: the encoder is rebuilt on the
 ``meta`` device (shapes only, no memory, well under a second) and one frame is encoded under a
 saved-tensors hook that adds up the bytes autograd keeps (weights excluded). ``auto`` turns
-checkpointing on only when all frames' activations would not fit in half of the device's free
-memory (the other half is headroom for the UNet's transient activations and the allocator).
+checkpointing on only when the activations of the frames that get encoder gradients (all, or
+``grad_frames`` of them) would not fit in half of the device's free memory (the other half is
+headroom for the UNet's transient activations and the allocator).
 """
 
 from __future__ import annotations
