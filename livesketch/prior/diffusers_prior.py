@@ -124,7 +124,8 @@ class DiffusersPrior:
 
     @property
     def checkpointed(self) -> bool:
-        """Whether the encoder is recomputed in the backward pass (``auto`` decided once, here)."""
+        """Whether the encoder is recomputed in the backward pass (``auto`` decided here, once per
+        number of frames with encoder gradients)."""
         frames = min(self.grad_frames or self.num_frames, self.num_frames)
         if frames not in self._checkpointed:
             if self.checkpointing == "auto":
