@@ -109,5 +109,5 @@ def test_the_empty_prompt_message_names_its_control(tmp_path):
     with pytest.raises(FormError) as refused:
         form(prompt="  ").request(config, None)
     assert refused.value.field == "prompt"
-    assert 'data-field="prompt"' in views.message(str(refused.value), "error", refused.value.field)
-    assert "data-field" not in views.message("x", "error", "<b>")  # only the page's own control names
+    assert 'data-field="prompt"' in views.message(str(refused.value), "error", field=refused.value.field)
+    assert "data-field" not in views.message("x", "error", field="<b>")  # only the page's own control names

@@ -266,7 +266,7 @@ def run_page(services: Services, form: RunForm, request: gr.Request | None = Non
     try:
         run_id = _submit(services, form, request)
     except LiveSketchError as exc:
-        yield _updates(progress=views.message(str(exc), "error", getattr(exc, "field", None)))
+        yield _updates(progress=views.message(str(exc), "error", field=getattr(exc, "field", None)))
         return
     yield _updates(
         progress=views.message("Queued."), result="", downloads="", share="", embed="", motion_view="", run_id=run_id

@@ -94,7 +94,7 @@ def progress_bar(
 FIELDS = ("prompt",)
 
 
-def message(text: str, kind: str = "info", state: str = "", field: str | None = None) -> str:
+def message(text: str, kind: str = "info", *, state: str = "", field: str | None = None) -> str:
     """One line of status (``info``, ``error`` or ``done``), escaped; ``state``: the phase of the
     run it is about, if any; ``field`` names the control (of FIELDS) it is about."""
     kind = kind if kind in {"info", "error", "done"} else "info"
