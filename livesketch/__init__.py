@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from livesketch.raster import render
     from livesketch.sketch import Sketch, ViewBox
     from livesketch.svg.load import load_svg
+    from livesketch.vocabulary import prompt_reading
 
 __version__ = "0.1.0"
 
@@ -45,6 +46,7 @@ _LAZY = {
     "animate": "livesketch.optim.animate",
     "FitConfig": "livesketch.optim.fit",
     "fit": "livesketch.optim.fit",
+    "prompt_reading": "livesketch.vocabulary",
 }
 
 __all__ = ["AnimationError", "LiveSketchError", "PriorError", "SketchError", "__version__", *_LAZY]

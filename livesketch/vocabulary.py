@@ -8,7 +8,7 @@ moving to the right.", "The cat is moving to the right.", "A cat is moving to th
 moving to the right"), the subject drawn at random, made-up words among them. A folder without
 that key (ModelScope, Wan, the tiny random checkpoint) declares nothing, and nothing is said.
 
-How a prompt is read (:func:`read`):
+How a prompt is read (:func:`read`; :func:`prompt_reading` for a prior by name, folder or object):
 
 * Case, spacing and punctuation around a phrase do not matter: the prompt is lower-cased, an
   apostrophe is dropped ("doesn't" is one word) and every other run of characters that are
@@ -198,7 +198,7 @@ def read(prompt: str, vocabulary: dict[str, str]) -> Reading:
     return Reading(dict(vocabulary), tuple(motions), tuple(negated), empty=not any(t.isalnum() for t in tokens))
 
 
-def read_for(prompt: str, prior: object) -> Reading | None:
+def prompt_reading(prompt: str, prior: object) -> Reading | None:
     """``prompt`` read against ``prior``'s declared vocabulary; None when it declares none."""
     vocabulary = declared_vocabulary(prior)
     return read(prompt, vocabulary) if vocabulary is not None else None

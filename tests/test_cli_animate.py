@@ -329,3 +329,37 @@ def test_a_prompt_past_77_tokens_runs_with_a_note_of_what_is_read(tiny, sketch_p
     assert len(note) == 1 and "the text encoder reads 77" in note[0] and "sleeps" not in note[0]
     run = json.loads((out / "run.json").read_text())
     assert run["prompt"] == prompt and run["prompt_used"].startswith("the cat is playing")
+
+
+def test_the_toy_prior_says_what_it_understood_before_the_run_and_in_run_json(sketch_path, tmp_path, capsys):
+    args = ["--prior", "toy", "--steps", "2", "--frames", "2", "--size", "32", "--device", "cpu"]
+    out = tmp_path / "two"
+    assert main(["animate", str(sketch_path), "--prompt", "A cat moving up and growing.", "-o", str(out), *args]) == 0
+    err = capsys.readouterr().err
+    note = "livesketch: note: Understood two motions: moving up and growing; this prior was taught one motion"
+    assert err.startswith(note)  # before the run's progress bar
+    assert json.loads((out / "run.json").read_text())["prompt_reading"] == {
+        "motions": ["up", "growing"],
+        "negated": [],
+        "known": True,
+    }
+    out = tmp_path / "none"
+    assert main(["animate", str(sketch_path), "--prompt", "A cat galloping.", "-o", str(out), *args]) == 0
+    assert "note: This prior knows none of the phrases in the prompt; it knows: moving to the left," in (
+        capsys.readouterr().err
+    )
+    reading = json.loads((out / "run.json").read_text())["prompt_reading"]
+    assert reading == {"motions": [], "negated": [], "known": False}
+
+
+def test_a_prior_without_a_vocabulary_says_nothing_of_the_prompt(tiny, sketch_path, tmp_path, capsys):
+    out = tmp_path / "tiny"
+    args = ["animate", str(sketch_path), "--prompt", "A cat galloping.", "-o", str(out), "--prior", str(tiny)]
+    assert main(args + ["--steps", "2", "--frames", "2", "--size", "32", "--device", "cpu"]) == 0
+    assert "note:" not in capsys.readouterr().err
+    assert "prompt_reading" not in json.loads((out / "run.json").read_text())
+    config = livesketch.AnimateConfig.for_prior("toy", steps=2, frames=2, size=32, device="cpu")
+    animation = livesketch.animate(FIGURE, "A cat moving up.", prior="toy", config=config)
+    assert animation.info["prompt_reading"]["motions"] == ["up"]
+    assert livesketch.prompt_reading("A cat moving up.", "toy").sentence() == "Understood: moving up."
+    assert livesketch.prompt_reading("A cat moving up.", str(tiny)) is None

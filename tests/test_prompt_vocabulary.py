@@ -12,7 +12,7 @@ import pytest
 
 from livesketch.errors import PriorError
 from livesketch.prior.toy.world import MOTIONS, TEMPLATES
-from livesketch.vocabulary import declared_vocabulary, prior_folder, read, read_for
+from livesketch.vocabulary import declared_vocabulary, prior_folder, prompt_reading, read
 
 TOY = declared_vocabulary("toy")
 EVERY = ", ".join(MOTIONS.values())
@@ -121,11 +121,11 @@ def test_the_longer_of_two_phrases_at_the_same_word_wins():
 def test_a_folder_declares_its_own_vocabulary(tmp_path):
     (tmp_path / "training.json").write_text(json.dumps({"vocabulary": {"hop": "hopping about"}}), encoding="utf-8")
     assert declared_vocabulary(tmp_path) == {"hop": "hopping about"}
-    assert read_for("A frog hopping about.", str(tmp_path)).sentence() == "Understood: hopping about."
-    assert read_for("A frog moving up.", tmp_path).sentence().endswith("it knows: hopping about.")
+    assert prompt_reading("A frog hopping about.", str(tmp_path)).sentence() == "Understood: hopping about."
+    assert prompt_reading("A frog moving up.", tmp_path).sentence().endswith("it knows: hopping about.")
     # a rewritten declaration is read again, not the one remembered
     (tmp_path / "training.json").write_text(json.dumps({"vocabulary": {"up": "moving up"}}), encoding="utf-8")
-    assert read_for("A frog moving up.", tmp_path).motions == ("up",)
+    assert prompt_reading("A frog moving up.", tmp_path).motions == ("up",)
 
 
 class _Loaded:
@@ -140,16 +140,16 @@ def test_priors_without_a_declaration_say_nothing(tmp_path):
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "training.json").write_text(json.dumps({"steps_done": 3}), encoding="utf-8")
     for prior in ("ali-vilab/text-to-video-ms-1.7b", "Wan-AI/Wan2.1-T2V-1.3B", tmp_path / "bare", tmp_path / "other"):
-        assert declared_vocabulary(prior) is None and read_for("A cat galloping.", prior) is None
-    assert read_for("A cat moving up.", _Loaded("toy")).motions == ("up",)
-    assert read_for("A cat moving up.", _Loaded(str(tmp_path / "bare"))) is None
+        assert declared_vocabulary(prior) is None and prompt_reading("A cat galloping.", prior) is None
+    assert prompt_reading("A cat moving up.", _Loaded("toy")).motions == ("up",)
+    assert prompt_reading("A cat moving up.", _Loaded(str(tmp_path / "bare"))) is None
 
 
 def test_the_tiny_random_checkpoint_declares_nothing(tmp_path):
     from livesketch.prior.tiny import make_tiny
 
     folder = make_tiny(tmp_path / "tiny")
-    assert read_for("A cat moving up.", folder) is None
+    assert prompt_reading("A cat moving up.", folder) is None
 
 
 @pytest.mark.parametrize(
@@ -165,7 +165,7 @@ def test_a_broken_declaration_is_one_line(tmp_path, text):
 def test_reading_loads_no_model_library():
     code = (
         "import sys, livesketch.vocabulary as v; "
-        "assert v.read_for('A cat moving up.', 'toy').motions == ('up',); "
+        "assert v.prompt_reading('A cat moving up.', 'toy').motions == ('up',); "
         "assert not {'torch', 'diffusers', 'transformers'} & set(sys.modules), sorted(sys.modules)"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

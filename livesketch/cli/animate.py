@@ -180,6 +180,16 @@ def _check(config, out: Path) -> None:
     prepare_out_dir(out)
 
 
+def _note_reading(prompt: str, prior: str | None) -> None:
+    """Say what the prior's declared vocabulary makes of the prompt (nothing when it declares none)."""
+    from livesketch.prior import default_prior
+    from livesketch.vocabulary import prompt_reading
+
+    reading = prompt_reading(prompt, prior if prior is not None else default_prior())
+    if reading is not None:
+        print(f"livesketch: note: {reading.sentence()}", file=sys.stderr)
+
+
 def _animate(args: argparse.Namespace) -> int:
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
@@ -198,6 +208,7 @@ def _animate(args: argparse.Namespace) -> int:
         settings["steps"] = args.steps
     config = AnimateConfig.for_prior(args.prior, **settings)
     _check(config, args.out)
+    _note_reading(args.prompt, args.prior)
     bar = _Bar(config.steps, "animate")
     animation = bar.run(
         lambda cb, cancel: animate(

@@ -23,6 +23,7 @@ from livesketch.optim.passes import LossFn, Pass, build_field, field_groups
 from livesketch.optim.provenance import base_info, fingerprint
 from livesketch.optim.recipes import get_recipe
 from livesketch.optim.timing import StepClock, clocked
+from livesketch.vocabulary import prompt_reading
 
 if TYPE_CHECKING:
     from livesketch.prior.base import Prior
@@ -85,6 +86,10 @@ def animate(
         resume: continue from ``out_dir/checkpoint.pt`` when it exists.
         pause_at: stop once this many steps are done (checkpoint written, no outputs,
             ``info["paused"]``); a resume then continues exactly where it stopped.
+
+    When the prior declares a vocabulary (:mod:`livesketch.vocabulary`), ``info["prompt_reading"]``
+    (and run.json) records what it makes of the prompt: ``{"motions": [...], "negated": [...],
+    "known": bool}``; :func:`livesketch.prompt_reading` gives the sentence before any run.
     """
     check_sketch(sketch)
     if not isinstance(prompt, str):
@@ -98,12 +103,13 @@ def animate(
         raise AnimationError(f"config must be an AnimateConfig or None, not {checks.shown(config)}")
     config = config or AnimateConfig.for_prior(prior)
     config.validate()
+    from livesketch.prior import default_prior, load_prior
+
+    reading = prompt_reading(prompt, prior if prior is not None else default_prior())
     sketch = load_sketch(sketch)
     device = config.resolved_device()
     recipe = get_recipe(config.recipe)
     if prior is None or isinstance(prior, (str, Path)):
-        from livesketch.prior import default_prior, load_prior
-
         name = str(prior) if prior is not None else default_prior()
         prior = load_prior(
             name,
@@ -144,6 +150,8 @@ def animate(
     ]
     info = base_info("animate", sketch, config, field_)
     info.update(prompt=prompt, prior=prior.name, lr_local=config.local_lr(), lr_global=config.lr_global)
+    if reading is not None:  # what the prior's declared vocabulary makes of the prompt (livesketch.vocabulary)
+        info["prompt_reading"] = reading.record()
     read = getattr(embedding, "read", None)
     if read is not None and read.cut:  # a prompt past the encoder's 77 tokens runs on what it reads
         info.update(prompt_used=read.used, prompt_notice=read.notice())
