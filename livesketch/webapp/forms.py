@@ -16,13 +16,15 @@ from pathlib import Path
 
 from livesketch.errors import LiveSketchError
 from livesketch.limits import LIMITS
-from livesketch.webapp import capacity
+from livesketch.webapp import capacity, prompting
 from livesketch.webapp.config import TOY, AppConfig
 from livesketch.webapp.runs import FIT, RunRequest
 
 #: the prior radio's value for the configured prior (the others are "toy" and "fit")
 DEFAULT_CHOICE = "default"
 NOT_A_FILE = "The reference video must be an uploaded file: upload a GIF, MP4 or animated SVG."
+#: how the empty-prompt refusal starts (typing a prompt clears it: handlers.prompt_changed)
+EMPTY_PROMPT = "The prompt is empty: "
 
 
 class FormError(LiveSketchError):
@@ -138,13 +140,15 @@ class RunForm:
             )
         return name
 
-    def prompt_text(self, config: AppConfig, needed: bool) -> str:
-        """The prompt, stripped; FormError when it is missing (and needed) or too long."""
+    def prompt_text(self, config: AppConfig, name: str) -> str:
+        """The prompt for the prior ``name``, stripped; FormError when it is missing (and needed: not
+        for fit) or too long. The example in the refusal is one that prior takes (prompting.py)."""
+        example = prompting.example_prompt(prompting.prior_vocabulary(name))
         if self.prompt is not None and not isinstance(self.prompt, str):
-            raise FormError("The prompt must be text: describe the motion, e.g. 'The cat is playing.'")
+            raise FormError(f"The prompt must be text: describe the motion, e.g. '{example}'")
         prompt = (self.prompt or "").strip()
-        if needed and not prompt:
-            raise FormError("The prompt is empty: describe the motion, e.g. 'The cat is playing.'")
+        if name != FIT and not prompt:
+            raise FormError(f"{EMPTY_PROMPT}describe the motion, e.g. '{example}'")
         if len(prompt) > config.max_prompt_chars:
             raise FormError(
                 f"The prompt is {len(prompt)} characters, over the {config.max_prompt_chars} limit: "
@@ -190,7 +194,7 @@ class RunForm:
         numbers = self.numbers(config)
         return RunRequest(
             sketch=sketch,
-            prompt=self.prompt_text(config, needed=name != FIT),
+            prompt=self.prompt_text(config, name),
             prior=name,
             reference=self.reference_path(config) if name == FIT else None,
             loop=self.loop_flag(),

@@ -7,6 +7,7 @@ visitor) and is refused past the parse budget (AppConfig.parse_budget_s).
 
 from __future__ import annotations
 
+import html
 import json
 import re
 import time
@@ -19,9 +20,9 @@ from gradio.utils import get_upload_folder
 from livesketch.animation import load_animation
 from livesketch.errors import LiveSketchError, SketchError
 from livesketch.metrics import describe_motion
-from livesketch.webapp import capacity, tracking, views
+from livesketch.webapp import capacity, prompting, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
-from livesketch.webapp.forms import RunForm, choice_prior, prior_choices, regular_file
+from livesketch.webapp.forms import EMPTY_PROMPT, RunForm, choice_prior, prior_choices, regular_file
 from livesketch.webapp.parsing import BusyError
 from livesketch.webapp.records import RunStatus
 from livesketch.webapp.results import Result
@@ -182,6 +183,26 @@ def prior_settings(services: Services, choice: str) -> tuple:
         base.get("motion", 0.5),
         *(getattr(weights, k) for k in GLOBAL_WEIGHTS),
     )
+
+
+def prompt_changed(services: Services, prompt: object, choice: object, progress: object) -> tuple:
+    """(the line under the prompt box, progress) as the prompt or the prior choice changes: what
+    the chosen prior's declared vocabulary makes of the prompt (nothing for a prior without one),
+    and the empty-prompt refusal cleared once a prompt is typed."""
+    line = prompting.reading_line(prompt, prompting.prior_vocabulary(choice_prior(services.config, choice)))
+    typed = isinstance(prompt, str) and prompt.strip()
+    refused = isinstance(progress, str) and html.escape(EMPTY_PROMPT) in progress
+    return line, "" if typed and refused else gr.skip()
+
+
+def prompt_hints(services: Services, choice: object, example_sets: list[str]) -> tuple:
+    """(the prompt box's placeholder, then per example set a visibility) for a prior choice: the
+    chosen prior's own kind of prompt, and the examples of ``example_sets`` (the radio value each set
+    is for) made for it; fit shows the configured prior's."""
+    config = services.config
+    shown = choice if choice in example_sets else example_sets[0]
+    placeholder = prompting.example_prompt(prompting.prior_vocabulary(choice_prior(config, shown)))
+    return gr.update(placeholder=placeholder), *(gr.update(visible=value == shown) for value in example_sets)
 
 
 def expected_time(services: Services, choice: object, steps: object, frames: object) -> str:

@@ -24,6 +24,7 @@ from livesketch.optim.config import RunSettings
 from livesketch.optim.loop import Progress
 from livesketch.prior.recommended import recommended
 from livesketch.sketch import Sketch
+from livesketch.vocabulary import prompt_reading
 from livesketch.webapp.capacity import StepTimes, limits
 from livesketch.webapp.config import AppConfig
 from livesketch.webapp.jobs import JobContext, Task
@@ -151,8 +152,11 @@ def _optimise(
             ctx.status("Loading the prior (a first use downloads it from the Hugging Face hub).")
         prior = priors.get(request.prior, config.frames, report=ctx.status)
         read = prior.encode_prompt(request.prompt).read  # cached: animate reuses this embedding
-        if read is not None and read.cut:
-            ctx.status(NOTE + read.notice())
+        reading = prompt_reading(request.prompt, request.prior)  # what the page said before Run
+        notes = [reading.sentence()] if reading is not None else []
+        notes += [read.notice()] if read is not None and read.cut else []
+        if notes:
+            ctx.status(NOTE + " ".join(notes))
         ctx.status("Optimising.")
     spaces = zero_gpu()
     if spaces is not None:  # borrowed GPU calls of bounded length, each resuming from the checkpoint

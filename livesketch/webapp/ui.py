@@ -6,21 +6,21 @@ JavaScript (static/editor.js) owns the drawing; its value is the SVG it writes.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import gradio as gr
 from gradio_client.utils import is_http_url_like
 
 from livesketch.defaults import GlobalWeights
-from livesketch.webapp import handlers, views
+from livesketch.webapp import handlers, prompting, views
 from livesketch.webapp.config import TOY
-from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, number_fields, prior_choices, regular_file
+from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm, choice_prior, number_fields, prior_choices, regular_file
+from livesketch.webapp.runs import FIT
 from livesketch.webapp.services import Services
 
 #: editor.js, editor.css, numbers.js: package data (in the repository a link to the top-level static/)
 STATIC = Path(__file__).resolve().parent / "static"
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = prompting.EXAMPLES
 #: the editor builds its own DOM inside this; the template never depends on the value
 EDITOR_TEMPLATE = '<div class="ls-editor"></div>'
 #: the browser's side of "Your runs": keep a run id (newest first) in local storage, put it in the
@@ -39,15 +39,6 @@ REMEMBER_RUN_JS = f"""(id) => {{
   }}
   return [JSON.stringify(ids)];
 }}"""
-
-
-def example_rows() -> list[list[str]]:
-    """[svg path, prompt] for each of the project's example sketches (examples/prompts.json)."""
-    prompts_file = EXAMPLES / "prompts.json"
-    if not prompts_file.is_file():
-        return []
-    prompts = json.loads(prompts_file.read_text(encoding="utf-8"))
-    return [[str(EXAMPLES / name), prompt] for name, prompt in sorted(prompts.items()) if (EXAMPLES / name).is_file()]
 
 
 def copy_button(label: str, target: str) -> gr.Button:
@@ -121,13 +112,16 @@ def build_page(services: Services) -> gr.Blocks:
                 )
                 upload_info = gr.HTML(elem_id="upload-info")
             with gr.Column():
+                default_words = prompting.prior_vocabulary(choice_prior(config, DEFAULT_CHOICE))
                 prompt = gr.Textbox(
                     label="Prompt",
-                    placeholder="The cat is playing.",
+                    placeholder=prompting.example_prompt(default_words),
                     info="What should happen, in a short sentence.",
                     max_length=config.max_prompt_chars,
                     elem_id="prompt",
                 )
+                # what the chosen prior's declared vocabulary makes of the prompt, before Run
+                reading = gr.HTML(prompting.reading_line("", default_words), elem_id="prompt-reading")
                 prior_choice = gr.Radio(prior_choices(config), value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
                 vocabulary = gr.HTML(views.toy_vocabulary(), visible=config.prior == TOY, elem_id="toy-vocabulary")
                 reference = UploadField(
@@ -193,9 +187,24 @@ def build_page(services: Services) -> gr.Blocks:
         motion_view = gr.HTML(elem_id="motion-view")
         gr.Markdown("## Your runs")
         runs_list = gr.HTML(views.runs_list([]), elem_id="my-runs")
-        rows = example_rows()
-        if rows:
-            gr.Examples(rows, inputs=[upload, prompt], label="Examples: click one, then Run", elem_id="examples")
+        # one set of examples per prior choice that takes a prompt, each in that prior's own words;
+        # the configured prior's set keeps the id "examples", the others add their choice's value
+        example_sets, example_views = [], []
+        for _, value in prior_choices(config):
+            rows = prompting.example_rows(prompting.prior_vocabulary(choice_prior(config, value)))
+            if value == FIT or not rows:
+                continue
+            example_sets.append(value)
+            example_views.append(
+                gr.Examples(
+                    rows,
+                    inputs=[upload, prompt],
+                    label="Examples: click one, then Run",
+                    elem_id="examples" if value == DEFAULT_CHOICE else f"examples-{value}",
+                    visible=value == DEFAULT_CHOICE,
+                    api_name=f"load_example_{value}",
+                ).dataset
+            )
 
         # Parsing holds a core: these events wait at the parse gate (services.parse_gate), each visitor in
         # a line of its own, not in a place of Gradio's queue that one visitor's heavy files could hold.
@@ -302,6 +311,27 @@ def build_page(services: Services) -> gr.Blocks:
             show_progress="hidden",
             api_visibility="private",
         )
+        # The line under the prompt box, refreshed as the prompt or the prior choice changes (no parse).
+        reading_event = dict(
+            fn=lambda text, choice, shown: handlers.prompt_changed(services, text, choice, shown),
+            inputs=[prompt, prior_choice, progress],
+            outputs=[reading, progress],
+            preprocess=False,
+            show_progress="hidden",
+            api_visibility="private",
+            trigger_mode="always_last",
+        )
+        prompt.change(**reading_event)
+        prior_choice.change(**reading_event)
+        if example_sets:
+            prior_choice.change(
+                lambda choice: handlers.prompt_hints(services, choice, example_sets),
+                prior_choice,
+                [prompt, *example_views],
+                preprocess=False,
+                show_progress="hidden",
+                api_visibility="private",
+            )
         page.load(
             lambda: handlers.page_state(services),
             None,
