@@ -233,6 +233,36 @@ def test_an_example_opens_in_the_editor_with_its_prompt(page):
     expect(python_view(page)).to_contain_text(editor_status(page).inner_text(), timeout=WAIT)
 
 
+def test_the_prompt_is_read_against_the_chosen_prior_and_its_examples_follow_it(page):
+    reading, prompt = page.locator("#prompt-reading"), page.locator("#prompt textarea")
+    toy_rows = page.locator("#examples-toy tbody tr")
+    prompt.fill("A horse galloping, its legs stretching.")
+    page.locator("#prior input[value=toy]").check()
+    expect(reading).to_contain_text("This prior knows none of the phrases in the prompt; it knows: ", timeout=WAIT)
+    expect(reading).to_contain_text("moving to the right, moving up, moving down, rotating clockwise")
+    expect(prompt).to_have_attribute("placeholder", "A cat moving to the left.", timeout=WAIT)
+    expect(toy_rows.first).to_be_visible(timeout=WAIT)
+    expect(page.locator("#examples")).to_be_hidden()
+    shown = [toy_rows.nth(i).inner_text() for i in range(toy_rows.count())]
+    assert len(shown) >= 7 and "A fish moving to the left." in "\n".join(shown), shown
+    toy_rows.filter(has_text="A fish moving to the left.").first.click()
+    expect(prompt).to_have_value("A fish moving to the left.", timeout=WAIT)
+    expect(reading).to_have_text("Understood: moving to the left.", timeout=WAIT)
+    prompt.fill("A fish moving up and growing.")
+    expect(reading).to_contain_text("Understood two motions: moving up and growing;", timeout=WAIT)
+    prompt.fill("")
+    page.locator("#run").click()  # the refusal names a prompt the toy prior takes, and goes once one is typed
+    expect(page.locator("#progress")).to_contain_text("The prompt is empty: describe the motion, e.g. 'A cat moving")
+    prompt.fill("A cat growing.")
+    expect(page.locator("#progress")).not_to_contain_text("The prompt is empty", timeout=WAIT)
+    # the configured prior (the tiny random one) declares no vocabulary: nothing is said of the prompt
+    page.locator("#prior input[value=default]").check()
+    expect(reading).to_have_text("", timeout=WAIT)
+    expect(prompt).to_have_attribute("placeholder", "The cat is playing.", timeout=WAIT)
+    expect(page.locator("#examples tbody tr").filter(has_text="A fish swimming").first).to_be_visible(timeout=WAIT)
+    expect(page.locator("#examples-toy")).to_be_hidden()
+
+
 def test_oversized_upload_is_refused_with_a_message(page, tmp_path):
     draw_strokes(page, 1)
     path = tmp_path / "big.svg"
