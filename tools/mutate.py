@@ -46,6 +46,9 @@ FOLLOW = "tests/test_toy_prior.py::test_the_prompt_drives_the_motion_end_to_end"
 #: the API fuzz tests, and its table of the values an attack run reported
 API = "tests/test_harden_api.py::"
 API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
+#: the prompt read against a prior's declared vocabulary, and the page's words about it
+PROMPT = "tests/test_prompt_vocabulary.py::"
+PAGE_PROMPT = "tests/test_app_prompt_reading.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1224,6 +1227,139 @@ MUTATIONS = (
             "tests/test_harden_style.py::test_even_odd_and_non_zero_fills_in_one_scene_and_every_frame",
         ),
         "the rasterizer fills every path by the non-zero rule",
+    ),
+    Mutation(
+        "reading-ignores-negation",
+        "livesketch/vocabulary.py",
+        (("            negation = negation or token in NEGATIONS\n", "            negation = False\n"),),
+        (PROMPT + "test_a_negated_phrase_is_said_to_be_read_as_the_motion_all_the_same",),
+        "a negated phrase is read as plainly understood",
+    ),
+    Mutation(
+        "reading-negation-runs-on",
+        "livesketch/vocabulary.py",
+        (("        if token in _CLAUSE_ENDS:\n            negation = False\n", "        if token in _CLAUSE_ENDS:\n"),),
+        (PROMPT + "test_a_negation_reaches_the_end_of_its_clause_only",),
+        "a negation reaches past the end of its clause",
+    ),
+    Mutation(
+        "reading-takes-prefixes",
+        "livesketch/vocabulary.py",
+        (
+            (
+                "if tokens[i : i + len(pm[0])] == pm[0]",
+                'if " ".join(tokens[i:]).startswith(" ".join(pm[0]))',
+            ),
+        ),
+        (PROMPT + "test_paraphrases_are_none_of_its_phrases_and_the_message_lists_them",),
+        "a phrase is found as a prefix of longer words (moving upward reads as moving up)",
+    ),
+    Mutation(
+        "reading-several-as-one",
+        "livesketch/vocabulary.py",
+        (("        if len(phrases) == 1:\n", "        if len(phrases) >= 1:\n"),),
+        (PROMPT + "test_several_motions_are_named_and_said_to_be_one_too_many",),
+        "several motions in one prompt are reported as the first one alone",
+    ),
+    Mutation(
+        "reading-without-vocabulary",
+        "livesketch/vocabulary.py",
+        (
+            (
+                "return read(prompt, vocabulary) if vocabulary is not None else None",
+                'return read(prompt, vocabulary or {"still": "staying still"})',
+            ),
+        ),
+        (
+            PROMPT + "test_priors_without_a_declaration_say_nothing",
+            "tests/test_cli_animate.py::test_a_prior_without_a_vocabulary_says_nothing_of_the_prompt",
+        ),
+        "a prior that declares no vocabulary still gets a reading",
+    ),
+    Mutation(
+        "page-reading-without-vocabulary",
+        "livesketch/webapp/prompting.py",
+        (
+            (
+                "        return declared_vocabulary(name)\n",
+                '        return declared_vocabulary(name) or declared_vocabulary("toy")\n',
+            ),
+        ),
+        (PAGE_PROMPT + "test_a_prior_without_a_vocabulary_and_fit_get_no_line",),
+        "the page reads the prompt of a prior without a vocabulary against the toy one's",
+    ),
+    Mutation(
+        "cli-no-reading-note",
+        "livesketch/cli/animate.py",
+        (("    _note_reading(args.prompt, args.prior)\n", ""),),
+        ("tests/test_cli_animate.py::test_the_toy_prior_says_what_it_understood_before_the_run_and_in_run_json",),
+        "animate prints no note of what the prior understood",
+    ),
+    Mutation(
+        "run-json-no-reading",
+        "livesketch/optim/animate.py",
+        (('        info["prompt_reading"] = reading.record()\n', "        pass\n"),),
+        ("tests/test_cli_animate.py::test_the_toy_prior_says_what_it_understood_before_the_run_and_in_run_json",),
+        "run.json and Animation.info lose the prompt reading",
+    ),
+    Mutation(
+        "page-run-no-reading",
+        "livesketch/webapp/runs.py",
+        (("        notes = [reading.sentence()] if reading is not None else []\n", "        notes = []\n"),),
+        (PAGE_PROMPT + "test_a_run_with_the_toy_prior_carries_the_line_and_one_without_a_vocabulary_none",),
+        "a page run's progress does not carry the prompt reading",
+    ),
+    Mutation(
+        "page-reading-stale-on-prior-change",
+        "livesketch/webapp/ui.py",
+        (("        prior_choice.change(**reading_event)\n", ""),),
+        ("tests/test_app_browser.py::test_the_prompt_is_read_against_the_chosen_prior_and_its_examples_follow_it",),
+        "the line under the prompt box is not refreshed when the prior choice changes",
+    ),
+    Mutation(
+        "page-examples-stay",
+        "livesketch/webapp/handlers.py",
+        (("gr.update(visible=value == shown)", "gr.update(visible=value == example_sets[0])"),),
+        (PAGE_PROMPT + "test_placeholder_and_examples_follow_the_prior_choice",),
+        "switching the prior leaves the configured prior's examples shown",
+    ),
+    Mutation(
+        "page-placeholder-stays",
+        "livesketch/webapp/handlers.py",
+        (("gr.update(placeholder=placeholder)", 'gr.update(placeholder="The cat is playing.")'),),
+        (PAGE_PROMPT + "test_placeholder_and_examples_follow_the_prior_choice",),
+        "the prompt's placeholder is the paper's prompt whatever the prior",
+    ),
+    Mutation(
+        "toy-examples-paper-prompts",
+        "livesketch/webapp/prompting.py",
+        (
+            (
+                "    if not words:\n        return [[str(EXAMPLES / name), prompts[name]]",
+                "    if True:\n        return [[str(EXAMPLES / name), prompts[name]]",
+            ),
+        ),
+        (PAGE_PROMPT + "test_toy_examples_are_one_phrase_each_and_the_others_the_papers_kind",),
+        "the toy prior's examples keep prompts outside its vocabulary",
+    ),
+    Mutation(
+        "empty-prompt-hint-fixed",
+        "livesketch/webapp/forms.py",
+        (
+            (
+                "example = prompting.example_prompt(prompting.prior_vocabulary(name))",
+                'example = "The cat is playing."',
+            ),
+        ),
+        (PAGE_PROMPT + "test_the_empty_prompt_refusal_gives_an_example_the_chosen_prior_takes",),
+        "the empty-prompt refusal gives the paper's prompt to a toy prior",
+    ),
+    Mutation(
+        "empty-prompt-refusal-stays",
+        "livesketch/webapp/handlers.py",
+        (('    return line, "" if typed and refused else gr.skip()\n', "    return line, gr.skip()\n"),),
+        (PAGE_PROMPT + "test_typing_a_prompt_clears_the_empty_prompt_refusal_only",),
+        "the empty-prompt refusal stays after a prompt is typed",
     ),
 )
 
