@@ -25,8 +25,9 @@ How a prompt is read (:func:`read`; :func:`prompt_reading` for a prior by name, 
 * Several phrases in one prompt are reported as such: the prior was taught one motion a caption.
 
 The sentences are fixed text and the prior's own phrases; nothing of the prompt is repeated, so a
-page may show them as they are. This module reads one small JSON file and imports no model
-library, so the CLI and the page call it on every keystroke.
+page may show them as they are. This module reads one small JSON file (again only when it
+changed) and imports no model library: the page reads the prompt on every keystroke, the CLI
+before the prior is loaded.
 """
 
 from __future__ import annotations
@@ -115,6 +116,11 @@ def _parse(path: Path, size: int) -> dict[str, str] | None:
     return dict(vocabulary)
 
 
+def example_prompt(vocabulary: dict[str, str]) -> str:
+    """A prompt in ``vocabulary``: a subject and its first phrase, as the training captions were."""
+    return f"A cat {next(iter(vocabulary.values()))}."
+
+
 @dataclass(frozen=True)
 class Reading:
     """A prompt read against a declared vocabulary.
@@ -147,8 +153,7 @@ class Reading:
         """The reading in one line of fixed text and the prior's phrases (never the prompt's words)."""
         every = ", ".join(self.vocabulary.values())
         if self.empty:
-            example = f"A cat {next(iter(self.vocabulary.values()))}."
-            return f"This prior knows: {every}. Name a subject and one of them, e.g. {example}"
+            return f"This prior knows: {every}. Name a subject and one of them, e.g. {example_prompt(self.vocabulary)}"
         if not self.known:
             return f"This prior knows none of the phrases in the prompt; it knows: {every}."
         phrases = self._phrases(self.motions)

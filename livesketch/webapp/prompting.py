@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from livesketch import vocabulary
 from livesketch.errors import LiveSketchError
 from livesketch.vocabulary import declared_vocabulary, read
 from livesketch.webapp import views
@@ -36,7 +37,7 @@ def prior_vocabulary(name: str) -> dict[str, str] | None:
 
 def example_prompt(words: dict[str, str] | None) -> str:
     """A prompt the prior takes: a subject and its first phrase, or the paper's prompt."""
-    return f"A cat {next(iter(words.values()))}." if words else PAPER_EXAMPLE
+    return vocabulary.example_prompt(words) if words else PAPER_EXAMPLE
 
 
 def reading_line(prompt: object, words: dict[str, str] | None) -> str:
