@@ -45,6 +45,7 @@ def test_the_line_under_the_prompt_says_what_the_toy_prior_understood(services):
     assert all(phrase in line for phrase in MOTIONS.values()) and "galloping" not in line
     line, _ = prompt_changed(services, "A fish not moving up.", TOY, "")
     assert "does not understand negation" in line
+    assert prompt_changed(services, "  ", TOY, "")[0] == ""  # an empty box: the placeholder is the example
 
 
 def test_a_prior_without_a_vocabulary_and_fit_get_no_line(services):

@@ -42,12 +42,15 @@ def example_prompt(words: dict[str, str] | None) -> str:
 
 def reading_line(prompt: object, words: dict[str, str] | None) -> str:
     """The line under the prompt box: what the declared vocabulary makes of ``prompt`` (fixed
-    sentences, see livesketch.vocabulary); empty for a prior that declares none."""
+    sentences, see livesketch.vocabulary); empty for a prior that declares none, and while the box
+    is empty (the placeholder holds an example in the prior's words, the vocabulary box lists them)."""
     if words is None or not isinstance(prompt, str):
         return ""
     reading = read(prompt, words)
+    if reading.empty:
+        return ""
     plain = reading.known and not reading.negated and len(reading.motions) == 1
-    return views.message(reading.sentence(), "info" if plain or reading.empty else "error")
+    return views.message(reading.sentence(), "info" if plain else "error")
 
 
 def _subject(name: str) -> str:

@@ -121,7 +121,7 @@ def build_page(services: Services) -> gr.Blocks:
                     elem_id="prompt",
                 )
                 # what the chosen prior's declared vocabulary makes of the prompt, before Run
-                reading = gr.HTML(prompting.reading_line("", default_words), elem_id="prompt-reading")
+                reading = gr.HTML(elem_id="prompt-reading")
                 prior_choice = gr.Radio(prior_choices(config), value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
                 vocabulary = gr.HTML(views.toy_vocabulary(), visible=config.prior == TOY, elem_id="toy-vocabulary")
                 reference = UploadField(
