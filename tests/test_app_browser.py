@@ -257,7 +257,7 @@ def test_the_prompt_is_read_against_the_chosen_prior_and_its_examples_follow_it(
     expect(page.locator("#progress")).not_to_contain_text("The prompt is empty", timeout=WAIT)
     # the configured prior (the tiny random one) declares no vocabulary: nothing is said of the prompt
     page.locator("#prior input[value=default]").check()
-    expect(reading).to_have_text("", timeout=WAIT)
+    expect(reading).to_be_hidden(timeout=WAIT)
     expect(prompt).to_have_attribute("placeholder", "The cat is playing.", timeout=WAIT)
     expect(page.locator("#examples tbody tr").filter(has_text="A fish swimming").first).to_be_visible(timeout=WAIT)
     expect(page.locator("#examples-toy")).to_be_hidden()

@@ -1,5 +1,5 @@
 """The page's words about the prompt come from the chosen prior (livesketch.webapp.prompting): the
-line under the prompt box, the placeholder, the examples and the empty-prompt refusal; a run
+line below the prompt and prior choice, the placeholder, the examples and the empty-prompt refusal; a run
 carries the same line beside its progress. Handler level; the page in chromium: test_app_browser.py."""
 
 from __future__ import annotations
@@ -39,19 +39,20 @@ def services(tmp_path):
 
 def test_the_line_under_the_prompt_says_what_the_toy_prior_understood(services):
     line, progress = prompt_changed(services, "A fish moving up.", TOY, "")
-    assert line == views.message("Understood: moving up.") and progress == gr.skip()
-    line, _ = prompt_changed(services, "A horse galloping, its legs stretching.", TOY, "")
+    assert line == gr.update(value=views.message("Understood: moving up."), visible=True) and progress == gr.skip()
+    line = prompt_changed(services, "A horse galloping, its legs stretching.", TOY, "")[0]["value"]
     assert "This prior knows none of the phrases in the prompt; it knows: " in line and 'data-kind="error"' in line
     assert all(phrase in line for phrase in MOTIONS.values()) and "galloping" not in line
-    line, _ = prompt_changed(services, "A fish not moving up.", TOY, "")
-    assert "does not understand negation" in line
-    assert prompt_changed(services, "  ", TOY, "")[0] == ""  # an empty box: the placeholder is the example
+    assert "does not understand negation" in prompt_changed(services, "A fish not moving up.", TOY, "")[0]["value"]
+    hidden = gr.update(value="", visible=False)
+    assert prompt_changed(services, "  ", TOY, "")[0] == hidden  # an empty box: the placeholder is the example
 
 
 def test_a_prior_without_a_vocabulary_and_fit_get_no_line(services):
+    hidden = gr.update(value="", visible=False)
     for choice in (DEFAULT_CHOICE, FIT):  # the tiny random prior declares none; fit takes no prompt
-        assert prompt_changed(services, "A horse galloping.", choice, "")[0] == ""
-        assert prompt_changed(services, "", choice, "")[0] == ""
+        assert prompt_changed(services, "A horse galloping.", choice, "")[0] == hidden
+        assert prompt_changed(services, "", choice, "")[0] == hidden
 
 
 def test_typing_a_prompt_clears_the_empty_prompt_refusal_only(services):

@@ -1314,7 +1314,7 @@ MUTATIONS = (
         "livesketch/webapp/ui.py",
         (("        prior_choice.change(**reading_event)\n", ""),),
         ("tests/test_app_browser.py::test_the_prompt_is_read_against_the_chosen_prior_and_its_examples_follow_it",),
-        "the line under the prompt box is not refreshed when the prior choice changes",
+        "the line below the prompt and prior choice is not refreshed when the prior choice changes",
     ),
     Mutation(
         "page-examples-stay",

@@ -186,13 +186,14 @@ def prior_settings(services: Services, choice: str) -> tuple:
 
 
 def prompt_changed(services: Services, prompt: object, choice: object, progress: object) -> tuple:
-    """(the line under the prompt box, progress) as the prompt or the prior choice changes: what
-    the chosen prior's declared vocabulary makes of the prompt (nothing for a prior without one),
-    and the empty-prompt refusal cleared once a prompt is typed."""
+    """(the line below the prompt and prior choice, progress) as the prompt or the prior choice changes: what
+    the chosen prior's declared vocabulary makes of the prompt, the line hidden when there is
+    nothing to say (a prior without one, an empty box: the page keeps its layout), and the
+    empty-prompt refusal cleared once a prompt is typed."""
     line = prompting.reading_line(prompt, prompting.prior_vocabulary(choice_prior(services.config, choice)))
     typed = isinstance(prompt, str) and prompt.strip()
     refused = isinstance(progress, str) and html.escape(EMPTY_PROMPT) in progress
-    return line, "" if typed and refused else gr.skip()
+    return gr.update(value=line, visible=bool(line)), "" if typed and refused else gr.skip()
 
 
 def prompt_hints(services: Services, choice: object, example_sets: list[str]) -> tuple:

@@ -1,4 +1,4 @@
-"""What the page says about the prompt for the chosen prior: the line under the prompt box, the
+"""What the page says about the prompt for the chosen prior: the line below the prompt and prior choice, the
 placeholder, the examples' prompts and the empty-prompt hint.
 
 A prior that declares a vocabulary (:mod:`livesketch.vocabulary`: the toy priors) gets prompts made
@@ -41,7 +41,7 @@ def example_prompt(words: dict[str, str] | None) -> str:
 
 
 def reading_line(prompt: object, words: dict[str, str] | None) -> str:
-    """The line under the prompt box: what the declared vocabulary makes of ``prompt`` (fixed
+    """The line below the prompt and prior choice: what the declared vocabulary makes of ``prompt`` (fixed
     sentences, see livesketch.vocabulary); empty for a prior that declares none, and while the box
     is empty (the placeholder holds an example in the prior's words, the vocabulary box lists them)."""
     if words is None or not isinstance(prompt, str):

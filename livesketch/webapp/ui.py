@@ -120,9 +120,10 @@ def build_page(services: Services) -> gr.Blocks:
                     max_length=config.max_prompt_chars,
                     elem_id="prompt",
                 )
-                # what the chosen prior's declared vocabulary makes of the prompt, before Run
-                reading = gr.HTML(elem_id="prompt-reading")
                 prior_choice = gr.Radio(prior_choices(config), value=DEFAULT_CHOICE, label="Prior", elem_id="prior")
+                # what the chosen prior's declared vocabulary makes of the prompt, before Run; below the
+                # radio, not between it and the prompt box: a block there splits their form group (18 px)
+                reading = gr.HTML(visible=False, elem_id="prompt-reading")
                 vocabulary = gr.HTML(views.toy_vocabulary(), visible=config.prior == TOY, elem_id="toy-vocabulary")
                 reference = UploadField(
                     label="Reference video for fit (GIF, MP4 or animated SVG)",
@@ -311,7 +312,7 @@ def build_page(services: Services) -> gr.Blocks:
             show_progress="hidden",
             api_visibility="private",
         )
-        # The line under the prompt box, refreshed as the prompt or the prior choice changes (no parse).
+        # The line below the prompt and prior choice, refreshed as the prompt or the prior choice changes (no parse).
         reading_event = dict(
             fn=lambda text, choice, shown: handlers.prompt_changed(services, text, choice, shown),
             inputs=[prompt, prior_choice, progress],
