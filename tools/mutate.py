@@ -1357,7 +1357,7 @@ MUTATIONS = (
     Mutation(
         "empty-prompt-refusal-stays",
         "livesketch/webapp/handlers.py",
-        (('    return line, "" if typed and refused else gr.skip()\n', "    return line, gr.skip()\n"),),
+        ((', "" if typed and refused else gr.skip()\n', ", gr.skip()\n"),),
         (PAGE_PROMPT + "test_typing_a_prompt_clears_the_empty_prompt_refusal_only",),
         "the empty-prompt refusal stays after a prompt is typed",
     ),
