@@ -20,7 +20,7 @@ from gradio.utils import get_upload_folder
 from livesketch.animation import load_animation
 from livesketch.errors import LiveSketchError, SketchError
 from livesketch.metrics import describe_motion
-from livesketch.webapp import capacity, tracking, views
+from livesketch.webapp import capacity, prompting, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices, regular_file
 from livesketch.webapp.parsing import BusyError
@@ -190,6 +190,27 @@ def prior_settings(services: Services, choice: str) -> tuple:
         base.get("motion", 0.5),
         *(getattr(weights, k) for k in GLOBAL_WEIGHTS),
     )
+
+
+def prompt_changed(services: Services, prompt: object, choice: object, progress: object) -> tuple:
+    """(the line below the prompt and prior choice, progress) as the prompt or the prior choice changes: what
+    the chosen prior's declared vocabulary makes of the prompt, the line hidden when there is
+    nothing to say (a prior without one, an empty box: the page keeps its layout), and the
+    empty-prompt refusal cleared once a prompt is typed."""
+    line = prompting.reading_line(prompt, prompting.prior_vocabulary(choice_prior(services.config, choice)))
+    typed = isinstance(prompt, str) and prompt.strip()
+    refused = isinstance(progress, str) and 'data-field="prompt"' in progress  # views.message's mark
+    return gr.update(value=line, visible=bool(line)), "" if typed and refused else gr.skip()
+
+
+def prompt_hints(services: Services, choice: object, example_sets: list[str]) -> tuple:
+    """(the prompt box's placeholder, then per example set a visibility) for a prior choice: the
+    chosen prior's own kind of prompt, and the examples of ``example_sets`` (the radio value each set
+    is for) made for it; fit shows the configured prior's."""
+    config = services.config
+    shown = choice if choice in example_sets else example_sets[0]
+    placeholder = prompting.example_prompt(prompting.prior_vocabulary(choice_prior(config, shown)))
+    return gr.update(placeholder=placeholder), *(gr.update(visible=value == shown) for value in example_sets)
 
 
 def expected_time(services: Services, choice: object, steps: object, frames: object) -> str:
