@@ -48,6 +48,8 @@ API = "tests/test_harden_api.py::"
 API_REPORTED = API + "test_the_reported_values_are_refused_in_one_line"
 #: cairo parity of self-overlapping and even-odd fills
 FILL_RULE = "tests/test_raster_fill_rule.py::"
+#: the fifteen motion classes on analytic clips
+MOTION_CLASSES = "tests/test_motion_classes.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1322,6 +1324,53 @@ MUTATIONS = (
             FILL_RULE + "test_the_even_odd_rule_survives_load_export_and_reload",
         ),
         "even-odd fills are drawn by the non-zero rule and non-zero ones by the even-odd rule",
+    ),
+    Mutation(
+        "motion-returns-dropped",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "return span >= threshold and inside and abs(float(track[-1] - track[0])) <= span / 2.0",
+                "return span >= threshold",
+            ),
+        ),
+        (
+            MOTION_CLASSES + "test_a_one_way_translation_is_not_bouncing",
+            MOTION_CLASSES + "test_a_half_sway_that_does_not_come_back_is_not_swaying",
+        ),
+        "a one-way move whose range passes counts as periodic (goes and comes back)",
+    ),
+    Mutation(
+        "motion-wave-travel-dropped",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "return bool(steady) and abs(float(steps.sum())) >= WAVE_TRAVEL and amplitude >= WAVE",
+                "return amplitude >= WAVE",
+            ),
+        ),
+        (MOTION_CLASSES + "test_a_standing_wave_is_not_waving",),
+        "a standing wave (no travel) is named waving",
+    ),
+    Mutation(
+        "motion-explained-ignored",
+        "livesketch/metrics/motion_classes.py",
+        (("if share is not None and share >= EXPLAINED}", "if share is not None}"),),
+        (MOTION_CLASSES + "test_a_flap_buried_in_noise_is_not_flapping",),
+        "a non-rigid motion is named however little of the residual its generators explain",
+    ),
+    Mutation(
+        "motion-rigid-first",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "    named = non_rigid(frames, canvas)\n    if named is not None:\n        return named\n",
+                "    if rigid(frames, canvas) not in ('still', 'unclear'):\n        return rigid(frames, canvas)\n"
+                "    named = non_rigid(frames, canvas)\n    if named is not None:\n        return named\n",
+            ),
+        ),
+        (MOTION_CLASSES + "test_non_rigid_and_periodic_motions_win_over_a_drift",),
+        "the rigid motions are checked before the non-rigid and periodic ones",
     ),
 )
 

@@ -52,7 +52,14 @@ def similarity_to_first(frames: np.ndarray) -> Similarity:
     frames = np.asarray(frames, dtype=np.float64)
     if frames.ndim != 3 or frames.shape[-1] != 2 or frames.shape[1] < 1:
         raise ValueError(f"frames must have shape (F, N, 2); got {frames.shape}")
-    base = frames[0]
+    return fit_similarity(frames[0], frames)[0]
+
+
+def fit_similarity(base: np.ndarray, frames: np.ndarray) -> tuple[Similarity, np.ndarray]:
+    """The least-squares similarity from (N, 2) ``base`` to every frame of (F, N, 2), and what it
+    leaves: the (F, N, 2) residual vectors ``frame - fitted`` (their rms is ``residual_px``)."""
+    base = np.asarray(base, dtype=np.float64)
+    frames = np.asarray(frames, dtype=np.float64)
     base_mean = base.mean(axis=0)
     means = frames.mean(axis=1)
     p = base - base_mean
@@ -66,9 +73,9 @@ def similarity_to_first(frames: np.ndarray) -> Similarity:
     rotated = np.stack(
         [cos[:, None] * p[:, 0] - sin[:, None] * p[:, 1], sin[:, None] * p[:, 0] + cos[:, None] * p[:, 1]], axis=-1
     )
-    fitted = scale[:, None, None] * rotated + means[:, None, :]
-    residual = np.sqrt(np.mean(np.sum((fitted - frames) ** 2, axis=-1), axis=-1))
-    return Similarity(means - base_mean, np.degrees(angle), scale, residual)
+    left = frames - (scale[:, None, None] * rotated + means[:, None, :])
+    residual = np.sqrt(np.mean(np.sum(left**2, axis=-1), axis=-1))
+    return Similarity(means - base_mean, np.degrees(angle), scale, residual), left
 
 
 def displacement(frames: np.ndarray) -> np.ndarray:
