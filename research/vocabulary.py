@@ -121,7 +121,7 @@ def measure(
     """The four measurements (module docstring) as a dict."""
     import torch
 
-    from livesketch.prior.toy.world import MOTIONS, WorldConfig, caption, render_clips
+    from livesketch.prior.toy.world import MOTIONS, RIGID, WorldConfig, caption, render_clips
 
     tokenizer, text, unet, vae, scheduler = _components(prior)
     scale = vae.config.scaling_factor
@@ -146,7 +146,7 @@ def measure(
     gen = torch.Generator().manual_seed(seed)
     with torch.no_grad():
         empty = embed([""] * samples)
-        for motion, phrase in MOTIONS.items():
+        for motion, phrase in ((m, MOTIONS[m]) for m in RIGID):  # the rigid motions this probe measures
             cond = embed([f"A cat {phrase}."] * samples)
             z = torch.randn((samples, unet.config.in_channels, frames, side, side), generator=gen)
             scheduler.set_timesteps(ddim_steps)
@@ -164,7 +164,7 @@ def measure(
         report["generation"] = generation
 
         videos, labels = render_clips(clips, HELD_OUT_SEED, world)
-        names = list(MOTIONS)
+        names = list(world.motions)
         keep = [i for i, label in enumerate(labels) if names[label] in REVERSED]
         x = videos[keep].float() / 127.5 - 1.0
         n = len(keep)
@@ -219,7 +219,7 @@ def sds_directions(
     import livesketch
     from livesketch.prior import load_prior
     from livesketch.prior.recommended import recommended
-    from livesketch.prior.toy.world import MOTIONS, WorldConfig
+    from livesketch.prior.toy.world import MOTIONS, RIGID, WorldConfig
     from livesketch.raster import Rasterizer
     from research.stillness import descents
 
@@ -230,7 +230,7 @@ def sds_directions(
     canvas = float(sketch.canvas)
     render = Rasterizer(sketch, size=settings.get("size", 64))
     out = {}
-    for motion in motions or tuple(MOTIONS):
+    for motion in motions or RIGID:
         prompt = model.encode_prompt(f"A {subject} {MOTIONS[motion]}.")
         d = descents(
             model, render, points, frames, canvas, prompt, (0.0,) * 4, settings.get("guidance_local", 30.0), draws, seed
@@ -244,7 +244,7 @@ def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict
     of each drawing in ``firsts`` (N, 3, H, W) uint8 held still over the prior's frames."""
     import torch
 
-    from livesketch.prior.toy.world import MOTIONS, WorldConfig
+    from livesketch.prior.toy.world import MOTIONS, RIGID, WorldConfig
 
     n, frames, scale = len(firsts), WorldConfig().frames, vae.config.scaling_factor
     latents = vae.encode(firsts.float() / 127.5 - 1.0).latent_dist.mean * scale
@@ -255,7 +255,7 @@ def _still_drawings(embed, unet, vae, scheduler, firsts, timesteps, gen) -> dict
         noisy = scheduler.add_noise(held, torch.randn(held.shape, generator=gen), steps)
         ab = scheduler.alphas_cumprod[t]
         row = {}
-        for motion, phrase in MOTIONS.items():
+        for motion, phrase in ((m, MOTIONS[m]) for m in RIGID):
             eps = unet(noisy, steps, encoder_hidden_states=embed([f"A cat {phrase}."] * n)).sample
             x0 = (noisy - (1 - ab).sqrt() * eps) / ab.sqrt()
             dx, dy, ratio = ink_motion(decoded_grey(vae, x0))

@@ -19,7 +19,8 @@ def toy_folder() -> Path:
 
 
 def vocabulary() -> dict[str, str]:
-    """Motion name -> the phrase a prompt uses for it (see ``world.MOTIONS``)."""
-    from livesketch.prior.toy.world import MOTIONS
+    """Motion name -> the phrase a prompt uses for it: the motions the shipped weights were trained
+    on (their ``training.json``; ``world.MOTIONS`` holds every motion the world can draw)."""
+    import json
 
-    return dict(MOTIONS)
+    return dict(json.loads((toy_folder() / "training.json").read_text(encoding="utf-8"))["vocabulary"])

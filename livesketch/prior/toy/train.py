@@ -172,9 +172,11 @@ def _bar(total: int, desc: str, progress: bool):
     return tqdm(total=total, desc=desc, unit="step", disable=not progress, dynamic_ncols=True)
 
 
-def _corpus() -> list[str]:
+def _corpus(motions: tuple[str, ...]) -> list[str]:
+    """The words the tokenizer of a first stage learns its merges from: the phrases of the world's
+    ``motions``, the templates and the subjects."""
     words = (
-        " ".join(list(MOTIONS.values()) + list(TEMPLATES))
+        " ".join([MOTIONS[m] for m in motions] + list(TEMPLATES))
         .replace("{subject}", "")
         .replace("{phrase}", "")
         .replace(".", "")
@@ -334,9 +336,10 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     init_record = _record(Path(cfg.init)) if cfg.init else None  # before the world is drawn: fail fast
     if cfg.anchor_frame not in ANCHOR_FRAMES:
         raise ValueError(f"unknown anchor_frame {cfg.anchor_frame!r}; choose one of {', '.join(ANCHOR_FRAMES)}")
-    unknown = set(cfg.motion_weights) - set(MOTIONS)
+    names = list(cfg.world.motions)
+    unknown = set(cfg.motion_weights) - set(names)
     if unknown:
-        raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(MOTIONS)}")
+        raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(names)}")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
     torch.manual_seed(cfg.seed)
@@ -351,7 +354,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         vae_curve, unet_before = previous["vae"], previous["unet"]
         vae_final = previous["record"]["final_loss"]["vae"]
     else:
-        vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus())
+        vocab_size = write_tiny_tokenizer(directory / "tokenizer", num_merges=400, corpus=_corpus(cfg.world.motions))
         tokenizer = CLIPTokenizer.from_pretrained(directory / "tokenizer")
         ids = {
             "vocab_size": vocab_size,
@@ -380,11 +383,10 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     unet, text = parts.unet.train(), parts.text_encoder.train()
     params = [*unet.parameters(), *text.parameters()]
     if cfg.text_probe_weight:
-        probe = torch.nn.Linear(text.config.hidden_size, len(MOTIONS))
+        probe = torch.nn.Linear(text.config.hidden_size, len(names))
         params += [*probe.parameters()]
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
     alphas = parts.scheduler.alphas_cumprod
-    names = list(MOTIONS)
     clip_weights = torch.tensor([float(cfg.motion_weights.get(names[label], 1.0)) for label in labels])
     losses: list[float] = []
     t = time.perf_counter()
@@ -397,7 +399,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             "config": asdict(cfg) | ({"init": Path(cfg.init).name} if cfg.init else {}),  # no machine paths
             "steps_done": done,
             "scaling_factor": scaling,
-            "vocabulary": MOTIONS,
+            "vocabulary": {m: MOTIONS[m] for m in names},
             "times_s": {k: round(v, 1) for k, v in times.items()}
             | {"unet_s": round(time.perf_counter() - t, 1), "total_s": round(time.perf_counter() - t0, 1)},
             "parameters": parts.parameter_counts(),
@@ -464,8 +466,8 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
     (directory / "README.md").write_text(
         "# livesketch toy prior\n\n"
         "A small TextToVideoSD checkpoint trained by `livesketch prior train-toy` on procedural "
-        "line drawings moving in nine ways (see training.json for the settings and times). Vocabulary: "
-        + "; ".join(MOTIONS.values())
+        f"line drawings moving in {len(names)} ways (see training.json for the settings and times). Vocabulary: "
+        + "; ".join(MOTIONS[m] for m in names)
         + ".\n",
         encoding="utf-8",
     )

@@ -1,9 +1,9 @@
-"""The toy prior's world: procedural line drawings on white moving in one of nine known ways.
+"""The toy prior's world: procedural line drawings on white moving in one of fifteen known ways.
 
 A *subject* is a random line drawing on the 256 px canvas: a few simple shapes (ellipses, boxes,
 stars, polygons: closed cubic strokes) and free cubic strokes, in varied widths and dark colours,
-or one of the project's example sketches, at a random size and place. A *clip* moves the whole
-subject rigidly over ``frames`` frames, linearly in time from its start:
+or one of the project's example sketches, at a random size and place. A clip of one of the nine
+*rigid* motions (:data:`RIGID`) moves the whole subject over ``frames`` frames, linearly in time:
 
 * translation by 25-35 % of the canvas side to the left / right / up / down;
 * rotation by 45-60 degrees about the subject's centre, clockwise or counterclockwise on screen
@@ -11,8 +11,27 @@ subject rigidly over ``frames`` frames, linearly in time from its start:
 * scaling about the centre to x1.4-1.6 (growing) or x0.6-0.7 (shrinking);
 * staying still.
 
-Every magnitude is well above the thresholds ``livesketch bench follow`` classifies with (10 % of
-the side, 15 degrees, 15 % of scale), so the motions are unambiguous. Frames are drawn by the
+The six others go and come back over one cycle ``w(f) = sin(2 pi f / frames)`` (a loop: the
+frame after the last would be the first; the drawn pose at frame 0 and, for an even count, halfway,
+and for all but the wobble and the pulse, the mean pose), always the same way round (up, clockwise,
+larger, to the right first), so the prompt names one motion and not two mirror images of it.
+With ``u`` in [-1, 1] across the drawing's box (left to right), ``v`` in [0, 1] up it (0 at the
+lowest point), ``C`` the canvas side:
+
+* periodic, a similarity in every frame: bouncing, the centre moved by ``-(b / 2) C w`` in y
+  (a bounce of height ``b`` = 10-14 % of the side); wobbling, turned by ``(a / 2) w`` about the
+  centre (``a`` = 30-40 degrees from one side to the other); pulsing, scaled by ``r ** (w / 2)``
+  (largest over smallest ``r`` = 1.3-1.4);
+* non-rigid: swaying, every point moved sideways by ``(s / 2) C w v^2`` (the base still, the top
+  swinging by ``s`` = 10-20 % of the side); flapping, moved up by ``(h / 2) C w |u|`` (both sides
+  together, the tips by ``h`` = 10-16 %); waving, moved down by ``A C sin(2 pi u - 2 pi f /
+  frames)``, a wave of amplitude ``A`` = 4-8 % travelling one wavelength to the right over the clip.
+
+Every magnitude is well above the thresholds :mod:`livesketch.metrics.motion_classes` names the
+motions with (10 % of the side, 15 degrees, 15 % of scale; a bounce's range 8 %, a wobble's 15
+degrees, a pulse's 15 %; a sway's or flap's range 3 %, a wave's amplitude 2 %), so the motions are
+unambiguous. A world draws only the motions its config lists (``WorldConfig.motions``, by default
+the nine rigid ones, so the stages trained before the other six keep their clips). Frames are drawn by the
 project's own rasterizer at the size ``animate`` renders and brought to the prior's resolution by
 the same ``fit_frames`` the prior applies, so the prior is trained on exactly what it will score.
 Captions name a random subject word (so the model learns to ignore it) and the motion phrase;
@@ -34,7 +53,7 @@ from livesketch.sketch import Sketch
 
 CANVAS = 256
 
-#: motion name -> the phrase prompts use for it (the toy prior's whole vocabulary)
+#: motion name -> the phrase prompts use for it (every motion the world can draw)
 MOTIONS = {
     "left": "moving to the left",
     "right": "moving to the right",
@@ -45,7 +64,15 @@ MOTIONS = {
     "growing": "growing",
     "shrinking": "shrinking",
     "still": "staying still",
+    "bouncing": "bouncing up and down",
+    "wobbling": "wobbling",
+    "pulsing": "pulsing",
+    "swaying": "swaying from side to side",
+    "waving": "waving",
+    "flapping": "flapping",
 }
+#: the nine motions that move the whole drawing one way (the shipped prior's first six stages)
+RIGID = ("left", "right", "up", "down", "clockwise", "counterclockwise", "growing", "shrinking", "still")
 
 SUBJECTS = (
     "cat dog horse bird fish butterfly dolphin giraffe ballerina surfer man woman person boy girl "
@@ -73,7 +100,11 @@ class WorldConfig:
         size: render size (px) before fitting to ``resolution`` (what ``animate`` renders at).
         resolution: side of the frames the prior sees.
         extent: range of the subject's larger side as a fraction of the canvas.
-        translate, rotate_deg, grow, shrink: motion magnitude ranges over the whole clip.
+        translate, rotate_deg, grow, shrink: rigid motion magnitude ranges over the whole clip.
+        bounce, wobble_deg, pulse, sway, flap, wave: ranges of the bounce's height, the wobble's
+            angle from one side to the other, the pulse's largest over smallest scale, the sway's
+            top and the flap's tips from one side to the other and the wave's amplitude (lengths
+            as fractions of the canvas side; module docstring).
         example_share: share of subjects taken from the project's example sketches.
         posed_at: the frame at which a clip's subject has the drawn place and size: ``first`` (the
             clip starts there) or ``middle`` (it passes there halfway). With ``first`` the place
@@ -88,6 +119,8 @@ class WorldConfig:
             was read wrongly: "A sapceship moving to the right." (the paper's file name; 7
             tokens) and "A cat cat cat cat cat cat moving to the right." moved a sketch left.
             ``0`` draws no extra random number, so earlier stages' captions stay as they were.
+        motions: the motions the world draws (keys of :data:`MOTIONS`), equally often and in this
+            order of labels. The default, the nine rigid ones, is what the first six stages drew.
     """
 
     frames: int = 8
@@ -101,10 +134,22 @@ class WorldConfig:
     example_share: float = 0.1
     posed_at: str = "first"
     made_up: float = 0.0
+    bounce: tuple[float, float] = (0.10, 0.14)
+    wobble_deg: tuple[float, float] = (30.0, 40.0)
+    pulse: tuple[float, float] = (1.3, 1.4)
+    sway: tuple[float, float] = (0.10, 0.20)
+    flap: tuple[float, float] = (0.10, 0.16)
+    wave: tuple[float, float] = (0.04, 0.08)
+    motions: tuple[str, ...] = RIGID
 
     def __post_init__(self):
         if self.posed_at not in POSED_AT:
             raise ValueError(f"unknown posed_at {self.posed_at!r}; choose one of {', '.join(POSED_AT)}")
+        unknown = [m for m in self.motions if m not in MOTIONS]
+        if unknown:
+            raise ValueError(f"unknown motion {unknown[0]!r} in motions; choose from {', '.join(MOTIONS)}")
+        if not self.motions or len(set(self.motions)) != len(self.motions):
+            raise ValueError(f"motions must name at least one motion, each once; got {list(self.motions)}")
 
 
 def caption(motion: str, rng: np.random.Generator, config: WorldConfig = WorldConfig()) -> str:
@@ -264,7 +309,40 @@ def motion_points(
         return centre + p[None] * r**u
     if motion == "still":
         return np.repeat(points[None], frames, axis=0)
+    if motion in MOTIONS:
+        return _cycle(points, motion, frames, rng, config)
     raise ValueError(f"unknown motion {motion!r}; choose one of {', '.join(MOTIONS)}")
+
+
+def _box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``u`` in [-1, 1] across the box of (N, 2) ``points``, ``v`` in [0, 1] up it (0 at the lowest)."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    width, height = np.where(high - low > 0, high - low, 1.0)
+    return 2.0 * (points[:, 0] - low[0]) / width - 1.0, (high[1] - points[:, 1]) / height
+
+
+def _cycle(points: np.ndarray, motion: str, frames: int, rng: np.random.Generator, config: WorldConfig) -> np.ndarray:
+    """(frames, N, 2) control points of a motion that goes and comes back (module docstring)."""
+    f = np.arange(frames)[:, None]
+    w = np.sin(2.0 * math.pi * f / frames)
+    centre = points.mean(axis=0)
+    p = points - centre
+    u, v = _box(points)
+    zero = np.zeros_like(w * u)
+    if motion == "bouncing":
+        return points[None] + np.stack([zero, zero - rng.uniform(*config.bounce) / 2.0 * CANVAS * w], axis=-1)
+    if motion == "wobbling":
+        a = math.radians(rng.uniform(*config.wobble_deg)) / 2.0 * w
+        c, s = np.cos(a), np.sin(a)
+        return centre + np.stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]], axis=-1)
+    if motion == "pulsing":
+        return centre + p[None] * (rng.uniform(*config.pulse) ** (w / 2.0))[:, :, None]
+    if motion == "swaying":
+        return points[None] + np.stack([rng.uniform(*config.sway) / 2.0 * CANVAS * w * v * v, zero], axis=-1)
+    if motion == "flapping":
+        return points[None] + np.stack([zero, zero - rng.uniform(*config.flap) / 2.0 * CANVAS * w * np.abs(u)], axis=-1)
+    wave = rng.uniform(*config.wave) * CANVAS * np.sin(2.0 * math.pi * u - 2.0 * math.pi * f / frames)
+    return points[None] + np.stack([zero, wave], axis=-1)
 
 
 def render_clips(
@@ -272,9 +350,9 @@ def render_clips(
 ) -> tuple[torch.Tensor, np.ndarray]:
     """``count`` clips as uint8 (count, frames, 3, res, res) and their motion indices (count,).
 
-    Motions cycle through ``MOTIONS`` so every one is equally frequent. ``augment_share`` of the
-    clips get the SDS augmentation (one random perspective + crop for the whole clip), so the prior
-    also knows warped renderings.
+    Motions cycle through ``config.motions`` (the labels index it) so every one is equally frequent.
+    ``augment_share`` of the clips get the SDS augmentation (one random perspective + crop for the
+    whole clip), so the prior also knows warped renderings.
     """
     from livesketch.optim.augment import augment
     from livesketch.prior.frames import fit_frames
@@ -283,7 +361,7 @@ def render_clips(
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     maker = SubjectMaker(config)
-    names = list(MOTIONS)
+    names = list(config.motions)
     res = config.resolution
     clips = torch.empty((count, config.frames, 3, res, res), dtype=torch.uint8)
     labels = np.arange(count) % len(names)
