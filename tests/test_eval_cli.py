@@ -99,3 +99,30 @@ def test_web_result_keeps_the_pictures_and_says_the_motion(tmp_path):
     assert stored.motion.name == "motion.svg" and stored.onion.name == "onion.svg"
     panel = views.motion_panel(describe_motion(animation), stored.motion.read_text(), stored.onion.read_text())
     assert "Motion: moves 11% of the canvas to the left, jitter low." in panel and panel.count("<img ") == 2
+
+
+def swaying(frames: int = 8) -> livesketch.Animation:
+    """fish.svg swaying: each point moved sideways by 7.5 % of the side x sin(2 pi f / frames) x v^2
+    (v the height above the drawing's lowest point, 0 to 1)."""
+    sketch = livesketch.load_svg(FISH)
+    y = sketch.points[:, 1]
+    v = (y.max() - y) / (y.max() - y.min())
+    shift = 0.075 * sketch.canvas * np.sin(2 * np.pi * np.arange(frames) / frames)[:, None] * v**2
+    return livesketch.Animation(sketch, sketch.points[None] + np.stack([shift, 0 * shift], axis=-1))
+
+
+def test_eval_and_the_page_name_the_motion_with_its_phrase(tmp_path, capsys):
+    """The row's ``motion`` is the motion classes' name, the text names it with its phrase, and
+    the page's motion summary says it; a slide of 11 % is still named "moving to the left"."""
+    from livesketch.metrics import name_motion
+    from livesketch.webapp import views
+
+    sway, slide = swaying().write_svg(tmp_path / "sway.svg"), sliding(-4.0).write_svg(tmp_path / "slide.svg")
+    assert main(["eval", str(sway), str(slide), "--no-models"]) == 0
+    out = capsys.readouterr().out
+    assert "sway.svg: swaying from side to side; " in out and "slide.svg: moving to the left; moves 11%" in out
+    assert main(["eval", str(sway), "--no-models", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["motion"] == "swaying" and row["still"]["motion"] == "still"
+    panel = views.motion_panel("stays in place", "<svg/>", "<svg/>", name_motion(swaying()))
+    assert "Named motion: <q>swaying from side to side</q>." in panel

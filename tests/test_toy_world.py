@@ -44,3 +44,10 @@ def test_the_world_draws_the_motions_its_config_lists():
         WorldConfig(motions=("left", "dancing"))
     with pytest.raises(ValueError, match="each once"):
         WorldConfig(motions=("left", "left"))
+
+
+def test_the_metrics_name_each_motion_with_the_worlds_phrase():
+    """What eval and the page say of a motion is the phrase a prompt asks for it with."""
+    from livesketch.metrics.motion_classes import NAMES, PHRASES
+
+    assert {m: PHRASES[m] for m in MOTIONS} == MOTIONS and set(NAMES) == set(MOTIONS) | {"unclear"}

@@ -1,6 +1,7 @@
 """``livesketch eval ANIMATION.svg|OUT_DIR...`` and ``livesketch eval --suite paper``.
 
-Prints a table (or ``--json``) of the weight-free motion metrics and the paper's CLIP / X-CLIP
+Prints a table (or ``--json``) of the weight-free motion metrics (the named motion among them, one
+of the fifteen of :mod:`livesketch.metrics.motion_classes`) and the paper's CLIP / X-CLIP
 metrics, each animation with its still baseline. When a model cannot be had (offline, not cached)
 the weight-free metrics still print, its columns stay empty (null), and one line on stderr names
 the model and how to point at a folder; the exit status is then 2.
@@ -161,7 +162,7 @@ def _work(args: argparse.Namespace) -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Evaluate, print, and exit 2 when a model was missing."""
-    from livesketch.metrics import mean_and_stderr
+    from livesketch.metrics import mean_and_stderr, named
     from livesketch.metrics.table import format_table
 
     work = _work(args)
@@ -177,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_table(rows, names))
         for name, row in zip(names, rows):
-            print(f"{name}: {row['summary']}")
+            print(f"{name}: {named(row) + '; ' if 'motion' in row else ''}{row['summary']}")
     if problems:
         print(f"livesketch: error: {'; '.join(problems)}", file=sys.stderr)
         return 2

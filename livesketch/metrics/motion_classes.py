@@ -64,6 +64,25 @@ PERIODIC = ("bouncing", "wobbling", "pulsing")
 NON_RIGID = ("swaying", "waving", "flapping")
 #: every name :func:`classify` returns
 NAMES = (*NON_RIGID, *PERIODIC, *RIGID, "unclear")
+#: name -> the phrase a prompt uses for it (the toy world's) and what ``unclear`` says
+PHRASES = {
+    "left": "moving to the left",
+    "right": "moving to the right",
+    "up": "moving up",
+    "down": "moving down",
+    "clockwise": "rotating clockwise",
+    "counterclockwise": "rotating counterclockwise",
+    "growing": "growing",
+    "shrinking": "shrinking",
+    "still": "staying still",
+    "bouncing": "bouncing up and down",
+    "wobbling": "wobbling",
+    "pulsing": "pulsing",
+    "swaying": "swaying from side to side",
+    "waving": "waving",
+    "flapping": "flapping",
+    "unclear": "no clear motion",
+}
 
 
 def _frames(frames: np.ndarray) -> np.ndarray:

@@ -1,6 +1,7 @@
 """One animation's evaluation row, the still baseline beside it, and a summary in words.
 
-The row's similarity keys describe the transform from the first frame to the last
+The row names the motion (``motion``: :func:`livesketch.metrics.motion_classes.classify`, one of
+its fifteen classes or ``unclear``). Its similarity keys describe the transform from the first frame to the last
 (``translation_px``, ``rotation_deg``, ``scale``, ``residual_px``); because a looping animation
 ends where it starts, the row also carries the largest excursion over all frames
 (``translation_max_px``, ``rotation_max_deg``, ``scale_range``, ``residual_mean_px``), and the
@@ -22,6 +23,7 @@ import numpy as np
 
 from livesketch.metrics.geometry import relative_drift, stroke_areas, stroke_lengths
 from livesketch.metrics.motion import displacement, jitter, loop_error, similarity_to_first, step_size
+from livesketch.metrics.motion_classes import PHRASES, classify
 
 #: jitter_px2 bounds of the words "low" / "moderate" (above: "high"): rms second differences of
 #: 0.7 px and 2 px per frame, i.e. white noise of sigma 0.2 px and 0.6 px (jitter = 12 sigma^2)
@@ -63,6 +65,7 @@ def motion_row(sketch, frames: np.ndarray) -> dict[str, Any]:
     return {
         "frames": int(len(frames)),
         "canvas": int(sketch.canvas),
+        "motion": classify(frames, float(sketch.canvas)),
         "translation_px": [_r(v) for v in sim.translation[-1]],
         "rotation_deg": _r(sim.rotation_deg[-1]),
         "scale": _r(sim.scale[-1]),
@@ -124,9 +127,19 @@ def summary(row: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
+def named(row: dict[str, Any]) -> str:
+    """The phrase of a row's named motion ("swaying from side to side", "no clear motion")."""
+    return PHRASES[row["motion"]]
+
+
 def describe_motion(animation) -> str:
     """The summary in words of an :class:`~livesketch.animation.Animation`'s motion."""
     return summary(motion_row(animation.sketch, animation.frames))
+
+
+def name_motion(animation) -> str:
+    """The phrase of an :class:`~livesketch.animation.Animation`'s named motion (:func:`named`)."""
+    return PHRASES[classify(animation.frames, float(animation.sketch.canvas))]
 
 
 def evaluate(animation, prompt: str | None = None, *, reference=None, clip=None, xclip=None) -> dict[str, Any]:

@@ -19,7 +19,7 @@ from gradio.utils import get_upload_folder
 
 from livesketch.animation import load_animation
 from livesketch.errors import LiveSketchError, SketchError
-from livesketch.metrics import describe_motion
+from livesketch.metrics import describe_motion, name_motion
 from livesketch.webapp import capacity, tracking, views
 from livesketch.webapp.config import HOST, TOY, AppConfig
 from livesketch.webapp.forms import RunForm, choice_prior, prior_choices, regular_file
@@ -372,6 +372,7 @@ def _finish(
             describe_motion(animation),
             stored.motion.read_text(encoding="utf-8"),
             stored.onion.read_text(encoding="utf-8"),
+            name_motion(animation),
         ),
     )
 

@@ -21,10 +21,12 @@ def animation_img(svg: str, label: str) -> str:
     return f'<img alt="{html.escape(label)}" src="data:image/svg+xml;base64,{data}">'
 
 
-def motion_panel(summary: str, motion_svg: str, onion_svg: str) -> str:
-    """The motion in words beside the onion skin and the motion chart (both the project's SVGs)."""
+def motion_panel(summary: str, motion_svg: str, onion_svg: str, named: str | None = None) -> str:
+    """The motion in words and the phrase of the motion it is named as (``named``), beside the onion
+    skin and the motion chart (both the project's SVGs)."""
+    phrase = f"<p>Named motion: <q>{html.escape(named)}</q>.</p>" if named else ""
     return (
-        f'<div class="ls-motion"><p>Motion: {html.escape(summary)}.</p>'
+        f'<div class="ls-motion"><p>Motion: {html.escape(summary)}.</p>{phrase}'
         '<div style="display:flex;flex-wrap:wrap;gap:8px;align-items:flex-start">'
         f"{animation_img(onion_svg, 'every frame overlaid, earliest faintest')}"
         f"{animation_img(motion_svg, 'translation, rotation, scale and loss over the run')}</div></div>"
