@@ -138,6 +138,7 @@ def test_draw_run_preview_result_download_share(page, browser):
     run_and_wait(page)
     assert page.evaluate("window.__previews.size") >= 2
     expect(page.locator("#motion-view")).to_contain_text("Motion: ", timeout=WAIT)  # the summary in words
+    expect(page.locator("#motion-view")).to_contain_text("Named motion: ", timeout=WAIT)  # its class's phrase
     expect(page.locator("#motion-view img")).to_have_count(2)  # onion skin and motion chart
 
     svg = etree.fromstring(download(page, "animation.svg"))

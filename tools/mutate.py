@@ -1372,6 +1372,39 @@ MUTATIONS = (
         (MOTION_CLASSES + "test_non_rigid_and_periodic_motions_win_over_a_drift",),
         "the rigid motions are checked before the non-rigid and periodic ones",
     ),
+    Mutation(
+        "eval-motion-unnamed",
+        "livesketch/metrics/report.py",
+        (('"motion": classify(frames, float(sketch.canvas)),', '"motion": "unclear",'),),
+        ("tests/test_eval_cli.py::test_eval_and_the_page_name_the_motion_with_its_phrase",),
+        "eval's row and text name no motion",
+    ),
+    Mutation(
+        "world-wave-standing",
+        "livesketch/prior/toy/world.py",
+        (
+            (
+                "np.sin(2.0 * math.pi * u - 2.0 * math.pi * f / frames)",
+                "np.sin(2.0 * math.pi * u) * np.sin(2.0 * math.pi * f / frames)",
+            ),
+        ),
+        ("tests/test_toy_world.py::test_every_world_motion_is_named_as_itself",),
+        "the world's wave stands instead of travelling",
+    ),
+    Mutation(
+        "world-all-motions-by-default",
+        "livesketch/prior/toy/world.py",
+        (("    motions: tuple[str, ...] = RIGID\n", "    motions: tuple[str, ...] = tuple(MOTIONS)\n"),),
+        ("tests/test_toy_world.py::test_the_world_draws_the_motions_its_config_lists",),
+        "a stage that lists no motions draws all fifteen (the six stages' worlds change)",
+    ),
+    Mutation(
+        "page-motion-unnamed",
+        "livesketch/webapp/handlers.py",
+        (("            name_motion(animation),\n", ""),),
+        ("tests/test_app_browser.py::test_draw_run_preview_result_download_share",),
+        "the page's motion summary names no motion",
+    ),
 )
 
 
