@@ -56,6 +56,8 @@ PAGE_FEEDBACK = "tests/test_app_feedback.py::"
 #: the prompt read against a prior's declared vocabulary, and the page's words about it
 PROMPT = "tests/test_prompt_vocabulary.py::"
 PAGE_PROMPT = "tests/test_app_prompt_reading.py::"
+#: the fifteen motion classes on analytic clips
+MOTION_CLASSES = "tests/test_motion_classes.py::"
 
 MUTATIONS = (
     Mutation(
@@ -1698,6 +1700,86 @@ MUTATIONS = (
         ((', "" if typed and refused else gr.skip()\n', ", gr.skip()\n"),),
         (PAGE_PROMPT + "test_typing_a_prompt_clears_the_empty_prompt_refusal_only",),
         "the empty-prompt refusal stays after a prompt is typed",
+    ),
+    Mutation(
+        "motion-returns-dropped",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "return span >= threshold and inside and abs(float(track[-1] - track[0])) <= span / 2.0",
+                "return span >= threshold",
+            ),
+        ),
+        (
+            MOTION_CLASSES + "test_a_one_way_translation_is_not_bouncing",
+            MOTION_CLASSES + "test_a_half_sway_that_does_not_come_back_is_not_swaying",
+        ),
+        "a one-way move whose range passes counts as periodic (goes and comes back)",
+    ),
+    Mutation(
+        "motion-wave-travel-dropped",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "return bool(steady) and abs(float(steps.sum())) >= WAVE_TRAVEL and amplitude >= WAVE",
+                "return amplitude >= WAVE",
+            ),
+        ),
+        (MOTION_CLASSES + "test_a_standing_wave_is_not_waving",),
+        "a standing wave (no travel) is named waving",
+    ),
+    Mutation(
+        "motion-explained-ignored",
+        "livesketch/metrics/motion_classes.py",
+        (("if share is not None and share >= EXPLAINED}", "if share is not None}"),),
+        (MOTION_CLASSES + "test_a_flap_buried_in_noise_is_not_flapping",),
+        "a non-rigid motion is named however little of the residual its generators explain",
+    ),
+    Mutation(
+        "motion-rigid-first",
+        "livesketch/metrics/motion_classes.py",
+        (
+            (
+                "    named = non_rigid(frames, canvas)\n    if named is not None:\n        return named\n",
+                "    if rigid(frames, canvas) not in ('still', 'unclear'):\n        return rigid(frames, canvas)\n"
+                "    named = non_rigid(frames, canvas)\n    if named is not None:\n        return named\n",
+            ),
+        ),
+        (MOTION_CLASSES + "test_non_rigid_and_periodic_motions_win_over_a_drift",),
+        "the rigid motions are checked before the non-rigid and periodic ones",
+    ),
+    Mutation(
+        "eval-motion-unnamed",
+        "livesketch/metrics/report.py",
+        (('"motion": classify(frames, float(sketch.canvas)),', '"motion": "unclear",'),),
+        ("tests/test_eval_cli.py::test_eval_and_the_page_name_the_motion_with_its_phrase",),
+        "eval's row and text name no motion",
+    ),
+    Mutation(
+        "world-wave-standing",
+        "livesketch/prior/toy/world.py",
+        (
+            (
+                "np.sin(2.0 * math.pi * u - 2.0 * math.pi * f / frames)",
+                "np.sin(2.0 * math.pi * u) * np.sin(2.0 * math.pi * f / frames)",
+            ),
+        ),
+        ("tests/test_toy_world.py::test_every_world_motion_is_named_as_itself",),
+        "the world's wave stands instead of travelling",
+    ),
+    Mutation(
+        "world-all-motions-by-default",
+        "livesketch/prior/toy/world.py",
+        (("    motions: tuple[str, ...] = RIGID\n", "    motions: tuple[str, ...] = tuple(MOTIONS)\n"),),
+        ("tests/test_toy_world.py::test_the_world_draws_the_motions_its_config_lists",),
+        "a stage that lists no motions draws all fifteen (the six stages' worlds change)",
+    ),
+    Mutation(
+        "page-motion-unnamed",
+        "livesketch/webapp/handlers.py",
+        (("            name_motion(animation),\n", ""),),
+        ("tests/test_app_browser.py::test_draw_run_preview_result_download_share",),
+        "the page's motion summary names no motion",
     ),
 )
 
