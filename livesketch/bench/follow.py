@@ -30,6 +30,16 @@ similarity, and no motion either. So the first frame's pose is measured against 
 ``start_turn_deg`` and ``start_shift_pct`` (its turn and centroid move, % of the side), each
 reported as the mean over animations. An animation that starts from the drawing as drawn keeps
 all three near 0.
+
+Whether the motion stays in view (:mod:`livesketch.metrics.in_view`): per pair, the distance the
+clip travels (``distance_pct``: the first-to-last translation's length, % of the side), its size
+change (``size_change_pct``: ``100 (scale - 1)`` of the same transform), the worst frame's share of
+ink outside the canvas (``ink_outside_pct``; ink is the stroke-band proxy of ``in_view``, taken from
+the written animation's strokes and widths) and the input sketch's margin toward the edge the
+prompted motion heads for (``margin_pct``). Summarised as the median distance over translation
+pairs, the worst ink outside over pairs with at least ``ROOM_PCT`` of margin, and the size change
+over translation and rotation pairs. ``--summary FILE`` writes the figures per motion as JSON
+(:func:`summary`), the file a prior ships as ``follow.json`` (:mod:`livesketch.prior.claims`).
 """
 
 from __future__ import annotations
@@ -37,20 +47,31 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shlex
+import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from livesketch.cli.flags import add_field_flags, field_settings
+
+if TYPE_CHECKING:
+    from livesketch.sketch import Sketch
 
 #: thresholds of the classification: centroid move (fraction of the canvas side), degrees, scale
 TRANSLATION, ROTATION_DEG, SCALE = 0.10, 15.0, 0.15
 SHARED_SKETCHES = Path("../shared/sketches/livesketch")
 #: the measures taken against the input sketch (``Measured`` fields) -> decimals they are reported to
 FROM_INPUT = {"input_residual_pct": 3, "start_size_pct": 2, "start_turn_deg": 2, "start_shift_pct": 2}
+#: the margin (% of the side toward the edge of motion) from which no frame should leave the canvas
+ROOM_PCT = 20.0
+TRANSLATIONS = ("left", "right", "up", "down")
+ROTATIONS = ("clockwise", "counterclockwise")
 
 
 @dataclass(frozen=True)
@@ -67,6 +88,17 @@ class Measured:
     start_size_pct: float | None = None
     start_turn_deg: float | None = None
     start_shift_pct: float | None = None
+    ink_outside_pct: float | None = None
+
+    @property
+    def distance_pct(self) -> float:
+        """How far the clip travels, first to last frame, % of the side."""
+        return float(np.hypot(*self.translation_pct))
+
+    @property
+    def size_change_pct(self) -> float:
+        """The first-to-last size change, %."""
+        return (self.scale - 1.0) * 100.0
 
 
 def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float) -> str:
@@ -87,11 +119,15 @@ def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float
     return "still" if ratios[kind] < 1.0 / 3.0 else "unclear"
 
 
-def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None = None) -> Measured:
+def measure(
+    frames: np.ndarray, canvas: float, input_points: np.ndarray | None = None, sketch: Sketch | None = None
+) -> Measured:
     """Classify (F, N, 2) control points and measure their distortion and jitter (and, given the
     input sketch's (N, 2) points, the ``FROM_INPUT`` measures: the distortion from the input and
-    the first frame's size, turn and shift against it)."""
+    the first frame's size, turn and shift against it; given the strokes, the worst frame's ink
+    outside the canvas)."""
     from livesketch.metrics import similarity_to_first
+    from livesketch.metrics.in_view import ink_outside
 
     sim = similarity_to_first(frames)
     start = {}
@@ -103,6 +139,8 @@ def measure(frames: np.ndarray, canvas: float, input_points: np.ndarray | None =
             "start_turn_deg": abs(float(fit.rotation_deg[1])),
             "start_shift_pct": float(np.hypot(*fit.translation[1])) / canvas * 100.0,
         }
+    if sketch is not None:
+        start["ink_outside_pct"] = float(np.max(ink_outside(sketch, frames))) * 100.0
     dx, dy = sim.translation[-1]
     second = frames[2:] - 2 * frames[1:-1] + frames[:-2] if len(frames) > 2 else np.zeros((1, 1, 2))
     jitter = float(np.mean(np.sum(second**2, axis=-1))) * (256.0 / canvas) ** 2
@@ -123,7 +161,7 @@ def measure_svg(path: Path, input_points: np.ndarray | None = None) -> Measured:
     from livesketch.animation import load_animation
 
     animation = load_animation(path)
-    return measure(np.asarray(animation.frames), float(animation.sketch.canvas), input_points)
+    return measure(np.asarray(animation.frames), float(animation.sketch.canvas), input_points, animation.sketch)
 
 
 def subject(path: Path) -> str:
@@ -154,6 +192,7 @@ def follow(
     from tqdm import tqdm
 
     import livesketch
+    from livesketch.metrics.in_view import margin_pct
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
@@ -177,6 +216,7 @@ def follow(
             times.append(time.perf_counter() - start)
             svg = animation.write_svg(root / path.stem / motion / "animation.svg")
             got = measure_svg(svg, sketch.points)
+            margin = margin_pct(sketch, sketch.points, motion)
             confusion[motion][got.motion] += 1
             residuals.append(got.residual_pct)
             for key, values in from_input.items():
@@ -192,6 +232,10 @@ def follow(
                     "scale": got.scale,
                     "residual_pct": round(got.residual_pct, 3),
                     **{key: round(getattr(got, key), places) for key, places in FROM_INPUT.items()},
+                    "distance_pct": round(got.distance_pct, 2),
+                    "size_change_pct": round(got.size_change_pct, 2),
+                    "ink_outside_pct": round(got.ink_outside_pct, 2),
+                    "margin_pct": round(margin, 2),
                 }
             )
     correct = sum(confusion[m][m] for m in motions)
@@ -213,6 +257,7 @@ def follow(
             for key, values in from_input.items()
         },
         "jitter_px2": round(float(np.mean(jitters)), 4) if jitters else None,
+        **in_view(results),
         "settings": {
             k: v
             for k, v in vars(config).items()
@@ -242,6 +287,82 @@ def follow(
     }
 
 
+def _median(values: list[float]) -> float | None:
+    return round(float(np.median(values)), 2) if values else None
+
+
+def _worst(values: list[float]) -> float | None:
+    return round(float(np.max(values)), 2) if values else None
+
+
+def in_view(results: list[dict]) -> dict:
+    """The summaries of the in-view measures over per-pair ``results``: the median distance of the
+    translation pairs, the worst ink outside over pairs with ``ROOM_PCT`` of margin or more, and
+    the median and worst ``|size change|`` of the translation and rotation pairs."""
+    moved = [r for r in results if r["prompt"] in TRANSLATIONS]
+    roomy = [r for r in results if r["margin_pct"] >= ROOM_PCT]
+    rigid = [abs(r["size_change_pct"]) for r in results if r["prompt"] in TRANSLATIONS + ROTATIONS]
+    return {
+        "median_translation_pct": _median([r["distance_pct"] for r in moved]),
+        "worst_ink_outside_pct": _worst([r["ink_outside_pct"] for r in roomy]),
+        "roomy_pairs": len(roomy),
+        "size_change_pct": {"median": _median(rigid), "worst": _worst(rigid)},
+    }
+
+
+def summary(report: dict, *, command: str, commit: str | None, sets: list[dict]) -> dict:
+    """The machine-readable figures of a run (``--summary``; a prior ships it as ``follow.json``):
+    how it was made, and per motion its phrase, pairs, how many were named right, the median
+    distance (% of the side), size change (%) and turn (degrees), and the worst ink outside (%)
+    over the pairs with ``ROOM_PCT`` of margin. Needs the per-pair ``results``."""
+    from livesketch.prior.toy import vocabulary
+
+    phrases = vocabulary()
+    motions = {}
+    for motion in report["motions"]:
+        rows = [r for r in report["results"] if r["prompt"] == motion]
+        motions[motion] = {
+            "phrase": phrases[motion],
+            "pairs": len(rows),
+            "right": sum(r["measured"] == motion for r in rows),
+            "median_translation_pct": _median([r["distance_pct"] for r in rows]),
+            "median_size_change_pct": _median([r["size_change_pct"] for r in rows]),
+            "median_turn_deg": _median([r["rotation_deg"] for r in rows]),
+            "worst_ink_outside_pct": _worst([r["ink_outside_pct"] for r in rows if r["margin_pct"] >= ROOM_PCT]),
+        }
+    overall = {k: report[k] for k in ("pairs", "accuracy", "median_translation_pct", "worst_ink_outside_pct")}
+    return {
+        "bench": "follow",
+        "command": command,
+        "commit": commit,
+        "prior": report["prior"],
+        "settings": report["settings"],
+        "sets": sets,
+        "margin_pct_at_least": ROOM_PCT,
+        "motions": motions,
+        "overall": overall | {"size_change_pct": report["size_change_pct"]},
+    }
+
+
+def commit() -> str | None:
+    """The checkout's commit (``-dirty`` when files differ from it), or None outside a git checkout."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if head.returncode != 0:
+        return None
+    return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench follow``."""
     p = subparsers.add_parser(
@@ -250,10 +371,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--sketches",
         type=Path,
+        nargs="+",
         default=None,
-        help="folder of SVG sketches (default: the paper's 20 when present, else the examples)",
+        help="folders of SVG sketches (default: the paper's 20 when present, else the examples)",
     )
-    p.add_argument("--limit", type=int, default=None, help="use only the first N sketches (sorted by name)")
+    p.add_argument("--limit", type=int, default=None, help="use only the first N sketches of each folder (by name)")
     p.add_argument("--motions", default=None, help="comma-separated motions (default: the whole vocabulary)")
     p.add_argument("--prior", default="toy", help="the prior (default toy: the vocabulary is the toy prior's)")
     p.add_argument("--recipe", default=None, help="optimisation recipe: paper or fast (default paper)")
@@ -276,6 +398,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
+    p.add_argument(
+        "--summary", type=Path, default=None, help="write the figures per motion as JSON here (a prior's follow.json)"
+    )
     p.set_defaults(func=run)
 
 
@@ -299,15 +424,26 @@ def run(args: argparse.Namespace) -> int:
     from livesketch.errors import AnimationError
     from livesketch.prior.toy import vocabulary
 
-    folder = args.sketches or default_folder()
-    sketches = sorted(folder.glob("*.svg"))[: args.limit]
-    if not sketches:
-        raise AnimationError(f"no .svg sketches in {folder}; pass --sketches DIR")
+    sets = []
+    for folder in args.sketches or [default_folder()]:
+        found = sorted(folder.glob("*.svg"))[: args.limit]
+        if not found:
+            raise AnimationError(f"no .svg sketches in {folder}; pass --sketches DIR")
+        sets.append((folder, found))
+    sketches = [path for _, found in sets for path in found]
     motions = args.motions.split(",") if args.motions else list(vocabulary())
     unknown = [m for m in motions if m not in vocabulary()]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
     report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
+    if args.summary is not None:
+        made = summary(
+            report,
+            command=shlex.join(["livesketch", *sys.argv[1:]]),
+            commit=commit(),
+            sets=[{"folder": str(folder), "sketches": [p.name for p in found]} for folder, found in sets],
+        )
+        args.summary.write_text(json.dumps(made, indent=1) + "\n", encoding="utf-8")
     if not args.results:
         report.pop("results")
     print(json.dumps(report))

@@ -99,6 +99,7 @@ def _train_toy(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     from livesketch.prior import load_prior
+    from livesketch.prior.claims import statements
 
     start = time.perf_counter()
     prior = load_prior(args.prior, device=args.device, dtype=args.dtype)
@@ -106,6 +107,7 @@ def _check(args: argparse.Namespace) -> int:
     summary = prior.summary() | {
         "text_embedding": list(embedding.cond.shape[1:]),
         "load_s": round(time.perf_counter() - start, 2),
+        "measured": statements(prior),
     }
     print(json.dumps(summary))
     return 0

@@ -40,15 +40,23 @@ def _per_stroke(sketch: Sketch, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def stroke_lengths(sketch: Sketch, frames: np.ndarray) -> np.ndarray:
-    """(F, S) arc length of every stroke of (F, N, 2) ``frames`` in canvas pixels."""
+def curve_samples(sketch: Sketch, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every segment at the quadrature nodes: (F, M, Q, 2) points ``B(t_q)`` and (F, M, Q) the arc
+    length each stands for, ``|B'(t_q)| w_q / 2`` (they sum to the segment's length)."""
     seg = _segments(sketch, frames)
-    d = np.diff(seg, axis=2)  # (F, M, 3, 2): P1-P0, P2-P1, P3-P2
     t = _T[:, None]
+    bernstein = np.concatenate([(1 - t) ** 3, 3 * (1 - t) ** 2 * t, 3 * (1 - t) * t**2, t**3], axis=1)  # (Q, 4)
+    points = np.einsum("qk,fmkd->fmqd", bernstein, seg)
+    d = np.diff(seg, axis=2)  # (F, M, 3, 2): P1-P0, P2-P1, P3-P2
     basis = np.concatenate([(1 - t) ** 2, 2 * (1 - t) * t, t**2], axis=1)  # (Q, 3)
     velocity = 3.0 * np.einsum("qk,fmkd->fmqd", basis, d)
-    speed = np.linalg.norm(velocity, axis=-1)
-    return _per_stroke(sketch, speed @ (_WEIGHTS / 2.0))
+    return points, np.linalg.norm(velocity, axis=-1) * (_WEIGHTS / 2.0)
+
+
+def stroke_lengths(sketch: Sketch, frames: np.ndarray) -> np.ndarray:
+    """(F, S) arc length of every stroke of (F, N, 2) ``frames`` in canvas pixels."""
+    _, lengths = curve_samples(sketch, frames)
+    return _per_stroke(sketch, lengths.sum(axis=-1))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -23,7 +23,9 @@ SETTINGS_FILE = "livesketch.json"
 SECTIONS = ("animate", "sds")
 
 
-def _folder(prior: object) -> Path | None:
+def prior_folder(prior: object) -> Path | None:
+    """The folder a prior name, folder or loaded prior reads its shipped files from: the toy
+    prior's weights, a local folder; None for anything else (a Hub id: never the network)."""
     from livesketch.prior.toy import TOY, toy_folder
 
     name = prior if isinstance(prior, (str, Path)) else getattr(prior, "name", None)
@@ -38,7 +40,7 @@ def _folder(prior: object) -> Path | None:
 def recommended(prior: object) -> dict[str, dict]:
     """``{"animate": {...}, "sds": {...}}`` for a prior name, folder or loaded prior; empty sections
     when it recommends nothing."""
-    folder = _folder(prior)
+    folder = prior_folder(prior)
     path = folder / SETTINGS_FILE if folder is not None else None
     if path is None or not path.is_file():
         return {k: {} for k in SECTIONS}

@@ -92,16 +92,18 @@ def notice(text: str, detail: str = "") -> str:
     return f'<div class="ls-notice" role="status">{html.escape(text)}{more}</div>'
 
 
-def toy_vocabulary() -> str:
-    """What the toy prior understands: any subject and one of its motion phrases."""
+def toy_vocabulary(prior: object = "toy") -> str:
+    """What the toy prior understands (any subject and one of its motion phrases), and what it was
+    measured to do and keep (:func:`livesketch.prior.claims.statements`: from the figures in the
+    prior's folder, none without them)."""
+    from livesketch.prior.claims import statements
     from livesketch.prior.toy import vocabulary
 
     phrases = ", ".join(f"<q>{html.escape(p)}</q>" for p in vocabulary().values())
+    measured = "".join(f" {html.escape(line)}" for line in statements(prior))
     return (
         '<div class="ls-message ls-info" data-kind="info">The toy prior knows nine motions of the whole sketch: '
-        f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q> "
-        "It follows all nine on the sketches it was tested with and keeps the drawing's shape; a moving sketch may "
-        "travel partly off the canvas and change its size on the way.</div>"
+        f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q>{measured}</div>"
     )
 
 
