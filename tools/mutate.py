@@ -1225,6 +1225,78 @@ MUTATIONS = (
         ),
         "the rasterizer fills every path by the non-zero rule",
     ),
+    Mutation(
+        "in-view-first-frame-only",
+        "livesketch/bench/follow.py",
+        (
+            (
+                'start["ink_outside_pct"] = float(np.max(ink_outside(sketch, frames))) * 100.0',
+                'start["ink_outside_pct"] = float(ink_outside(sketch, frames)[0]) * 100.0',
+            ),
+        ),
+        ("tests/test_metrics_in_view.py::test_bench_follow_reports_the_worst_frame_from_the_written_animation",),
+        "bench follow's ink outside is the first frame's, not the worst frame's",
+    ),
+    Mutation(
+        "in-view-margin-ignored",
+        "livesketch/bench/follow.py",
+        (('roomy = [r for r in results if r["margin_pct"] >= ROOM_PCT]', "roomy = list(results)"),),
+        (
+            "tests/test_metrics_in_view.py::test_the_summaries_count_only_the_pairs_they_name",
+            "tests/test_prior_claims.py::test_the_statements_say_the_figures_of_the_file",
+        ),
+        "the worst ink outside counts the pairs with no room toward the edge too",
+    ),
+    Mutation(
+        "in-view-margin-any-side",
+        "livesketch/metrics/in_view.py",
+        (("free = room[motion] if motion in EDGES else min(room.values())", "free = min(room.values())"),),
+        ("tests/test_metrics_in_view.py::test_margin_toward_each_edge",),
+        "the margin is the least of the four sides whatever the motion",
+    ),
+    Mutation(
+        "in-view-width-ignored",
+        "livesketch/metrics/in_view.py",
+        (
+            (
+                "ink = lengths * np.where(drawn, widths, 0.0)[None, :, None]",
+                "ink = lengths * np.where(drawn, 1.0, 0.0)[None, :, None]",
+            ),
+        ),
+        ("tests/test_metrics_in_view.py::test_ink_is_weighted_by_width_and_drawn_strokes_only",),
+        "ink is counted by length alone, not by the stroke's width",
+    ),
+    Mutation(
+        "claims-hard-coded",
+        "livesketch/prior/claims.py",
+        (
+            (
+                "{overall['median_translation_pct']:.0f} % of the canvas side",
+                "30 % of the canvas side",
+            ),
+            (
+                '    worst = overall["size_change_pct"]["worst"]\n',
+                "    worst = 8.0\n",
+            ),
+        ),
+        (
+            "tests/test_prior_claims.py::test_the_statements_say_the_figures_of_the_file",
+            "tests/test_prior_claims.py::test_other_figures_give_other_statements",
+        ),
+        "the sentences about a prior say fixed numbers, not its follow.json's",
+    ),
+    Mutation(
+        "claims-without-file",
+        "livesketch/webapp/views.py",
+        (
+            (
+                'measured = "".join(f" {html.escape(line)}" for line in statements(prior))',
+                'measured = "".join(f" {html.escape(line)}" for line in statements("toy"))',
+            ),
+        ),
+        ("tests/test_prior_claims.py::test_no_file_no_statements",),
+        "the page states the toy prior's figures for a prior folder without follow.json",
+    ),
 )
 
 

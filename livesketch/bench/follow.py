@@ -401,6 +401,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--summary", type=Path, default=None, help="write the figures per motion as JSON here (a prior's follow.json)"
     )
+    p.add_argument(
+        "--merge",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="REPORT",
+        help="animate nothing: write the --summary of these reports (kept with --results) as one run",
+    )
     p.set_defaults(func=run)
 
 
@@ -419,11 +427,56 @@ def overrides(args: argparse.Namespace) -> dict:
     return out
 
 
+def merge(reports: list[dict]) -> dict:
+    """One report of several runs' ``--results`` reports of the same prior and settings (a run
+    split over processes or machines): their pairs together, and the summaries over all of them."""
+    from livesketch.errors import AnimationError
+
+    first = reports[0]
+    for other in reports[1:]:
+        if (other.get("prior"), other.get("settings")) != (first.get("prior"), first.get("settings")):
+            raise AnimationError("the reports were made with other priors or settings; merge runs of one setting only")
+    results = [r for report in reports for r in report["results"]]
+    motions = list(dict.fromkeys(m for report in reports for m in report["motions"]))
+    right = sum(r["measured"] == r["prompt"] for r in results)
+    merged = {"prior": first["prior"], "settings": first["settings"], "motions": motions, "results": results}
+    return merged | {"pairs": len(results), "accuracy": round(right / max(1, len(results)), 4)} | in_view(results)
+
+
+def run_merge(args: argparse.Namespace) -> int:
+    """``--merge REPORT...``: write the ``--summary`` of reports kept with ``--results``."""
+    from livesketch.errors import AnimationError
+
+    if args.summary is None:
+        raise AnimationError("--merge writes a summary; pass --summary FILE")
+    reports = []
+    for path in args.merge:
+        try:
+            report = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise AnimationError(
+                f"cannot read {path} as a report ({type(exc).__name__}); pass bench follow's JSON"
+            ) from None
+        if not isinstance(report, dict) or not isinstance(report.get("results"), list):
+            raise AnimationError(f"{path} holds no per-pair results; make it with bench follow --results")
+        reports.append(report)
+    merged = merge(reports)
+    command = shlex.join(["livesketch", *sys.argv[1:]])
+    sets = [s for report in reports for s in report.get("sets", [])]
+    made = summary(merged, command=command, commit=commit(), sets=sets)
+    made["sources"] = [{"command": r.get("command"), "commit": r.get("commit")} for r in reports]
+    args.summary.write_text(json.dumps(made, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps({k: v for k, v in merged.items() if k != "results"}))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark and print one JSON line."""
     from livesketch.errors import AnimationError
     from livesketch.prior.toy import vocabulary
 
+    if args.merge:
+        return run_merge(args)
     sets = []
     for folder in args.sketches or [default_folder()]:
         found = sorted(folder.glob("*.svg"))[: args.limit]
@@ -436,13 +489,13 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
     report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
+    report |= {
+        "command": shlex.join(["livesketch", *sys.argv[1:]]),
+        "commit": commit(),
+        "sets": [{"folder": str(folder), "sketches": [p.name for p in found]} for folder, found in sets],
+    }
     if args.summary is not None:
-        made = summary(
-            report,
-            command=shlex.join(["livesketch", *sys.argv[1:]]),
-            commit=commit(),
-            sets=[{"folder": str(folder), "sketches": [p.name for p in found]} for folder, found in sets],
-        )
+        made = summary(report, command=report["command"], commit=report["commit"], sets=report["sets"])
         args.summary.write_text(json.dumps(made, indent=1) + "\n", encoding="utf-8")
     if not args.results:
         report.pop("results")
