@@ -160,7 +160,7 @@ def test_bench_follow_writes_its_summary(tmp_path, monkeypatch):
 
     monkeypatch.setattr(follow, "follow", fake_follow)
     out = tmp_path / "follow.json"
-    args = SimpleNamespace(sketches=[sketches], limit=1, motions="right", results=False, summary=out)
+    args = SimpleNamespace(sketches=[sketches], limit=1, motions="right", results=False, summary=out, merge=None)
     monkeypatch.setattr(follow, "overrides", lambda _: {})
     monkeypatch.setattr(follow, "commit", lambda: "abc")
     args.prior, args.out = "toy", None
@@ -169,3 +169,40 @@ def test_bench_follow_writes_its_summary(tmp_path, monkeypatch):
     assert seen["paths"] == ["a.svg"]
     assert made["sets"] == [{"folder": str(sketches), "sketches": ["a.svg"]}]
     assert made["motions"]["right"]["right"] == 1
+
+
+def report_of(results, sketch, settings=None):
+    report = {"prior": "toy", "motions": list(dict.fromkeys(r["prompt"] for r in results)), "results": results}
+    report |= {"settings": settings or {"steps": 100}, "command": f"livesketch bench follow {sketch}", "commit": "c1"}
+    return report | {"sets": [{"folder": "x", "sketches": [sketch]}]}
+
+
+def test_merged_reports_are_summarised_as_one_run(tmp_path, capsys):
+    from livesketch.cli import main
+
+    a = [pair("right", distance=20.0, size=-4.0), pair("clockwise", distance=1.0, size=9.0, turn=40.0)]
+    b = [pair("right", distance=40.0, size=2.0, measured="up"), pair("still", distance=0.5, size=30.0)]
+    files = []
+    for name, results in (("a.svg", a), ("b.svg", b)):
+        files.append(tmp_path / f"{name}.json")
+        files[-1].write_text(json.dumps(report_of(results, name)), encoding="utf-8")
+    out = tmp_path / "follow.json"
+    assert main(["bench", "follow", "--merge", *map(str, files), "--summary", str(out)]) == 0
+    made = json.loads(out.read_text())
+    assert (
+        made["motions"]["right"]["pairs"] == 2
+        and made["motions"]["right"]["right"] == 1
+        and made["motions"]["right"]["median_translation_pct"] == 30.0
+    )
+    assert list(made["motions"]) == ["right", "clockwise", "still"]
+    assert made["overall"]["pairs"] == 4 and made["overall"]["accuracy"] == 0.75
+    assert made["overall"]["size_change_pct"] == {"median": 4.0, "worst": 9.0}  # |-4|, |9|, |2|; not still's
+    assert [s["sketches"] for s in made["sets"]] == [["a.svg"], ["b.svg"]]
+    assert made["sources"] == [
+        {"command": "livesketch bench follow a.svg", "commit": "c1"},
+        {"command": "livesketch bench follow b.svg", "commit": "c1"},
+    ]
+    capsys.readouterr()
+    files[1].write_text(json.dumps(report_of(b, "b.svg", {"steps": 50})), encoding="utf-8")
+    assert main(["bench", "follow", "--merge", *map(str, files), "--summary", str(out)]) == 2
+    assert "other priors or settings" in capsys.readouterr().err
