@@ -50,16 +50,19 @@ def test_a_longer_stroke_outside_weighs_more():
     assert ink_outside(sketch, moved[None])[0] == pytest.approx(0.2)
 
 
-def test_margin_toward_each_edge():
+def test_margin_along_the_path_of_motion():
+    """Room 100 px left, 56 px right, 64 px up, 192 px down: a move ahead and behind (the clip
+    passes the drawing halfway) has the less of its two, a turn the least of the four."""
     sketch = Sketch.from_strokes([bar(100, 200, 64)])
     side = 256.0
     assert margin_pct(sketch, sketch.points, "right") == pytest.approx(56 / side * 100)
-    assert margin_pct(sketch, sketch.points, "left") == pytest.approx(100 / side * 100)
+    assert margin_pct(sketch, sketch.points, "left") == pytest.approx(56 / side * 100)
     assert margin_pct(sketch, sketch.points, "up") == pytest.approx(64 / side * 100)
-    assert margin_pct(sketch, sketch.points, "down") == pytest.approx(192 / side * 100)
+    assert margin_pct(sketch, sketch.points, "down") == pytest.approx(64 / side * 100)
     assert margin_pct(sketch, sketch.points, "clockwise") == pytest.approx(56 / side * 100)
-    # the points given, not the sketch's own
-    assert margin_pct(sketch, shifted(sketch.points, 30.0), "right") == pytest.approx(26 / side * 100)
+    # the points given, not the sketch's own: 130 px left, 26 px right
+    assert margin_pct(sketch, shifted(sketch.points, 30.0), "left") == pytest.approx(26 / side * 100)
+    assert margin_pct(sketch, shifted(sketch.points, -60.0), "right") == pytest.approx(40 / side * 100)
 
 
 def there_and_back(sketch: Sketch, far: float) -> np.ndarray:

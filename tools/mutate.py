@@ -1248,11 +1248,16 @@ MUTATIONS = (
         "the worst ink outside counts the pairs with no room toward the edge too",
     ),
     Mutation(
-        "in-view-margin-any-side",
+        "in-view-margin-ahead-only",
         "livesketch/metrics/in_view.py",
-        (("free = room[motion] if motion in EDGES else min(room.values())", "free = min(room.values())"),),
-        ("tests/test_metrics_in_view.py::test_margin_toward_each_edge",),
-        "the margin is the least of the four sides whatever the motion",
+        (
+            (
+                "free = min(room[motion], room[BEHIND[motion]]) if motion in EDGES",
+                "free = room[motion] if motion in EDGES",
+            ),
+        ),
+        ("tests/test_metrics_in_view.py::test_margin_along_the_path_of_motion",),
+        "a move's margin is the room ahead only, not behind it too",
     ),
     Mutation(
         "in-view-width-ignored",

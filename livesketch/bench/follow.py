@@ -35,11 +35,12 @@ Whether the motion stays in view (:mod:`livesketch.metrics.in_view`): per pair, 
 clip travels (``distance_pct``: the first-to-last translation's length, % of the side), its size
 change (``size_change_pct``: ``100 (scale - 1)`` of the same transform), the worst frame's share of
 ink outside the canvas (``ink_outside_pct``; ink is the stroke-band proxy of ``in_view``, taken from
-the written animation's strokes and widths) and the input sketch's margin toward the edge the
-prompted motion heads for (``margin_pct``). Summarised as the median distance over translation
-pairs, the worst ink outside over pairs with at least ``ROOM_PCT`` of margin, and the size change
-over translation and rotation pairs. ``--summary FILE`` writes the figures per motion as JSON
-(:func:`summary`), the file a prior ships as ``follow.json`` (:mod:`livesketch.prior.claims`).
+the written animation's strokes and widths) and the input sketch's margin along the prompted
+motion's path (``margin_pct``: ahead and behind, :func:`livesketch.metrics.in_view.margin_pct`).
+Summarised as the median distance over translation pairs, the worst ink outside over pairs with
+at least ``ROOM_PCT`` of margin, and the size change over translation and rotation pairs.
+``--summary FILE`` writes the figures per motion as JSON (:func:`summary`), the file a prior
+ships as ``follow.json`` (:mod:`livesketch.prior.claims`).
 """
 
 from __future__ import annotations

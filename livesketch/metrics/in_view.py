@@ -13,10 +13,12 @@ edge counts to within its length. It leaves out fills, caps and where strokes ov
 count twice, as the band areas add), and a band that straddles the edge counts by its centre line.
 
 **Margin** is the free space between a sketch's ink (the same samples and every segment's end
-points: the drawn strokes' centre lines) and the canvas edge, as % of the side: toward the right
-edge for ``right`` (``C - max x``), the left for ``left`` (``min x``), the bottom for ``down`` (y
-points down), the top for ``up``; for any other motion the least of the four, since a turn or a
-change of size can leave by any side.
+points: the drawn strokes' centre lines) and the canvas edges along the path of its motion, as % of
+the side. A clip anchored at its mean pose (the toy prior's ``anchor`` ``mean``) passes the drawing
+halfway, so a translation by ``d`` goes ``d / 2`` beyond it ahead and ``d / 2`` behind: the margin
+of ``right`` is the least of the room to the right edge (``C - max x``) and to the left one (``min
+x``), alike for ``left``, and for ``up`` and ``down`` with y (pointing down). Any other motion
+gets the least of the four sides, since a turn or a change of size can leave by any of them.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from livesketch.sketch import Sketch
 
 #: the motions that head for one edge -> (axis, +1 toward the far edge / -1 toward 0)
 EDGES = {"right": (0, 1), "left": (0, -1), "down": (1, 1), "up": (1, -1)}
+#: the edge behind each of them
+BEHIND = {"right": "left", "left": "right", "down": "up", "up": "down"}
 
 
 def _ink(sketch: Sketch, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -50,8 +54,8 @@ def ink_outside(sketch: Sketch, frames: np.ndarray) -> np.ndarray:
 
 
 def margin_pct(sketch: Sketch, points: np.ndarray, motion: str) -> float:
-    """The free space from the ink of ``sketch`` drawn at (N, 2) ``points`` to the canvas edge that
-    ``motion`` heads for, % of the side (the least of the four sides for a motion with no edge)."""
+    """The free space from the ink of ``sketch`` drawn at (N, 2) ``points`` to the canvas edges ahead
+    of and behind ``motion``, the least, % of the side (of the four sides for a motion with no edge)."""
     points = np.asarray(points, dtype=np.float64)
     samples, ink = _ink(sketch, points[None])
     drawn = sketch.stroked[sketch.segment_stroke()]
@@ -64,5 +68,5 @@ def margin_pct(sketch: Sketch, points: np.ndarray, motion: str) -> float:
         name: (side - where[:, axis].max()) if sign > 0 else where[:, axis].min()
         for name, (axis, sign) in EDGES.items()
     }
-    free = room[motion] if motion in EDGES else min(room.values())
+    free = min(room[motion], room[BEHIND[motion]]) if motion in EDGES else min(room.values())
     return float(free) / side * 100.0
