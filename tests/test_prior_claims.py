@@ -68,7 +68,7 @@ def test_the_statements_say_the_figures_of_the_file(tmp_path):
     )
     assert "A move goes 28 % of the canvas side (the median)." in lines  # 28, 32, 3
     assert "A turn goes 48 degrees (the median)." in lines
-    assert any("at most 1.2 % of the drawing leaves the canvas" in line for line in lines)  # left has no room
+    assert "(4 of the 5 pairs measured), at most 1.2 % of the drawing left the canvas" in lines[3]  # left: no room
     assert lines[-1] == "Keeps the drawing's size within 8 % on moves and turns."  # |7.2|, growing not counted
 
 
@@ -81,7 +81,7 @@ def test_other_figures_give_other_statements(tmp_path):
     assert "growing: 0 of 1 sketches" in second[0]
     assert "A move goes 51 % of the canvas side (the median)." in second
     assert "A turn goes 36 degrees (the median)." in second
-    assert any("at most 22.5 % of the drawing leaves" in line for line in second)
+    assert any("at most 22.5 % of the drawing left" in line for line in second)
     assert second[-1] == "Keeps the drawing's size within 21 % on moves and turns."
     assert not set(first) & set(second)
 

@@ -332,6 +332,7 @@ def summary(report: dict, *, command: str, commit: str | None, sets: list[dict])
             "worst_ink_outside_pct": _worst([r["ink_outside_pct"] for r in rows if r["margin_pct"] >= ROOM_PCT]),
         }
     overall = {k: report[k] for k in ("pairs", "accuracy", "median_translation_pct", "worst_ink_outside_pct")}
+    overall["roomy_pairs"] = report["roomy_pairs"]
     return {
         "bench": "follow",
         "command": command,
@@ -489,10 +490,11 @@ def run(args: argparse.Namespace) -> int:
     unknown = [m for m in motions if m not in vocabulary()]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
+    ran = commit()  # the code that runs: a file changed during the run does not count
     report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
     report |= {
         "command": shlex.join(["livesketch", *sys.argv[1:]]),
-        "commit": commit(),
+        "commit": ran,
         "sets": [{"folder": str(folder), "sketches": [p.name for p in found]} for folder, found in sets],
     }
     if args.summary is not None:

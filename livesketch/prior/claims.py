@@ -29,7 +29,7 @@ FOLLOW_FILE = "follow.json"
 FOLLOWS = 0.9
 ROTATIONS = ("clockwise", "counterclockwise")
 _MOTION_KEYS = ("phrase", "pairs", "right", "median_turn_deg")
-_OVERALL_KEYS = ("median_translation_pct", "worst_ink_outside_pct")
+_OVERALL_KEYS = ("median_translation_pct", "worst_ink_outside_pct", "roomy_pairs", "pairs")
 
 
 def _number(value: object) -> bool:
@@ -78,8 +78,9 @@ def statements(prior: object) -> list[str]:
         out.append(f"A turn goes {sorted(turns)[len(turns) // 2]:.0f} degrees (the median).")
     if overall["worst_ink_outside_pct"] is not None:
         out.append(
-            f"With at least {data['margin_pct_at_least']:.0f} % of the side free toward where it moves, at most "
-            f"{overall['worst_ink_outside_pct']:.1f} % of the drawing leaves the canvas in any frame."
+            f"With at least {data['margin_pct_at_least']:.0f} % of the side free along its path "
+            f"({overall['roomy_pairs']} of the {overall['pairs']} pairs measured), at most "
+            f"{overall['worst_ink_outside_pct']:.1f} % of the drawing left the canvas in any frame."
         )
     worst = overall["size_change_pct"]["worst"]
     if worst is not None:

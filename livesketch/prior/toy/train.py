@@ -61,7 +61,8 @@ from livesketch.prior.toy.world import MOTIONS, SUBJECTS, TEMPLATES, WorldConfig
 #: the settings ``animate`` uses with this prior (written to ``livesketch.json`` next to the weights,
 #: where every entry point reads them): 8 frames at its 64 px render size, the paper's guidance,
 #: timesteps within the trained range (high noise, where the text matters), the global rate raised
-#: for a 100-step run, the translation weight at 3 px per unit, a global path that can only move,
+#: for a 100-step run (to 5e-3: at 1e-2 translations went twice as far as the world's), the
+#: translation weight at 2.25 px per unit, a global path that can only move,
 #: turn and scale (no shear, one scale for x and y: the world's motions are rigid, and the full
 #: affine let the score squash or slant the drawing in every frame), and the clip anchored at its
 #: mean pose (its anchored clips hold a middle frame, so the drawing it was taught sits in the
@@ -74,8 +75,8 @@ RECOMMENDED = {
         "guidance_local": 30.0,
         "guidance_global": 40.0,
         "lr_local": 2e-3,
-        "lr_global": 1e-2,
-        "translation": 3.0,
+        "lr_global": 5e-3,
+        "translation": 2.25,
         "shear": 0.0,
         "uniform_scale": True,
         "anchor": "mean",
