@@ -59,7 +59,7 @@ WATCH_POLL_S = 0.25
 MY_RUNS = 12
 BUSY_LABEL = "Run (busy: your run is going; Cancel it or wait)"
 FALLBACK = (
-    "so this page runs with the toy prior (offline; it knows nine simple motions) "
+    "so this page runs with the toy prior (offline; it knows a few simple motions: see its note) "
     "or fits your sketch to a reference video."
 )
 HOST_ONLY = re.compile(HOST)

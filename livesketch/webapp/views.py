@@ -118,10 +118,11 @@ def toy_vocabulary(prior: object = "toy") -> str:
     from livesketch.prior.claims import statements
     from livesketch.prior.toy import vocabulary
 
-    phrases = ", ".join(f"<q>{html.escape(p)}</q>" for p in vocabulary().values())
+    known = list(vocabulary().values())
+    phrases = ", ".join(f"<q>{html.escape(p)}</q>" for p in known)
     measured = "".join(f" {html.escape(line)}" for line in statements(prior))
     return (
-        '<div class="ls-message ls-info" data-kind="info">The toy prior knows nine motions of the whole sketch: '
+        f'<div class="ls-message ls-info" data-kind="info">The toy prior knows {len(known)} motions: '
         f"{phrases}. Name any subject and one motion, e.g. <q>A cat moving to the left.</q>{measured}</div>"
     )
 
