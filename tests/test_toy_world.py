@@ -46,8 +46,16 @@ def test_the_world_draws_the_motions_its_config_lists():
         WorldConfig(motions=("left", "left"))
 
 
-def test_the_metrics_name_each_motion_with_the_worlds_phrase():
-    """What eval and the page say of a motion is the phrase a prompt asks for it with."""
-    from livesketch.metrics.motion_classes import NAMES, PHRASES
+def test_the_world_draws_the_named_motions_with_the_issues_phrases():
+    """The world's vocabulary is the metrics' names, each with the exact phrase a prompt asks for it
+    with (issue 26's list; eval and the page say the same words)."""
+    from livesketch.metrics.motion_classes import NAMES
 
-    assert {m: PHRASES[m] for m in MOTIONS} == MOTIONS and set(NAMES) == set(MOTIONS) | {"unclear"}
+    assert set(NAMES) == set(MOTIONS) | {"unclear"}
+    assert sorted(MOTIONS.values()) == sorted(
+        [
+            "moving to the left", "moving to the right", "moving up", "moving down", "rotating clockwise",
+            "rotating counterclockwise", "growing", "shrinking", "staying still", "bouncing up and down",
+            "wobbling", "pulsing", "swaying from side to side", "waving", "flapping",
+        ]
+    )  # fmt: skip

@@ -60,12 +60,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from livesketch.cli.flags import add_field_flags, field_settings
+from livesketch.metrics.motion_classes import rigid_motion as classify
 
 if TYPE_CHECKING:
     from livesketch.sketch import Sketch
 
-#: thresholds of the classification: centroid move (fraction of the canvas side), degrees, scale
-TRANSLATION, ROTATION_DEG, SCALE = 0.10, 15.0, 0.15
 SHARED_SKETCHES = Path("../shared/sketches/livesketch")
 #: the measures taken against the input sketch (``Measured`` fields) -> decimals they are reported to
 FROM_INPUT = {"input_residual_pct": 3, "start_size_pct": 2, "start_turn_deg": 2, "start_shift_pct": 2}
@@ -100,24 +99,6 @@ class Measured:
     def size_change_pct(self) -> float:
         """The first-to-last size change, %."""
         return (self.scale - 1.0) * 100.0
-
-
-def classify(dx: float, dy: float, angle_deg: float, scale: float, canvas: float) -> str:
-    """The motion name (``world.MOTIONS`` keys, or ``unclear``) of a first-to-last transform."""
-    move = max(abs(dx), abs(dy)) / (TRANSLATION * canvas)
-    turn = abs(angle_deg) / ROTATION_DEG
-    size = abs(scale - 1.0) / SCALE
-    ratios = {"translation": move, "rotation": turn, "scale": size}
-    kind = max(ratios, key=ratios.__getitem__)
-    if ratios[kind] >= 1.0:
-        if kind == "translation":
-            if abs(dx) >= abs(dy):
-                return "right" if dx > 0 else "left"
-            return "down" if dy > 0 else "up"
-        if kind == "rotation":
-            return "clockwise" if angle_deg > 0 else "counterclockwise"
-        return "growing" if scale > 1.0 else "shrinking"
-    return "still" if ratios[kind] < 1.0 / 3.0 else "unclear"
 
 
 def measure(

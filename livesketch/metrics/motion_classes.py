@@ -64,7 +64,7 @@ PERIODIC = ("bouncing", "wobbling", "pulsing")
 NON_RIGID = ("swaying", "waving", "flapping")
 #: every name :func:`classify` returns
 NAMES = (*NON_RIGID, *PERIODIC, *RIGID, "unclear")
-#: name -> the phrase a prompt uses for it (the toy world's) and what ``unclear`` says
+#: name -> the phrase a prompt uses for it (the toy world's vocabulary is these) and what ``unclear`` says
 PHRASES = {
     "left": "moving to the left",
     "right": "moving to the right",

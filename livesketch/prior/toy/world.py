@@ -49,28 +49,14 @@ from importlib import resources
 import numpy as np
 import torch
 
+from livesketch.metrics.motion_classes import PHRASES
 from livesketch.sketch import Sketch
 
 CANVAS = 256
 
-#: motion name -> the phrase prompts use for it (every motion the world can draw)
-MOTIONS = {
-    "left": "moving to the left",
-    "right": "moving to the right",
-    "up": "moving up",
-    "down": "moving down",
-    "clockwise": "rotating clockwise",
-    "counterclockwise": "rotating counterclockwise",
-    "growing": "growing",
-    "shrinking": "shrinking",
-    "still": "staying still",
-    "bouncing": "bouncing up and down",
-    "wobbling": "wobbling",
-    "pulsing": "pulsing",
-    "swaying": "swaying from side to side",
-    "waving": "waving",
-    "flapping": "flapping",
-}
+#: motion name -> the phrase prompts use for it (every motion the world can draw: the named motions
+#: of motion-classes.md, in the words the metrics name them with)
+MOTIONS = {name: phrase for name, phrase in PHRASES.items() if name != "unclear"}
 #: the nine motions that move the whole drawing one way (the shipped prior's first six stages)
 RIGID = ("left", "right", "up", "down", "clockwise", "counterclockwise", "growing", "shrinking", "still")
 
