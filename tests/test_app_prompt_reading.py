@@ -11,7 +11,7 @@ import gradio as gr
 import pytest
 from serving import RUN_FORM, one_stroke_svg, one_torch_thread  # noqa: F401  (the fixture: one torch thread)
 
-from livesketch.prior.toy.world import MOTIONS
+from livesketch.prior.toy import vocabulary
 from livesketch.vocabulary import read
 from livesketch.webapp import prompting, views
 from livesketch.webapp.config import TINY, TOY, AppConfig
@@ -23,6 +23,8 @@ from livesketch.webapp.results import ResultStore
 from livesketch.webapp.runs import FIT
 from livesketch.webapp.services import Services
 
+#: the phrases the shipped toy weights declare (the world can draw more than they were taught)
+MOTIONS = vocabulary()
 SETS = [DEFAULT_CHOICE, TOY]
 PROMPTS = json.loads((Path(prompting.EXAMPLES) / "prompts.json").read_text(encoding="utf-8"))
 
