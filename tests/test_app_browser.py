@@ -20,8 +20,12 @@ from lxml import etree
 from playwright.sync_api import expect
 from serving import one_torch_thread, open_editor, serve  # noqa: F401  (the fixture: one torch thread for the module)
 
+from livesketch.prior.recommended import recommended
 from livesketch.webapp.config import TINY
 from livesketch.webapp.ui import EXAMPLES
+
+#: the translation weight the toy prior recommends, as the page's number box shows it
+TOY_TRANSLATION = f"{recommended('toy')['animate']['translation']:g}"
 
 pytestmark = pytest.mark.browser
 
@@ -86,7 +90,11 @@ def python_view(page):
 
 
 def draw_strokes(page, count: int) -> None:
-    box = page.locator("#sketch-editor svg.ls-canvas").bounding_box()
+    """Draw ``count`` strokes as a user does, the editor scrolled into view first (opened settings
+    may have pushed it up)."""
+    canvas = page.locator("#sketch-editor svg.ls-canvas")
+    canvas.scroll_into_view_if_needed()
+    box = canvas.bounding_box()
     for k in range(count):
         x0, y0 = box["x"] + box["width"] * (0.2 + 0.25 * k), box["y"] + box["height"] * 0.15
         page.mouse.move(x0, y0)
@@ -508,7 +516,7 @@ def test_without_its_prior_the_page_says_so_and_runs_with_the_toy_one(browser, t
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
         expect(page.locator("#translation input[type=number]")).to_have_value(
-            "3", timeout=WAIT
+            TOY_TRANSLATION, timeout=WAIT
         )  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         set_steps(page, 4)
@@ -533,7 +541,7 @@ def test_without_a_gpu_the_page_preselects_the_toy_prior_says_how_long_and_shows
         expect(page.locator("#frames input[type=number]")).to_have_value("8", timeout=WAIT)  # the toy's settings
         page.locator("#motion-settings .label-wrap").click()
         expect(page.locator("#translation input[type=number]")).to_have_value(
-            "3", timeout=WAIT
+            TOY_TRANSLATION, timeout=WAIT
         )  # its translation weight too
         page.locator("#motion-settings .label-wrap").click()  # folded again: the editor back in view
         expect(page.locator("#steps input[type=number]")).to_have_value("100", timeout=WAIT)
