@@ -11,10 +11,13 @@ import sys
 import pytest
 
 from livesketch.errors import PriorError
-from livesketch.prior.toy.world import MOTIONS, TEMPLATES
+from livesketch.prior.toy.world import MOTIONS as WORLD
+from livesketch.prior.toy.world import RIGID, TEMPLATES
 from livesketch.vocabulary import declared_vocabulary, prior_folder, prompt_reading, read
 
 TOY = declared_vocabulary("toy")
+#: the motions the shipped weights were trained on (the six stages drew the nine rigid ones)
+MOTIONS = {name: WORLD[name] for name in RIGID}
 EVERY = ", ".join(MOTIONS.values())
 
 
