@@ -20,7 +20,7 @@ from serving import RUN_FORM, one_stroke_svg
 
 import livesketch
 from livesketch.limits import LIMITS
-from livesketch.webapp import guard, handlers, sketches
+from livesketch.webapp import guard, handlers
 from livesketch.webapp.config import TINY, AppConfig, SetupError
 from livesketch.webapp.forms import DEFAULT_CHOICE, RunForm
 from livesketch.webapp.guard import PAGE_CSP, Guard
@@ -214,7 +214,7 @@ def test_the_run_handler_counts_runs_by_client_address(tmp_path):
 
 def test_svg_parses_wait_at_the_gate(tmp_path, monkeypatch):
     services = _services(tmp_path, parse_concurrency=2)
-    load = sketches.livesketch.load_svg
+    load = services.parse_gate.workers.load  # a worker process parses; the gate hands it out
     inside, most = 0, 0
     lock = threading.Lock()
 
@@ -228,7 +228,7 @@ def test_svg_parses_wait_at_the_gate(tmp_path, monkeypatch):
             inside -= 1
         return load(*args, **kwargs)
 
-    monkeypatch.setattr(sketches.livesketch, "load_svg", counting)
+    monkeypatch.setattr(services.parse_gate.workers, "load", counting)
     svg = one_stroke_svg()
     out: list[str] = []
     threads = [threading.Thread(target=lambda: out.append(handlers.describe_editor(services, svg))) for _ in range(6)]
@@ -238,6 +238,7 @@ def test_svg_parses_wait_at_the_gate(tmp_path, monkeypatch):
         t.join()
     assert len(out) == 6 and all("1 stroke" in o for o in out)
     assert most == 2
+    services.parse_gate.close()
     services.runner.shutdown()
 
 
