@@ -77,6 +77,7 @@ RECOMMENDED = {
         "lr_local": 2e-3,
         "lr_global": 5e-3,
         "translation": 2.25,
+        "scale": 0.02,
         "shear": 0.0,
         "uniform_scale": True,
         "anchor": "mean",
