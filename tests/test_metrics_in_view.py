@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from follow_rows import pair
 
 from livesketch import Animation, Sketch
 from livesketch.bench import follow
@@ -91,19 +92,6 @@ def test_distance_and_size_change_of_a_clip():
     got = follow.measure(np.stack([sketch.points, last]), 256.0)
     assert got.distance_pct == pytest.approx(100 * 80 / 256, abs=0.01)  # 64, 48: 80 px
     assert got.size_change_pct == pytest.approx(-20.0, abs=0.01)
-
-
-def pair(prompt, distance=30.0, size=0.0, ink=0.0, margin=30.0, measured=None, turn=0.0):
-    return {
-        "sketch": "a.svg",
-        "prompt": prompt,
-        "measured": measured or prompt,
-        "distance_pct": distance,
-        "size_change_pct": size,
-        "ink_outside_pct": ink,
-        "margin_pct": margin,
-        "rotation_deg": turn,
-    }
 
 
 def test_the_summaries_count_only_the_pairs_they_name():

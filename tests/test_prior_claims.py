@@ -6,25 +6,13 @@ import json
 import shutil
 
 import pytest
+from follow_rows import pair
 
 from livesketch.bench import follow
 from livesketch.errors import PriorError
 from livesketch.prior.claims import FOLLOW_FILE, figures, statements
 from livesketch.prior.recommended import recommended
 from livesketch.prior.toy import TOY, toy_folder
-
-
-def pair(prompt, measured=None, distance=30.0, size=0.0, ink=0.0, margin=30.0, turn=0.0):
-    return {
-        "sketch": "a.svg",
-        "prompt": prompt,
-        "measured": measured or prompt,
-        "distance_pct": distance,
-        "size_change_pct": size,
-        "ink_outside_pct": ink,
-        "margin_pct": margin,
-        "rotation_deg": turn,
-    }
 
 
 def made(results: list[dict]) -> dict:

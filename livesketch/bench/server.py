@@ -66,10 +66,6 @@ def _form(svg: str, prior: str, steps: int, reference: str | None = None):
     )
 
 
-def _rss_mb() -> float:
-    return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
-
-
 def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
 
@@ -140,12 +136,13 @@ def _reference_gif(folder: Path) -> Path:
 def _reference(services, args: argparse.Namespace) -> dict:
     from gradio.utils import get_upload_folder
 
+    from livesketch.bench.webapp import rss_mb
     from livesketch.webapp.handlers import reference_frames, run_page
 
     uploads = Path(get_upload_folder()) / "bench"
     uploads.mkdir(parents=True, exist_ok=True)
     path = _reference_gif(uploads)
-    started_mb, peak_before_mb = _rss_mb(), _peak_mb()
+    started_mb, peak_before_mb = rss_mb(), _peak_mb()
     frames, _ = reference_frames(services, str(path), _visitor("203.0.113.5"))
     updates = list(run_page(services, _form(_one_stroke_svg(), "fit", args.steps, str(path)), _visitor("203.0.113.5")))
     done = bool(updates) and str(updates[-1][4]).startswith("/a/")

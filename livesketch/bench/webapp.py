@@ -42,7 +42,8 @@ ETA_AT = (10, 25, 50, 75)
 ETA_GOAL = 0.25
 
 
-def _rss_mb() -> float:
+def rss_mb() -> float:
+    """This process's resident memory now, MB."""
     import os
 
     return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
@@ -77,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
                 last = list(run_page(services, form))[-1]
                 if not str(last[4]).startswith("/a/"):
                     raise LiveSketchError("a run through the page handler did not finish; check the tiny prior")
-                rss.append(_rss_mb())
+                rss.append(rss_mb())
         finally:
             services.runner.shutdown()
     print(

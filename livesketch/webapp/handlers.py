@@ -199,7 +199,7 @@ def prompt_changed(services: Services, prompt: object, choice: object, progress:
     empty-prompt refusal cleared once a prompt is typed."""
     line = prompting.reading_line(prompt, prompting.prior_vocabulary(choice_prior(services.config, choice)))
     typed = isinstance(prompt, str) and prompt.strip()
-    refused = isinstance(progress, str) and 'data-field="prompt"' in progress  # views.message's mark
+    refused = isinstance(progress, str) and views.field_mark("prompt") in progress
     return gr.update(value=line, visible=bool(line)), "" if typed and refused else gr.skip()
 
 

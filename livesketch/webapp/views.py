@@ -96,12 +96,17 @@ def progress_bar(
 FIELDS = ("prompt",)
 
 
+def field_mark(field: str) -> str:
+    """The attribute :func:`message` marks a message about the control ``field`` (of FIELDS) with."""
+    return f' data-field="{field}"'
+
+
 def message(text: str, kind: str = "info", *, state: str = "", field: str | None = None) -> str:
     """One line of status (``info``, ``error`` or ``done``), escaped; ``state``: the phase of the
     run it is about, if any; ``field`` names the control (of FIELDS) it is about."""
     kind = kind if kind in {"info", "error", "done"} else "info"
     mark = f' data-state="{html.escape(state, quote=True)}"' if state else ""
-    about = f' data-field="{field}"' if field in FIELDS else ""
+    about = field_mark(field) if field in FIELDS else ""
     return f'<div class="ls-message ls-{kind}" data-kind="{kind}"{mark}{about}>{html.escape(text)}</div>'
 
 
