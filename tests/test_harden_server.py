@@ -385,7 +385,7 @@ def _trickle(port: int, clients: dict[str, tuple[bytes, bytes]], limit_s: float 
                 got[name] += chunk
                 if not chunk:
                     open_.discard(name)
-            for name in open_:
+            for name in sorted(open_):
                 drip = clients[name][1]
                 try:
                     if drip:
