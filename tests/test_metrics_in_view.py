@@ -129,6 +129,7 @@ def test_summary_file_per_motion():
         "median_size_change_pct": 1.0,
         "median_turn_deg": 0.0,
         "worst_ink_outside_pct": 2.0,
+        "mean_look_pct": None,
     }
     assert made["motions"]["clockwise"]["median_turn_deg"] == 48.0
     assert made["overall"]["size_change_pct"] == {"median": 3.0, "worst": 5.0}

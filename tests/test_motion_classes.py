@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from livesketch.bench.follow import classify as follow_classify
+from livesketch.bench import follow
 from livesketch.metrics import motion_classes as mc
 
 C = 256.0
@@ -130,13 +130,29 @@ def test_a_non_rigid_motion_is_explained_by_its_own_generators(motion):
         assert mc.residual_after(frames, C, "still") > 0.003  # the similarity alone leaves it
 
 
-def test_the_rigid_rule_is_bench_follows_classifier():
-    """The nine rigid names come from the same thresholds as ``bench follow``'s (first to last)."""
-    for dx in (-40.0, -20.0, -5.0, 0.0, 3.0, 26.0, 60.0):
-        for dy in (-30.0, 0.0, 8.0, 27.0):
-            for angle in (-40.0, -10.0, 0.0, 4.0, 16.0):
-                for scale in (0.7, 0.9, 1.0, 1.04, 1.2):
-                    assert mc.rigid_motion(dx, dy, angle, scale, C) == follow_classify(dx, dy, angle, scale, C)
+def test_bench_follow_names_every_clip_with_the_fifteen_rules_and_measures_its_look():
+    """``bench follow`` measures a clip as the rules name it, and the look its own motion leaves:
+    nothing for these exact clips, but the similarity's residual for a non-rigid one measured as
+    if it had been prompted to stay still."""
+    for name, motion, amplitude, frames, points in cases():
+        got = follow.measure(points, C, prompted=motion)
+        assert got.motion == motion, (name, motion, amplitude, frames, got.motion)
+        assert got.look_pct < 1e-4, (name, motion, got.look_pct)
+    swayed = clip(POINTS["grid"], "swaying", 0.2)
+    assert follow.measure(swayed, C, prompted="still").look_pct > 0.3
+
+
+def test_a_report_is_summarised_by_kind_of_motion():
+    rows = [
+        {"prompt": "left", "measured": "left", "look_pct": 1.0},
+        {"prompt": "still", "measured": "left", "look_pct": 2.0},
+        {"prompt": "waving", "measured": "waving", "look_pct": 0.5},
+        {"prompt": "bouncing", "measured": "up", "look_pct": 0.1},
+    ]
+    kinds = follow.kinds(rows)
+    assert kinds["accuracy_by_kind"] == {"rigid": 0.5, "periodic": 0.0, "non_rigid": 1.0}
+    assert kinds["look_pct_by_kind"] == {"rigid": 1.5, "periodic": 0.1, "non_rigid": 0.5}
+    assert kinds["look_pct"] == 0.9
 
 
 def test_a_one_way_translation_is_not_bouncing():

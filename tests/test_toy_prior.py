@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import livesketch
-from livesketch.bench.follow import classify, measure, measure_svg
+from livesketch.bench.follow import measure, measure_svg
+from livesketch.metrics.motion_classes import rigid_motion as classify
 from livesketch.optim.animate import animate
 from livesketch.optim.config import AnimateConfig
 from livesketch.prior import load_prior

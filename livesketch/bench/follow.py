@@ -1,22 +1,19 @@
 """``livesketch bench follow``: does the sketch move the way the prompt says?
 
 For every sketch of a folder and every motion of the toy prior's vocabulary, animate with the toy
-prior (its recommended settings) and measure the motion from the written ``animation.svg`` alone:
-per frame, the least-squares similarity transform from frame 0's control points
-(:func:`livesketch.metrics.similarity_to_first`). The clip's motion is the transform from the first
-to the last frame, classified (:func:`classify`) as
-
-* a translation when the centroid moves >= 10 % of the canvas side (direction: the sign of the
-  larger of x and y, y pointing down);
-* a rotation when |angle| >= 15 degrees (clockwise as seen on screen);
-* growing / shrinking when the scale changes by >= 15 %;
-* still when all three are below a third of those thresholds;
-
-when several pass their threshold the one furthest past it (relative to its threshold) wins;
-anything else is ``unclear``. Printed as one JSON line: accuracy, the confusion table
-(prompted -> measured -> count), mean time per animation, what the still prompt did, the mean
-similarity-fit residual (local distortion) as % of the canvas side, and the jitter (mean squared
-second difference of the point tracks, px^2 on the 256 canvas).
+prior (its recommended settings) and name the motion from the written ``animation.svg``'s control
+points alone with the fifteen rules of :func:`livesketch.metrics.motion_classes.classify`: the
+non-rigid motions (swaying, waving, flapping: what a similarity per frame leaves, fitted on each
+motion's generators), then the periodic ones (bouncing, wobbling, pulsing: a similarity track
+that goes and comes back), then the nine rigid ones (the similarity from the first frame to the
+last: a centroid move >= 10 % of the side, a turn >= 15 degrees, a scale change >= 15 %, still
+below a third of all three); anything else is ``unclear``. Printed as one JSON line: accuracy (and
+per kind: rigid, periodic, non-rigid), the confusion table (prompted -> measured -> count), mean
+time per animation, what the still prompt did, the mean similarity-fit residual from frame 0 as %
+of the canvas side, the *look* (``look_pct``: the rms residual left after the prompted motion's
+own generators, :func:`livesketch.metrics.motion_classes.residual_after`, % of the side: what the
+motion asked for does not explain), and the jitter (mean squared second difference of the point
+tracks, px^2 on the 256 canvas).
 
 The residual from frame 0 does not see a sketch distorted the same way in every frame (squashed
 flat, sheared, stretched: a global affine that does not change over the clip is no motion). So
@@ -60,7 +57,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from livesketch.cli.flags import add_field_flags, field_settings
-from livesketch.metrics.motion_classes import rigid_motion as classify
+from livesketch.metrics.motion_classes import NON_RIGID, PERIODIC, RIGID, classify, residual_after
 
 if TYPE_CHECKING:
     from livesketch.sketch import Sketch
@@ -89,6 +86,7 @@ class Measured:
     start_turn_deg: float | None = None
     start_shift_pct: float | None = None
     ink_outside_pct: float | None = None
+    look_pct: float | None = None
 
     @property
     def distance_pct(self) -> float:
@@ -102,12 +100,16 @@ class Measured:
 
 
 def measure(
-    frames: np.ndarray, canvas: float, input_points: np.ndarray | None = None, sketch: Sketch | None = None
+    frames: np.ndarray,
+    canvas: float,
+    input_points: np.ndarray | None = None,
+    sketch: Sketch | None = None,
+    prompted: str | None = None,
 ) -> Measured:
     """Classify (F, N, 2) control points and measure their distortion and jitter (and, given the
     input sketch's (N, 2) points, the ``FROM_INPUT`` measures: the distortion from the input and
     the first frame's size, turn and shift against it; given the strokes, the worst frame's ink
-    outside the canvas)."""
+    outside the canvas; given the prompted motion, the look: the residual its generators leave)."""
     from livesketch.metrics import similarity_to_first
     from livesketch.metrics.in_view import ink_outside
 
@@ -123,11 +125,13 @@ def measure(
         }
     if sketch is not None:
         start["ink_outside_pct"] = float(np.max(ink_outside(sketch, frames))) * 100.0
+    if prompted is not None:
+        start["look_pct"] = residual_after(frames, canvas, prompted) * 100.0
     dx, dy = sim.translation[-1]
     second = frames[2:] - 2 * frames[1:-1] + frames[:-2] if len(frames) > 2 else np.zeros((1, 1, 2))
     jitter = float(np.mean(np.sum(second**2, axis=-1))) * (256.0 / canvas) ** 2
     return Measured(
-        motion=classify(dx, dy, float(sim.rotation_deg[-1]), float(sim.scale[-1]), canvas),
+        motion=classify(frames, canvas),
         translation_pct=(round(100 * dx / canvas, 2), round(100 * dy / canvas, 2)),
         rotation_deg=round(float(sim.rotation_deg[-1]), 2),
         scale=round(float(sim.scale[-1]), 4),
@@ -137,13 +141,14 @@ def measure(
     )
 
 
-def measure_svg(path: Path, input_points: np.ndarray | None = None) -> Measured:
+def measure_svg(path: Path, input_points: np.ndarray | None = None, prompted: str | None = None) -> Measured:
     """Measure an animated SVG written by ``animate`` (its keyframes; the input sketch's points
-    for the ``FROM_INPUT`` measures)."""
+    for the ``FROM_INPUT`` measures; the prompted motion for the look)."""
     from livesketch.animation import load_animation
 
     animation = load_animation(path)
-    return measure(np.asarray(animation.frames), float(animation.sketch.canvas), input_points, animation.sketch)
+    frames = np.asarray(animation.frames)
+    return measure(frames, float(animation.sketch.canvas), input_points, animation.sketch, prompted)
 
 
 def subject(path: Path) -> str:
@@ -197,7 +202,7 @@ def follow(
             animation = animate(sketch, prompt, prior=loaded, config=config)
             times.append(time.perf_counter() - start)
             svg = animation.write_svg(root / path.stem / motion / "animation.svg")
-            got = measure_svg(svg, sketch.points)
+            got = measure_svg(svg, sketch.points, motion)
             margin = margin_pct(sketch, sketch.points, motion)
             confusion[motion][got.motion] += 1
             residuals.append(got.residual_pct)
@@ -217,6 +222,7 @@ def follow(
                     "distance_pct": round(got.distance_pct, 2),
                     "size_change_pct": round(got.size_change_pct, 2),
                     "ink_outside_pct": round(got.ink_outside_pct, 2),
+                    "look_pct": round(got.look_pct, 3),
                     "margin_pct": round(margin, 2),
                 }
             )
@@ -230,6 +236,7 @@ def follow(
         "pairs": len(results),
         "accuracy": round(correct / max(1, len(results)), 4),
         "per_motion": {m: round(confusion[m][m] / max(1, len(sketches)), 3) for m in motions},
+        **kinds(results),
         "confusion": {m: {n: c for n, c in row.items() if c} for m, row in confusion.items()},
         "still": {n: c for n, c in still.items() if c} if still is not None else None,
         "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
@@ -268,6 +275,25 @@ def follow(
         | {"lr_local": config.local_lr()},
         "results": results,
     }
+
+
+#: the kinds of motion a report is summarised by
+KINDS = {"rigid": RIGID, "periodic": PERIODIC, "non_rigid": NON_RIGID}
+
+
+def kinds(results: list[dict]) -> dict:
+    """Per kind of prompted motion (:data:`KINDS`) present in ``results``: the share named right
+    and the mean look (% of the side), and the mean look over all pairs."""
+    out = {"accuracy_by_kind": {}, "look_pct_by_kind": {}}
+    for kind, names in KINDS.items():
+        rows = [r for r in results if r["prompt"] in names]
+        if rows:
+            out["accuracy_by_kind"][kind] = round(sum(r["measured"] == r["prompt"] for r in rows) / len(rows), 4)
+            looks = [r["look_pct"] for r in rows if r.get("look_pct") is not None]
+            out["look_pct_by_kind"][kind] = round(float(np.mean(looks)), 3) if looks else None
+    looks = [r["look_pct"] for r in results if r.get("look_pct") is not None]
+    out["look_pct"] = round(float(np.mean(looks)), 3) if looks else None
+    return out
 
 
 def _median(values: list[float]) -> float | None:
@@ -312,9 +338,11 @@ def summary(report: dict, *, command: str, commit: str | None, sets: list[dict])
             "median_size_change_pct": _median([r["size_change_pct"] for r in rows]),
             "median_turn_deg": _median([r["rotation_deg"] for r in rows]),
             "worst_ink_outside_pct": _worst([r["ink_outside_pct"] for r in rows if r["margin_pct"] >= ROOM_PCT]),
+            "mean_look_pct": kinds(rows)["look_pct"],
         }
     overall = {k: report[k] for k in ("pairs", "accuracy", "median_translation_pct", "worst_ink_outside_pct")}
     overall["roomy_pairs"] = report["roomy_pairs"]
+    overall |= kinds(report["results"])
     return {
         "bench": "follow",
         "command": command,
@@ -432,7 +460,8 @@ def merge(reports: list[dict]) -> dict:
     motions = list(dict.fromkeys(m for report in reports for m in report["motions"]))
     right = sum(r["measured"] == r["prompt"] for r in results)
     merged = {"prior": first["prior"], "settings": first["settings"], "motions": motions, "results": results}
-    return merged | {"pairs": len(results), "accuracy": round(right / max(1, len(results)), 4)} | in_view(results)
+    accuracy = {"pairs": len(results), "accuracy": round(right / max(1, len(results)), 4)}
+    return merged | accuracy | kinds(results) | in_view(results)
 
 
 def run_merge(args: argparse.Namespace) -> int:
