@@ -12,7 +12,7 @@ from livesketch.bench import follow
 from livesketch.errors import PriorError
 from livesketch.prior.claims import FOLLOW_FILE, figures, statements
 from livesketch.prior.recommended import recommended
-from livesketch.prior.toy import TOY, toy_folder
+from livesketch.prior.toy import TOY, toy_folder, vocabulary
 
 
 def made(results: list[dict]) -> dict:
@@ -112,10 +112,13 @@ def test_prior_check_prints_the_statements_of_the_file(tmp_path, capsys):
     folder = tmp_path / "tiny"
     make_tiny(folder)
     assert main(["prior", "check", str(folder), "--device", "cpu"]) == 0
-    assert json.loads(capsys.readouterr().out)["measured"] == []
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["measured"] == [] and "vocabulary" not in printed  # a tiny prior declares none
     (folder / FOLLOW_FILE).write_text(json.dumps(made(SECOND)), encoding="utf-8")
     assert main(["prior", "check", str(folder), "--device", "cpu"]) == 0
     assert json.loads(capsys.readouterr().out)["measured"] == statements(folder)
+    assert main(["prior", "check", TOY, "--device", "cpu"]) == 0
+    assert json.loads(capsys.readouterr().out)["vocabulary"] == list(vocabulary().values())
 
 
 def test_the_toy_prior_ships_figures_measured_with_its_own_settings(tmp_path):

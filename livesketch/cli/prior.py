@@ -100,6 +100,7 @@ def _train_toy(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     from livesketch.prior import load_prior
     from livesketch.prior.claims import statements
+    from livesketch.vocabulary import declared_vocabulary
 
     start = time.perf_counter()
     prior = load_prior(args.prior, device=args.device, dtype=args.dtype)
@@ -109,5 +110,8 @@ def _check(args: argparse.Namespace) -> int:
         "load_s": round(time.perf_counter() - start, 2),
         "measured": statements(prior),
     }
+    words = declared_vocabulary(prior)
+    if words is not None:
+        summary["vocabulary"] = list(words.values())
     print(json.dumps(summary))
     return 0
