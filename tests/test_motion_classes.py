@@ -9,6 +9,7 @@ grid-like drawing and a random sketch-like cloud, at both ends of the amplitudes
 
 from __future__ import annotations
 
+import argparse
 import math
 
 import numpy as np
@@ -215,3 +216,17 @@ def test_still_is_still_and_bad_shapes_are_refused():
         mc.classify(np.zeros((8, 5)), C)
     with pytest.raises(ValueError, match="unknown motion"):
         mc.residual_after(np.zeros((8, 5, 2)), C, "dancing")
+
+
+def test_shards_of_a_follow_run_animate_every_pair_once():
+    sketches, motions = [f"s{i}.svg" for i in range(5)], list(mc.PHRASES)[:15]
+    whole = follow.shard_pairs(sketches, motions)
+    shards = [follow.shard_pairs(sketches, motions, (k, 3)) for k in (1, 2, 3)]
+    assert sorted(p for shard in shards for p in shard) == sorted(whole) and len(whole) == 75
+    assert all(len({m for _, m in shard}) == 15 for shard in shards)  # each shard a mix of every motion
+    parser = argparse.ArgumentParser()
+    follow.register(parser.add_subparsers())
+    assert parser.parse_args(["follow", "--shard", "2/3"]).shard == (2, 3)
+    for wrong in ("0/3", "4/3", "x"):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["follow", "--shard", wrong])

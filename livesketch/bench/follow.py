@@ -166,6 +166,14 @@ def default_folder() -> Path:
     return Path(str(resources.files("livesketch").joinpath("examples")))
 
 
+def shard_pairs(sketches: list[Path], motions: list[str], shard: tuple[int, int] = (1, 1)) -> list[tuple[Path, str]]:
+    """The (sketch, motion) pairs shard ``(k, n)`` animates: those whose sketch and motion indices
+    sum to k - 1 modulo n, so the n shards together animate every pair once, and each takes every
+    motion (on different sketches) whenever there are at least n sketches."""
+    k, n = shard
+    return [(s, m) for i, s in enumerate(sketches) for j, m in enumerate(motions) if (i + j) % n == k - 1]
+
+
 def follow(
     sketches: list[Path],
     motions: list[str],
@@ -174,8 +182,11 @@ def follow(
     overrides: dict | None = None,
     out_dir: Path | None = None,
     progress: bool = False,
+    shard: tuple[int, int] = (1, 1),
 ) -> dict:
-    """Animate every (sketch, motion) pair with the prior and classify each result; the report."""
+    """Animate every (sketch, motion) pair with the prior and classify each result; the report.
+    ``shard`` ``(k, n)`` animates only every n-th pair from the k-th (1-based), so n processes or
+    machines share a run whose reports ``--merge`` joins."""
     from tqdm import tqdm
 
     import livesketch
@@ -194,7 +205,7 @@ def follow(
     from_input = {key: [] for key in FROM_INPUT}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(out_dir) if out_dir is not None else Path(tmp)
-        pairs = [(s, m) for s in sketches for m in motions]
+        pairs = shard_pairs(sketches, motions, shard)
         for path, motion in tqdm(pairs, desc="follow", unit="animation", disable=not progress, dynamic_ncols=True):
             sketch = livesketch.load_svg(path)
             prompt = f"A {subject(path)} {phrases[motion]}."
@@ -235,7 +246,7 @@ def follow(
         "motions": motions,
         "pairs": len(results),
         "accuracy": round(correct / max(1, len(results)), 4),
-        "per_motion": {m: round(confusion[m][m] / max(1, len(sketches)), 3) for m in motions},
+        "per_motion": {m: round(confusion[m][m] / max(1, sum(confusion[m].values())), 3) for m in motions},
         **kinds(results),
         "confusion": {m: {n: c for n, c in row.items() if c} for m, row in confusion.items()},
         "still": {n: c for n, c in still.items() if c} if still is not None else None,
@@ -415,6 +426,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "(ablation; the toy prior's is a similarity)"
         ),
     )
+    p.add_argument(
+        "--shard",
+        type=_shard,
+        default=(1, 1),
+        metavar="K/N",
+        help="animate only every N-th pair from the K-th, for N processes or machines (join them with --merge)",
+    )
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.add_argument(
@@ -429,6 +447,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="animate nothing: write the --summary of these reports (kept with --results) as one run",
     )
     p.set_defaults(func=run)
+
+
+def _shard(text: str) -> tuple[int, int]:
+    """``K/N`` with 1 <= K <= N."""
+    try:
+        k, n = (int(part) for part in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not K/N, e.g. 1/3") from None
+    if not 1 <= k <= n:
+        raise argparse.ArgumentTypeError(f"{text!r}: K must be from 1 to N, e.g. 1/3")
+    return k, n
 
 
 def overrides(args: argparse.Namespace) -> dict:
@@ -483,7 +512,7 @@ def run_merge(args: argparse.Namespace) -> int:
         reports.append(report)
     merged = merge(reports)
     command = shlex.join(["livesketch", *sys.argv[1:]])
-    sets = [s for report in reports for s in report.get("sets", [])]
+    sets = list({json.dumps(s, sort_keys=True): s for report in reports for s in report.get("sets", [])}.values())
     made = summary(merged, command=command, commit=commit(), sets=sets)
     made["sources"] = [{"command": r.get("command"), "commit": r.get("commit")} for r in reports]
     args.summary.write_text(json.dumps(made, indent=1) + "\n", encoding="utf-8")
@@ -510,7 +539,15 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
     ran = commit()  # the code that runs: a file changed during the run does not count
-    report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
+    report = follow(
+        sketches,
+        motions,
+        prior=args.prior,
+        overrides=overrides(args),
+        out_dir=args.out,
+        progress=True,
+        shard=args.shard,
+    )
     report |= {
         "command": shlex.join(["livesketch", *sys.argv[1:]]),
         "commit": ran,
