@@ -151,6 +151,15 @@ def measure_svg(path: Path, input_points: np.ndarray | None = None, prompted: st
     return measure(frames, float(animation.sketch.canvas), input_points, animation.sketch, prompted)
 
 
+def motion_phrases(prior: str) -> dict[str, str]:
+    """Motion name -> phrase: the vocabulary ``prior`` declares (a ``train-toy`` folder's, the
+    toy prior's), else the shipped toy prior's (a prior that declares none is asked in its words)."""
+    from livesketch.prior.toy import vocabulary as toy_vocabulary
+    from livesketch.vocabulary import declared_vocabulary
+
+    return declared_vocabulary(prior) or toy_vocabulary()
+
+
 def subject(path: Path) -> str:
     """The subject word of a sketch file name: its leading letters (``cat2_16_scaled1`` -> cat)."""
     match = re.match(r"[A-Za-z]+", path.stem)
@@ -194,9 +203,8 @@ def follow(
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
-    from livesketch.prior.toy import vocabulary
 
-    phrases = vocabulary()
+    phrases = motion_phrases(prior)
     config = AnimateConfig.for_prior(prior, **(overrides or {}))
     loaded = load_prior(prior, device=config.device, num_frames=config.frames)
     names = [*phrases, "unclear"]
@@ -335,9 +343,7 @@ def summary(report: dict, *, command: str, commit: str | None, sets: list[dict])
     how it was made, and per motion its phrase, pairs, how many were named right, the median
     distance (% of the side), size change (%) and turn (degrees), and the worst ink outside (%)
     over the pairs with ``ROOM_PCT`` of margin. Needs the per-pair ``results``."""
-    from livesketch.prior.toy import vocabulary
-
-    phrases = vocabulary()
+    phrases = motion_phrases(report["prior"])
     motions = {}
     for motion in report["motions"]:
         rows = [r for r in report["results"] if r["prompt"] == motion]
@@ -399,8 +405,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="folders of SVG sketches (default: the paper's 20 when present, else the examples)",
     )
     p.add_argument("--limit", type=int, default=None, help="use only the first N sketches of each folder (by name)")
-    p.add_argument("--motions", default=None, help="comma-separated motions (default: the whole vocabulary)")
-    p.add_argument("--prior", default="toy", help="the prior (default toy: the vocabulary is the toy prior's)")
+    p.add_argument("--motions", default=None, help="comma-separated motions (default: the prior's whole vocabulary)")
+    p.add_argument(
+        "--prior",
+        default="toy",
+        help="the prior (default toy); the motions are the phrases it declares, else the toy prior's",
+    )
     p.add_argument("--recipe", default=None, help="optimisation recipe: paper or fast (default paper)")
     p.add_argument("--steps", type=int, default=None, help="optimisation steps (default: the prior's recommended)")
     p.add_argument(
@@ -523,7 +533,6 @@ def run_merge(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark and print one JSON line."""
     from livesketch.errors import AnimationError
-    from livesketch.prior.toy import vocabulary
 
     if args.merge:
         return run_merge(args)
@@ -534,10 +543,11 @@ def run(args: argparse.Namespace) -> int:
             raise AnimationError(f"no .svg sketches in {folder}; pass --sketches DIR")
         sets.append((folder, found))
     sketches = [path for _, found in sets for path in found]
-    motions = args.motions.split(",") if args.motions else list(vocabulary())
-    unknown = [m for m in motions if m not in vocabulary()]
+    known = motion_phrases(args.prior)
+    motions = args.motions.split(",") if args.motions else list(known)
+    unknown = [m for m in motions if m not in known]
     if unknown:
-        raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
+        raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(known)}")
     ran = commit()  # the code that runs: a file changed during the run does not count
     report = follow(
         sketches,
