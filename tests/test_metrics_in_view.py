@@ -155,7 +155,7 @@ def test_bench_follow_writes_its_summary(tmp_path, monkeypatch):
     args = SimpleNamespace(sketches=[sketches], limit=1, motions="right", results=False, summary=out, merge=None)
     monkeypatch.setattr(follow, "overrides", lambda _: {})
     monkeypatch.setattr(follow, "commit", lambda: "abc")
-    args.prior, args.out = "toy", None
+    args.prior, args.out, args.shard = "toy", None, (1, 1)
     assert follow.run(args) == 0
     made = json.loads(out.read_text())
     assert seen["paths"] == ["a.svg"]
