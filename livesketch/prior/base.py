@@ -31,6 +31,31 @@ class SDSConfig:
     weighting: str = "1-alpha_bar"
 
 
+@dataclass(frozen=True)
+class FlowSDSConfig:
+    """Flow-matching score-distillation settings (the Wan family; ``flow_sds.py`` has the math).
+
+    Attributes:
+        s_min, s_max: range [s_min, s_max) the noise level u is drawn from uniformly, before the
+            shift; 0 is clean, 1 pure noise.
+        shift: the flow shift applied to u, s = shift u / (1 + (shift - 1) u) (1: none).
+        weighting: w(s): ``"1-alpha_bar"`` (the paper's epsilon-SDS weight carried over),
+            ``"1-s"`` (epsilon SDS with uniform weight) or ``"uniform"`` (w = 1, rectified-flow SDS's).
+
+    Defaults: u in [0.02, 0.98) keeps away from the two ends, where the noisy latents are the clean
+    ones or pure noise and the gradient says nothing the other draws do not; shift 3 is the flow
+    shift of the scheduler Wan 2.1 1.3B ships for 480p, so the levels are drawn with the density
+    its sampler spends steps on; ``1-alpha_bar`` makes the gradient on the latents exactly the
+    paper's epsilon SDS at the equivalent noise level, so the learning rates tuned for it carry
+    over.
+    """
+
+    s_min: float = 0.02
+    s_max: float = 0.98
+    shift: float = 3.0
+    weighting: str = "1-alpha_bar"
+
+
 @dataclass
 class PromptEmbedding:
     """A prompt encoded once: conditional and unconditional (empty or negative) embeddings, and
