@@ -33,9 +33,11 @@ def test_modelscope_configs_are_the_published_ones():
 
 def test_unknown_architecture_or_component():
     with pytest.raises(ValueError, match="architecture"):
-        component_config("wan", "unet")
+        component_config("cogvideox", "unet")
     with pytest.raises(ValueError, match="component"):
         component_config("tiny", "transformer")
+    with pytest.raises(ValueError, match="has no component 'unet'"):
+        component_config("wan", "unet")
 
 
 def test_random_weights_in_a_chosen_dtype():
@@ -60,3 +62,23 @@ def test_bpe_merges_most_frequent_pair_first():
     merges = learn_merges(["ab", "ab", "ab", "cd"], 2)
     assert merges[0] == ("a", "b</w>")
     assert merges[1] == ("c", "d</w>")
+
+
+def test_wan_configs_are_the_published_ones_on_the_meta_device():
+    """Wan 2.1 T2V 1.3B: dim 1536 (12 heads of 128), 30 layers, ffn 8960; its files hold 1.42B
+    transformer parameters (5.68 GB in fp32), umT5-XXL 5.68B (11.4 GB in bf16), the VAE 127M."""
+    transformer = build_component("wan", "transformer", device="meta")
+    config = transformer.config
+    assert config.num_attention_heads * config.attention_head_dim == 1536 and config.num_layers == 30
+    assert config.ffn_dim == 8960 and tuple(config.patch_size) == (1, 2, 2)
+    assert round(sum(p.numel() for p in transformer.parameters()) / 1e9, 2) == 1.42
+    text = build_component("wan", "text_encoder", device="meta")
+    assert (
+        type(text).__name__ == "UMT5EncoderModel" and round(sum(p.numel() for p in text.parameters()) / 1e9, 2) == 5.68
+    )
+    vae = build_component("wan", "vae", device="meta")
+    assert vae.config.z_dim == 16 and len(vae.config.latents_mean) == len(vae.config.latents_std) == 16
+    assert round(sum(p.numel() for p in vae.parameters()) / 1e6) == 127
+    scheduler = build_component("wan", "scheduler")
+    assert type(scheduler).__name__ == "UniPCMultistepScheduler"
+    assert scheduler.config.prediction_type == "flow_prediction" and scheduler.config.flow_shift == 3.0

@@ -78,8 +78,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     a.add_argument(
         "--recipe",
         choices=tuple(RECIPES),
-        default="paper",
-        help="paper: 2 SDS passes x 1000 steps; fast: 1 joint pass x 400 steps, a fifth of the FLOPs (default paper)",
+        default=None,
+        help="paper: 2 SDS passes x 1000 steps; fast: 1 joint pass x 400 steps, a fifth of the FLOPs "
+        "(default paper, or the prior's recommended: fast for Wan)",
     )
     a.add_argument(
         "--encoder",
@@ -104,7 +105,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--dtype",
         choices=("auto", "float16", "bfloat16", "float32"),
         default="auto",
-        help="prior precision: auto = float16 on CUDA, float32 on CPU; bfloat16 on GPUs that have it",
+        help="prior precision: auto = float16 on CUDA (bfloat16 for Wan), float32 on CPU; "
+        "bfloat16 on GPUs that have it",
     )
     a.add_argument(
         "--motion",
@@ -203,9 +205,10 @@ def _animate(args: argparse.Namespace) -> int:
     from livesketch.optim.config import AnimateConfig
 
     settings = _settings(args)
+    if args.recipe is not None:
+        settings["recipe"] = args.recipe
     settings.update(
         augment=not args.no_augment,
-        recipe=args.recipe,
         encoder=args.encoder,
         checkpointing=args.checkpointing,
         dtype=args.dtype,

@@ -15,10 +15,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     tiny = inner.add_parser(
         "make-tiny",
-        help="write a tiny random TextToVideoSD checkpoint (for tests and dry runs; its motion means nothing)",
+        help="write a tiny random TextToVideoSD or Wan checkpoint (for tests and dry runs; its motion means nothing)",
     )
     tiny.add_argument("directory", help="folder to write the checkpoint into")
     tiny.add_argument("--seed", type=int, default=0, help="seed of the random weights (default 0)")
+    tiny.add_argument(
+        "--family",
+        choices=("modelscope", "wan"),
+        default="modelscope",
+        help="modelscope: TextToVideoSDPipeline layout (default); wan: WanPipeline layout (flow matching)",
+    )
     tiny.set_defaults(func=_make_tiny)
 
     toy = inner.add_parser(
@@ -67,7 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _make_tiny(args: argparse.Namespace) -> int:
     from livesketch.prior import make_tiny
 
-    print(make_tiny(args.directory, seed=args.seed))
+    print(make_tiny(args.directory, seed=args.seed, family=args.family))
     return 0
 
 

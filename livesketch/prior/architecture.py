@@ -4,7 +4,10 @@
 are the published ones; ``tiny`` is this project's test-sized variant with the same classes, ``toy`` the trained toy
 prior's), and
 ``tiny_encoder.json`` the optional tiny SDS encoder (for ModelScope TAESD's, ``madebyollin/taesd``:
-diffusers' ``AutoencoderTiny`` defaults). Built on the ``meta`` device they give parameter counts and
+diffusers' ``AutoencoderTiny`` defaults). The Wan family's architectures (``wan``: Wan 2.1 T2V 1.3B's
+published configs, ``wan-tiny``: the test-sized one) have a ``transformer`` in place of the ``unet``
+and a umT5 text encoder; each component's class is read from its config (``_class_name``, or
+``model_type`` for a text encoder). Built on the ``meta`` device they give parameter counts and
 FLOPs for free; built on a real device they give the real architecture at random weights, for
 benchmarks, created directly in the wanted dtype (no full-precision copy first).
 """
@@ -17,11 +20,30 @@ from importlib import resources
 from pathlib import Path
 
 import torch
-from diffusers import AutoencoderKL, AutoencoderTiny, DDIMScheduler, UNet3DConditionModel
-from transformers import CLIPTextConfig, CLIPTextModel
+from diffusers import (
+    AutoencoderKL,
+    AutoencoderKLWan,
+    AutoencoderTiny,
+    DDIMScheduler,
+    FlowMatchEulerDiscreteScheduler,
+    UNet3DConditionModel,
+    UniPCMultistepScheduler,
+    WanTransformer3DModel,
+)
+from transformers import CLIPTextConfig, CLIPTextModel, UMT5Config, UMT5EncoderModel
 
-ARCHITECTURES = ("modelscope", "tiny", "toy")
-COMPONENTS = ("unet", "vae", "text_encoder", "scheduler", "tiny_encoder")
+ARCHITECTURES = ("modelscope", "tiny", "toy", "wan", "wan-tiny")
+#: the family (``livesketch.prior.family``) of each architecture
+ARCH_FAMILY = {"modelscope": "modelscope", "tiny": "modelscope", "toy": "modelscope", "wan": "wan", "wan-tiny": "wan"}
+COMPONENTS = ("unet", "transformer", "vae", "text_encoder", "scheduler", "tiny_encoder")
+#: diffusers model and scheduler classes by the ``_class_name`` their configs carry
+MODEL_CLASSES = {
+    c.__name__: c
+    for c in (UNet3DConditionModel, AutoencoderKL, AutoencoderTiny, WanTransformer3DModel, AutoencoderKLWan)
+}
+SCHEDULER_CLASSES = {c.__name__: c for c in (DDIMScheduler, UniPCMultistepScheduler, FlowMatchEulerDiscreteScheduler)}
+#: text encoders by their config's ``model_type``
+TEXT_ENCODERS = {"clip_text_model": (CLIPTextConfig, CLIPTextModel), "umt5": (UMT5Config, UMT5EncoderModel)}
 
 
 @dataclass
@@ -57,8 +79,10 @@ def component_config(arch: str, component: str) -> dict:
         raise ValueError(f"unknown architecture {arch!r}; choose one of {', '.join(ARCHITECTURES)}")
     if component not in COMPONENTS:
         raise ValueError(f"unknown component {component!r}; choose one of {', '.join(COMPONENTS)}")
-    text = resources.files("livesketch.prior").joinpath("configs", arch, f"{component}.json").read_text("utf-8")
-    return json.loads(text)
+    path = resources.files("livesketch.prior").joinpath("configs", arch, f"{component}.json")
+    if not path.is_file():
+        raise ValueError(f"architecture {arch!r} has no component {component!r}")
+    return json.loads(path.read_text("utf-8"))
 
 
 def build_component(
@@ -68,25 +92,24 @@ def build_component(
     device: str | torch.device = "cpu",
     dtype: torch.dtype = torch.float32,
     overrides: dict | None = None,
-) -> UNet3DConditionModel | AutoencoderKL | AutoencoderTiny | CLIPTextModel | DDIMScheduler:
+):
     """One component of ``arch`` with random weights on ``device`` (``"meta"``: shapes only, no memory).
 
-    ``overrides`` patch the stored config (the tiny checkpoint sets its text encoder's vocabulary
-    size and special-token ids from the tokenizer it generates).
+    ``overrides`` patch the stored config (the tiny checkpoints set their text encoder's vocabulary
+    size and special-token ids from the tokenizer they generate).
     """
     config = component_config(arch, component) | (overrides or {})
     if component == "scheduler":
-        return DDIMScheduler.from_config(config)
-    classes = {
-        "unet": UNet3DConditionModel.from_config,
-        "vae": AutoencoderKL.from_config,
-        "tiny_encoder": AutoencoderTiny.from_config,
-    }
+        return SCHEDULER_CLASSES[config.get("_class_name", "DDIMScheduler")].from_config(config)
     previous = torch.get_default_dtype()
     torch.set_default_dtype(dtype)  # parameters are created in the run dtype, on the device
     try:
         with torch.device(device):
-            model = classes[component](config) if component in classes else CLIPTextModel(CLIPTextConfig(**config))
+            if component == "text_encoder":
+                config_class, model_class = TEXT_ENCODERS[config.get("model_type", "clip_text_model")]
+                model = model_class(config_class(**config))
+            else:
+                model = MODEL_CLASSES[config["_class_name"]].from_config(config)
     finally:
         torch.set_default_dtype(previous)
     if any(p.dtype != dtype for p in model.parameters()):  # a layer that forced float32

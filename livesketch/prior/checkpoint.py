@@ -1,4 +1,7 @@
-"""Find a TextToVideoSD checkpoint on disk: a local folder, the Hugging Face cache, or the Hub.
+"""Find a checkpoint on disk: a local folder, the Hugging Face cache, or the Hub.
+
+The folder's family (TextToVideoSD or Wan, ``family.py``) says which files a complete one has; its
+scheduler must predict what that family's SDS implements, else the checkpoint is refused here.
 
 The cache is looked at first and without network, so a cached model loads offline and a missing
 one fails in well under a second when there is no network (or HF_HUB_OFFLINE=1) with a one-line
@@ -18,6 +21,7 @@ from huggingface_hub import HfApi, constants, is_offline_mode, snapshot_download
 from huggingface_hub.errors import GatedRepoError, RepositoryNotFoundError
 
 from livesketch.errors import PriorError
+from livesketch.prior.family import MODELSCOPE, Family, check_scheduler, family_of_folder, family_of_listing
 from livesketch.prior.toy import TOY, toy_folder
 
 DEFAULT_PRIOR = "ali-vilab/text-to-video-ms-1.7b"
@@ -28,15 +32,6 @@ ALIASES = {
     "damo-vilab/text-to-video-ms-1.7b": ("ali-vilab/text-to-video-ms-1.7b",),
 }
 ENV_PRIOR = "LIVESKETCH_PRIOR"
-NETWORKS = ("unet", "vae", "text_encoder")
-CONFIG_FILES = (
-    "model_index.json",
-    "scheduler/scheduler_config.json",
-    "unet/config.json",
-    "vae/config.json",
-    "text_encoder/config.json",
-)
-TOKENIZER_FILES = ("tokenizer/vocab.json", "tokenizer/merges.txt")
 #: seconds to wait for the Hub's file listing before giving up
 HUB_TIMEOUT_S = 10.0
 _HOW_TO_POINT = (
@@ -47,18 +42,22 @@ _HOW_TO_POINT = (
 
 @dataclass(frozen=True)
 class Checkpoint:
-    """A complete checkpoint folder and, per network, the weight variant to load (None or "fp16")
-    and its format (``safetensors`` or ``bin``)."""
+    """A complete checkpoint folder of one family and, per network, the weight variant to load
+    (None or "fp16") and its format (``safetensors`` or ``bin``)."""
 
     name: str
     folder: Path
     variants: dict[str, str | None]
     formats: dict[str, str]
+    family: str = MODELSCOPE.name
 
     @classmethod
-    def chosen(cls, name: str, folder: Path, chosen: dict[str, tuple[str | None, str, list[str]]]) -> Checkpoint:
+    def chosen(
+        cls, name: str, folder: Path, chosen: dict[str, tuple[str | None, str, list[str]]], family: Family = MODELSCOPE
+    ) -> Checkpoint:
         """From :func:`choose_weights`' answer."""
-        return cls(name, folder, {k: v for k, (v, _, _) in chosen.items()}, {k: f for k, (_, f, _) in chosen.items()})
+        variants = {k: v for k, (v, _, _) in chosen.items()}
+        return cls(name, folder, variants, {k: f for k, (_, f, _) in chosen.items()}, family.name)
 
 
 def _first_line(exc: BaseException, limit: int = 160) -> str:
@@ -93,8 +92,11 @@ def _weight_groups(files: list[str], network: str) -> dict[tuple[str | None, str
     return groups
 
 
-def choose_weights(files: list[str], prefer_fp16: bool) -> dict[str, tuple[str | None, str, list[str]]] | None:
-    """For each network, the variant, format and files to load; None when a network has no weights.
+def choose_weights(
+    files: list[str], prefer_fp16: bool, family: Family = MODELSCOPE
+) -> dict[str, tuple[str | None, str, list[str]]] | None:
+    """For each network of ``family``, the variant, format and files to load; None when a network
+    has no weights.
 
     Preference: the wanted precision (fp16 variant on GPUs, full precision otherwise) before the
     other, safetensors before pickled ``.bin``.
@@ -102,17 +104,13 @@ def choose_weights(files: list[str], prefer_fp16: bool) -> dict[str, tuple[str |
     variants = ("fp16", None) if prefer_fp16 else (None, "fp16")
     order = [(v, fmt) for v in variants for fmt in ("safetensors", "bin")]
     chosen: dict[str, tuple[str | None, str, list[str]]] = {}
-    for network in NETWORKS:
+    for network in family.networks:
         groups = _weight_groups(files, network)
         key = next((k for k in order if k in groups), None)
         if key is None:
             return None
         chosen[network] = (key[0], key[1], groups[key])
     return chosen
-
-
-def _missing(files: set[str]) -> list[str]:
-    return [f for f in CONFIG_FILES + TOKENIZER_FILES if f not in files]
 
 
 def _list_folder(folder: Path) -> list[str]:
@@ -128,11 +126,14 @@ def _list_folder(folder: Path) -> list[str]:
 
 
 def _from_folder(name: str, folder: Path, prefer_fp16: bool) -> Checkpoint | None:
+    """The complete checkpoint in ``folder`` (its family from its model_index.json), or None."""
+    family = family_of_folder(folder) or MODELSCOPE
     files = _list_folder(folder)
-    chosen = choose_weights(files, prefer_fp16)
-    if _missing(set(files)) or chosen is None:
+    chosen = choose_weights(files, prefer_fp16, family)
+    if family.missing(set(files)) or chosen is None:
         return None
-    return Checkpoint.chosen(name, folder, chosen)
+    check_scheduler(folder, family, name)
+    return Checkpoint.chosen(name, folder, chosen, family)
 
 
 _HUB_ID = re.compile(r"[A-Za-z0-9][\w.-]*(/[\w.-]+)?")
@@ -164,10 +165,12 @@ def resolve_checkpoint(name_or_path: str | Path, *, prefer_fp16: bool) -> Checkp
     if folder.is_dir():
         checkpoint = _from_folder(name, folder, prefer_fp16)
         if checkpoint is None:
-            missing = _missing(set(_list_folder(folder))) or ["weights of unet/vae/text_encoder"]
+            family = family_of_folder(folder) or MODELSCOPE
+            missing = family.missing(set(_list_folder(folder))) or [f"weights of {'/'.join(family.networks)}"]
             raise PriorError(
                 f"{name} is not a diffusers text-to-video checkpoint (missing {', '.join(missing[:3])}); "
-                "save one with TextToVideoSDPipeline.save_pretrained or `livesketch prior make-tiny DIR`"
+                "save one with TextToVideoSDPipeline or WanPipeline.save_pretrained, "
+                "or `livesketch prior make-tiny DIR`"
             )
         return checkpoint
     if folder.exists():
@@ -217,17 +220,21 @@ def _from_hub(repo_id: str, prefer_fp16: bool) -> Checkpoint:
             f"cannot reach the Hugging Face Hub for prior {repo_id} ({_first_line(exc)}) and it is not in {where}; "
             f"connect to the internet, or {_HOW_TO_POINT}"
         ) from None
-    chosen = choose_weights(files, prefer_fp16)
-    if chosen is None or _missing(set(files)):
+    family = family_of_listing(set(files)) or MODELSCOPE
+    chosen = choose_weights(files, prefer_fp16, family)
+    if chosen is None or family.missing(set(files)):
         raise PriorError(f"{repo_id} on the Hub is not a diffusers text-to-video checkpoint; {_HOW_TO_POINT}")
-    wanted = list(CONFIG_FILES) + ["tokenizer/*"] + [f for _, _, paths in chosen.values() for f in paths]
+    wanted = list(family.config_files) + ["tokenizer/*"] + [f for _, _, paths in chosen.values() for f in paths]
     try:
         folder = Path(snapshot_download(repo_id, allow_patterns=wanted))
     except Exception as exc:  # noqa: BLE001 - interrupted or refused downloads
         raise PriorError(
             f"downloading prior {repo_id} failed ({_first_line(exc)}); retry, or {_HOW_TO_POINT}"
         ) from None
-    return Checkpoint.chosen(repo_id, folder, chosen)
+    found = _from_folder(repo_id, folder, prefer_fp16)
+    if found is None:
+        raise PriorError(f"{repo_id} on the Hub did not download whole; retry, or {_HOW_TO_POINT}")
+    return found
 
 
 def materialised(model, what: str):

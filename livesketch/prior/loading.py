@@ -1,9 +1,12 @@
-"""``load_prior``: find a TextToVideoSD checkpoint and load it as a :class:`DiffusersPrior`.
+"""``load_prior``: find a checkpoint and load it as the prior of its family.
 
 The checkpoint is located first (folder, Hugging Face cache, Hub; see ``checkpoint.py``), before
-diffusers and transformers are even imported, so a missing model fails in a fraction of a second.
-Each component is then loaded with ``from_pretrained`` from the local folder: fp16 weights and dtype
-on CUDA, fp32 on CPU, PyTorch SDPA attention.
+diffusers and transformers are even imported, so a missing model fails in a fraction of a second;
+its folder says its family (``family.py``): a TextToVideoSD folder becomes a
+:class:`DiffusersPrior` (epsilon SDS), a Wan folder a :class:`~livesketch.prior.wan_prior.WanPrior`
+(flow-matching SDS). Each component is then loaded with ``from_pretrained`` from the local folder:
+on CUDA fp16 weights and dtype for TextToVideoSD, bfloat16 for Wan (its published precision); fp32
+on CPU; PyTorch SDPA attention.
 """
 
 from __future__ import annotations
@@ -18,8 +21,10 @@ from safetensors import SafetensorError
 from livesketch import checks, devices
 from livesketch.errors import PriorError
 from livesketch.limits import LIMITS
-from livesketch.prior.base import SDSConfig
+from livesketch.prior.base import FlowSDSConfig, SDSConfig
 from livesketch.prior.checkpoint import Checkpoint, _first_line, default_prior, materialised, resolve_checkpoint
+from livesketch.prior.flow_sds import FLOW_WEIGHTINGS, MAX_SHIFT
+from livesketch.prior.flow_sds import TIMESTEPS as FLOW_TIMESTEPS
 from livesketch.prior.memory import POLICIES
 from livesketch.prior.recommended import recommended
 from livesketch.prior.sds import WEIGHTINGS
@@ -29,6 +34,7 @@ if TYPE_CHECKING:
     from transformers import CLIPTextModel, CLIPTokenizer
 
     from livesketch.prior.diffusers_prior import DiffusersPrior
+    from livesketch.prior.wan_prior import WanPrior
 
 #: diffusion timesteps of the schedulers TextToVideoSD checkpoints ship (``sds.t_max`` at most this)
 TIMESTEPS = 1000
@@ -37,6 +43,10 @@ MAX_RESOLUTION = 4096
 #: native (height, width) of checkpoints whose configs do not say it (ZeroScope keeps ModelScope's)
 KNOWN_RESOLUTIONS = {"zeroscope_v2_576w": (320, 576), "zeroscope_v2_xl": (576, 1024)}
 DTYPES = {"float16": torch.float16, "bfloat16": torch.bfloat16, "float32": torch.float32}
+#: (height, width) a Wan prior scores at when neither the caller nor its settings say
+#: (``configs/wan/livesketch.json`` says the same: square at the 480p training height, since a
+#: square sketch letterboxed on 832 x 480 would spend 42 % of the tokens on white bars)
+WAN_RESOLUTION = (480, 480)
 
 
 def resolve_device(device: str | torch.device) -> torch.device:
@@ -44,10 +54,15 @@ def resolve_device(device: str | torch.device) -> torch.device:
     return devices.resolve_device(device, PriorError)
 
 
-def resolve_dtype(dtype: str, device: torch.device) -> torch.dtype:
-    """``"auto"``: float16 on CUDA (the paper's), float32 elsewhere; or a name from ``DTYPES``."""
+def resolve_dtype(dtype: str, device: torch.device, family: str = "modelscope") -> torch.dtype:
+    """``"auto"``: on CUDA float16 (the paper's) for TextToVideoSD, bfloat16 for Wan (float32 on a
+    GPU without it); float32 elsewhere; or a name from ``DTYPES``."""
     if dtype == "auto":
-        return torch.float16 if device.type == "cuda" else torch.float32
+        if device.type != "cuda":
+            return torch.float32
+        if family == "wan":
+            return torch.bfloat16 if torch.cuda.is_bf16_supported() else torch.float32
+        return torch.float16
     if not isinstance(dtype, str) or dtype not in DTYPES:  # a list would not even hash
         raise PriorError(f"unknown prior dtype {checks.shown(dtype)}; choose auto, {', '.join(DTYPES)}")
     if DTYPES[dtype] == torch.bfloat16 and device.type == "cuda" and not torch.cuda.is_bf16_supported():
@@ -62,6 +77,21 @@ def native_resolution(name: str, unet: UNet3DConditionModel, vae: AutoencoderKL)
         return known
     side = unet.config.sample_size * 2 ** (len(vae.config.block_out_channels) - 1)
     return (side, side)
+
+
+def recommended_resolution(folder: Path) -> tuple[int, int] | None:
+    """The (height, width) a checkpoint's settings (``livesketch.json``'s ``prior.resolution``, its
+    own or its family's) say to score at; None when they say nothing."""
+    value = recommended(folder)["prior"].get("resolution")
+    if value is None:
+        return None
+    whole = isinstance(value, list) and len(value) == 2
+    if not (whole and all(isinstance(v, int) and not isinstance(v, bool) and 8 <= v <= MAX_RESOLUTION for v in value)):
+        raise PriorError(
+            f"the settings of {folder} give prior.resolution {checks.shown(value)}; "
+            f"it must be [height, width], each 8 to {MAX_RESOLUTION}: fix its livesketch.json"
+        )
+    return (value[0], value[1])
 
 
 def _load(checkpoint: Checkpoint, what: str, load: Callable[[], object]):
@@ -89,12 +119,19 @@ def check_arguments(
     if name_or_path is not None and not isinstance(name_or_path, Path):
         checks.text(name_or_path, "the prior's name or folder", error=PriorError)
     checks.whole(num_frames, "num_frames", 1, LIMITS.frames, error=PriorError)
-    if sds is not None:
-        if not isinstance(sds, SDSConfig):
-            raise PriorError(f"sds must be an SDSConfig or None, not {checks.shown(sds)}")
+    if isinstance(sds, SDSConfig):
         checks.whole(sds.t_min, "sds.t_min", 0, TIMESTEPS - 1, error=PriorError)
         checks.whole(sds.t_max, "sds.t_max", sds.t_min + 1, TIMESTEPS, error=PriorError)
         checks.choice(sds.weighting, "sds.weighting", WEIGHTINGS, error=PriorError)
+    elif isinstance(sds, FlowSDSConfig):
+        checks.number(sds.s_min, "sds.s_min", 0.0, 1.0, error=PriorError)
+        checks.number(sds.s_max, "sds.s_max", 0.0, 1.0, error=PriorError)
+        if not sds.s_min < sds.s_max:
+            raise PriorError(f"sds.s_min must be below sds.s_max, not {sds.s_min} >= {sds.s_max}")
+        checks.number(sds.shift, "sds.shift", 1e-3, MAX_SHIFT, error=PriorError)
+        checks.choice(sds.weighting, "sds.weighting", FLOW_WEIGHTINGS, error=PriorError)
+    elif sds is not None:
+        raise PriorError(f"sds must be an SDSConfig, a FlowSDSConfig or None, not {checks.shown(sds)}")
     if resolution is not None:
         if not (isinstance(resolution, (tuple, list)) and len(resolution) == 2):
             raise PriorError(f"resolution must be (height, width) or None, not {checks.shown(resolution)}")
@@ -116,37 +153,57 @@ def load_prior(
     chunk_size: int = 4,
     encoder: str = "vae",
     checkpointing: str = "auto",
-) -> DiffusersPrior:
-    """Load a TextToVideoSD-compatible checkpoint as a :class:`DiffusersPrior`.
+) -> DiffusersPrior | WanPrior:
+    """Load a TextToVideoSD or Wan checkpoint as a :class:`DiffusersPrior` or ``WanPrior``.
 
     Args:
-        name_or_path: Hub id (``ali-vilab/text-to-video-ms-1.7b``, ``cerspense/zeroscope_v2_576w``)
-            or a local diffusers folder or ``"toy"`` (the shipped toy prior); None: ``$LIVESKETCH_PRIOR``
+        name_or_path: Hub id (``ali-vilab/text-to-video-ms-1.7b``, ``cerspense/zeroscope_v2_576w``,
+            ``Wan-AI/Wan2.1-T2V-1.3B-Diffusers``) or a local diffusers folder (TextToVideoSDPipeline
+            or WanPipeline layout) or ``"toy"`` (the shipped toy prior); None: ``$LIVESKETCH_PRIOR``
             or the ModelScope model.
         device: ``"auto"`` (CUDA if available), ``"cpu"``, ``"cuda"``, ``"cuda:1"``...
         num_frames: frames per SDS call (the animation's frame count).
-        sds: timestep range and weighting; None: what the checkpoint recommends (its
-            ``livesketch.json``, see ``recommended.py``), else the paper's.
-        dtype: ``"auto"`` (float16 on CUDA, float32 on CPU), ``"float16"``, ``"bfloat16"``, ``"float32"``.
-        resolution: (height, width) frames are scored at; None: the checkpoint's native one.
-        chunk_size: frames per VAE-encoder chunk (memory vs speed; results are the same).
+        sds: an :class:`SDSConfig` (TextToVideoSD: timestep range and weighting) or a
+            :class:`FlowSDSConfig` (Wan: level range, shift, weighting); None: what the checkpoint
+            recommends (its ``livesketch.json``, or its family's, see ``recommended.py``), else the
+            defaults.
+        dtype: ``"auto"`` (on CUDA float16, bfloat16 for Wan; float32 on CPU), ``"float16"``,
+            ``"bfloat16"``, ``"float32"``.
+        resolution: (height, width) frames are scored at; None: what its settings say
+            (``livesketch.json``'s ``prior.resolution``, the Wan family's 480 x 480), else the
+            checkpoint's native one.
+        chunk_size: frames per VAE-encoder chunk (memory vs speed; results are the same); Wan's
+            causal VAE always encodes frame 0 and then four frames at a time.
         encoder: ``"vae"`` (the checkpoint's own), ``"taesd"`` (``madebyollin/taesd``, a tiny
             distilled encoder into the same latent space) or the Hub id / folder of another
-            diffusers ``AutoencoderTiny``.
+            diffusers ``AutoencoderTiny`` (TextToVideoSD only).
         checkpointing: ``"auto"``, ``"on"`` or ``"off"``: recompute the encoder's activations in the
             backward pass (see :class:`DiffusersPrior`).
 
     Raises:
-        PriorError: (one line) the weights cannot be found or downloaded, or cannot be loaded.
+        PriorError: (one line) the weights cannot be found or downloaded, or cannot be loaded, or
+            an argument does not apply to the checkpoint's family.
     """
     check_arguments(name_or_path, num_frames, sds, resolution, chunk_size, encoder, checkpointing)
     device = resolve_device(device)
     torch_dtype = resolve_dtype(dtype, device)
     name = str(name_or_path) if name_or_path is not None else default_prior()
     checkpoint = resolve_checkpoint(name, prefer_fp16=torch_dtype != torch.float32)
+    if checkpoint.family == "wan":
+        if sds is None:
+            sds = FlowSDSConfig(**recommended(checkpoint.folder)["sds"])
+        if not isinstance(sds, FlowSDSConfig):
+            raise PriorError(f"prior {checkpoint.name} is a flow-matching (Wan) model; pass sds=FlowSDSConfig(...)")
+        if encoder != "vae":
+            raise PriorError(f"prior {checkpoint.name} is a Wan model: its own causal VAE encodes; use encoder vae")
+        return _load_wan(
+            checkpoint, device, resolve_dtype(dtype, device, "wan"), num_frames, sds, resolution, checkpointing
+        )
     folder, variants = checkpoint.folder, checkpoint.variants
     if sds is None:
         sds = SDSConfig(**recommended(folder)["sds"])
+    if not isinstance(sds, SDSConfig):
+        raise PriorError(f"prior {checkpoint.name} is an epsilon-prediction model; pass sds=SDSConfig(...)")
 
     from diffusers import AutoencoderKL, DDIMScheduler, UNet3DConditionModel
     from transformers import CLIPTextModel, CLIPTokenizer
@@ -206,9 +263,87 @@ def load_prior(
         vae=vae,
         scheduler=scheduler,
         text_encoder=text_encoder,
-        resolution=resolution or native_resolution(checkpoint.name, unet, vae),
+        resolution=resolution or recommended_resolution(folder) or native_resolution(checkpoint.name, unet, vae),
         num_frames=num_frames,
         sds=sds,
         chunk_size=chunk_size,
+        checkpointing=checkpointing,
+    )
+
+
+def _component(checkpoint: Checkpoint, cls, sub: str, device: torch.device, dtype: torch.dtype):
+    """One diffusers model of ``checkpoint`` from its local folder, every weight present, on ``device``."""
+
+    def load():
+        model = cls.from_pretrained(
+            checkpoint.folder,
+            subfolder=sub,
+            torch_dtype=dtype,
+            variant=checkpoint.variants[sub],
+            use_safetensors=checkpoint.formats[sub] == "safetensors",
+            local_files_only=True,
+        )
+        return materialised(model, f"{checkpoint.name}/{sub}").to(device)
+
+    return _load(checkpoint, sub, load)
+
+
+def _load_wan(
+    checkpoint: Checkpoint,
+    device: torch.device,
+    dtype: torch.dtype,
+    num_frames: int,
+    sds: FlowSDSConfig,
+    resolution: tuple[int, int] | None,
+    checkpointing: str,
+) -> WanPrior:
+    """A :class:`WanPrior` from a WanPipeline folder; the umT5 encoder is only loaded to embed prompts."""
+    import json
+
+    from diffusers import AutoencoderKLWan, WanTransformer3DModel
+    from transformers import AutoTokenizer, UMT5EncoderModel
+
+    from livesketch.prior.logs import quiet_libraries
+    from livesketch.prior.wan_prior import WanPrior
+
+    quiet_libraries()
+    folder = checkpoint.folder
+    scheduler = json.loads((folder / "scheduler" / "scheduler_config.json").read_text(encoding="utf-8"))
+    if scheduler.get("num_train_timesteps", FLOW_TIMESTEPS) != FLOW_TIMESTEPS:
+        raise PriorError(
+            f"prior {checkpoint.name}'s scheduler has {scheduler['num_train_timesteps']!s:.20} timesteps; "
+            f"livesketch's flow SDS passes the transformer 1000 s (a {FLOW_TIMESTEPS}-step schedule)"
+        )
+    transformer = _component(checkpoint, WanTransformer3DModel, "transformer", device, dtype)
+    vae = _component(checkpoint, AutoencoderKLWan, "vae", device, dtype)
+
+    def text_encoder():
+        tokenizer = _load(
+            checkpoint,
+            "tokenizer",
+            lambda: AutoTokenizer.from_pretrained(folder, subfolder="tokenizer", local_files_only=True),
+        )
+        encoder = _load(
+            checkpoint,
+            "text_encoder",
+            lambda: UMT5EncoderModel.from_pretrained(
+                folder,
+                subfolder="text_encoder",
+                dtype=dtype,
+                variant=checkpoint.variants["text_encoder"],
+                use_safetensors=checkpoint.formats["text_encoder"] == "safetensors",
+                local_files_only=True,
+            ),
+        )
+        return tokenizer, materialised(encoder, f"{checkpoint.name}/text_encoder").eval()
+
+    return WanPrior(
+        name=checkpoint.name,
+        transformer=transformer,
+        vae=vae,
+        text_encoder=text_encoder,
+        resolution=resolution or recommended_resolution(folder) or WAN_RESOLUTION,
+        num_frames=num_frames,
+        sds=sds,
         checkpointing=checkpointing,
     )

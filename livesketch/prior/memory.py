@@ -20,15 +20,9 @@ POLICIES = ("auto", "on", "off")
 FREE_SHARE = 0.5
 
 
-def saved_bytes_per_frame(vae, resolution: tuple[int, int], dtype: torch.dtype) -> int:
-    """Bytes of activations autograd keeps for encoding one frame at ``resolution`` (meta run)."""
-    from livesketch.prior.latents import _encode
-    from livesketch.prior.logs import quiet_libraries
-
-    quiet_libraries()  # AutoencoderTiny's config carries a key its constructor ignores, noisily
-    with torch.device("meta"):
-        twin = type(vae).from_config(vae.config)
-    twin = twin.to(dtype=dtype).requires_grad_(False)
+def saved_activation_bytes(twin, run) -> int:
+    """Bytes of activations autograd keeps while ``run(twin)`` runs (a model rebuilt on ``meta``),
+    its weights excluded."""
     weights = {p.untyped_storage()._cdata for p in twin.parameters()}
     total = 0
 
@@ -38,10 +32,27 @@ def saved_bytes_per_frame(vae, resolution: tuple[int, int], dtype: torch.dtype) 
             total += t.untyped_storage().nbytes()
         return t
 
-    image = torch.zeros((1, 3, *resolution), device="meta", dtype=dtype, requires_grad=True)
     with torch.autograd.graph.saved_tensors_hooks(pack, lambda t: t):
-        _encode(twin, image)
+        run(twin)
     return total
+
+
+def meta_twin(model, dtype: torch.dtype):
+    """``model``'s architecture rebuilt on the ``meta`` device in ``dtype`` (shapes only), frozen."""
+    from livesketch.prior.logs import quiet_libraries
+
+    quiet_libraries()  # AutoencoderTiny's config carries a key its constructor ignores, noisily
+    with torch.device("meta"):
+        twin = type(model).from_config(model.config)
+    return twin.to(dtype=dtype).requires_grad_(False)
+
+
+def saved_bytes_per_frame(vae, resolution: tuple[int, int], dtype: torch.dtype) -> int:
+    """Bytes of activations autograd keeps for encoding one frame at ``resolution`` (meta run)."""
+    from livesketch.prior.latents import _encode
+
+    image = torch.zeros((1, 3, *resolution), device="meta", dtype=dtype, requires_grad=True)
+    return saved_activation_bytes(meta_twin(vae, dtype), lambda twin: _encode(twin, image))
 
 
 def free_bytes(device: torch.device) -> int:

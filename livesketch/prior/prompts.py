@@ -1,4 +1,5 @@
-"""How much of a prompt the text encoder reads: CLIP's encoders take 77 tokens, start and end included.
+"""How much of a prompt the text encoder reads: CLIP's encoders take 77 tokens, start and end included
+(Wan's umT5 512, the end token included).
 
 A longer prompt is cut by the tokenizer without a word; this module says where, so the CLI and the
 page can tell the user which words the animation actually follows.
@@ -36,9 +37,10 @@ class PromptRead:
         )
 
 
-def read_prompt(tokenizer, prompt: str) -> PromptRead:
-    """What ``tokenizer`` (a transformers CLIP tokenizer) keeps of ``prompt``."""
+def read_prompt(tokenizer, prompt: str, max_tokens: int | None = None) -> PromptRead:
+    """What ``tokenizer`` (a transformers CLIP or T5 tokenizer) keeps of ``prompt`` when the encoder
+    reads ``max_tokens`` tokens (None: the tokenizer's ``model_max_length``)."""
     ids = tokenizer(prompt, truncation=False, verbose=False).input_ids
-    limit = int(tokenizer.model_max_length)
+    limit = int(max_tokens if max_tokens is not None else tokenizer.model_max_length)
     kept = ids if len(ids) <= limit else ids[: limit - 1]  # a cut keeps room for the end token
     return PromptRead(tokens=len(ids), max_tokens=limit, used=tokenizer.decode(kept, skip_special_tokens=True).strip())

@@ -1,6 +1,9 @@
-"""A tiny, randomly initialised TextToVideoSD checkpoint in diffusers format.
+"""A tiny, randomly initialised checkpoint in diffusers format, of either family.
 
-It has the same component classes and folder layout as ``ali-vilab/text-to-video-ms-1.7b``, so
+``family="modelscope"`` has the component classes and folder layout of
+``ali-vilab/text-to-video-ms-1.7b`` (TextToVideoSDPipeline), ``family="wan"`` those of
+``Wan-AI/Wan2.1-T2V-1.3B-Diffusers`` (WanPipeline: WanTransformer3DModel, AutoencoderKLWan,
+UMT5EncoderModel, a T5 tokenizer built here, the flow-prediction UniPC scheduler), so
 ``load_prior(path)`` reads it by the same code path as the real models. Its weights are random: the
 motion it produces means nothing. It exists so that tests and offline dry runs exercise everything.
 """
@@ -13,9 +16,13 @@ from pathlib import Path
 import diffusers
 import torch
 
-from livesketch.prior.architecture import Components, build_components
+from livesketch.prior.architecture import Components, build_component, build_components
 from livesketch.prior.logs import quiet_libraries
 from livesketch.prior.tokenizer import BOS, EOS, write_tiny_tokenizer
+
+FAMILIES = ("modelscope", "wan")
+#: the side the tiny Wan checkpoint recommends scoring at (its livesketch.json)
+TINY_WAN_SIDE = 32
 
 
 def save_components(parts: Components, directory: Path) -> None:
@@ -25,11 +32,7 @@ def save_components(parts: Components, directory: Path) -> None:
     parts.vae.save_pretrained(directory / "vae")
     parts.text_encoder.save_pretrained(directory / "text_encoder")
     parts.scheduler.save_pretrained(directory / "scheduler")
-    for name in ("unet", "vae"):  # a model loaded from a folder records its path: keep machine paths out
-        path = directory / name / "config.json"
-        config = json.loads(path.read_text(encoding="utf-8"))
-        if config.pop("_name_or_path", None) is not None:
-            path.write_text(json.dumps(config, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    _forget_paths(directory, ("unet", "vae"))
     index = {
         "_class_name": "TextToVideoSDPipeline",
         "_diffusers_version": diffusers.__version__,
@@ -42,11 +45,71 @@ def save_components(parts: Components, directory: Path) -> None:
     (directory / "model_index.json").write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
 
 
-def make_tiny(directory: str | Path, *, seed: int = 0) -> Path:
-    """Write the tiny checkpoint into ``directory`` (created if needed) and return its path.
+def _forget_paths(directory: Path, names: tuple[str, ...]) -> None:
+    """Drop ``_name_or_path`` from saved configs: a model loaded from a folder records its path."""
+    for name in names:
+        path = directory / name / "config.json"
+        config = json.loads(path.read_text(encoding="utf-8"))
+        if config.pop("_name_or_path", None) is not None:
+            path.write_text(json.dumps(config, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+
+
+def save_wan_components(parts: dict, directory: Path, *, arch: str = "wan-tiny") -> None:
+    """Save a Wan checkpoint's ``transformer``, ``vae``, ``text_encoder`` and ``scheduler`` with
+    ``save_pretrained`` and write the WanPipeline ``model_index.json``; the tokenizer is separate."""
+    for name in ("transformer", "vae", "text_encoder", "scheduler"):
+        parts[name].save_pretrained(directory / name)
+    _forget_paths(directory, ("transformer", "vae"))
+    index = {
+        "_class_name": "WanPipeline",
+        "_diffusers_version": diffusers.__version__,
+        "scheduler": ["diffusers", type(parts["scheduler"]).__name__],
+        "text_encoder": ["transformers", "UMT5EncoderModel"],
+        "tokenizer": ["transformers", "T5TokenizerFast"],
+        "transformer": ["diffusers", "WanTransformer3DModel"],
+        "vae": ["diffusers", "AutoencoderKLWan"],
+    }
+    (directory / "model_index.json").write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+
+
+def make_tiny_wan(directory: str | Path, *, seed: int = 0) -> Path:
+    """Write the tiny Wan checkpoint into ``directory`` and return its path (same seed, same weights)."""
+    from livesketch.prior.t5_tokenizer import write_tiny_t5_tokenizer
+
+    quiet_libraries()
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    vocab_size = write_tiny_t5_tokenizer(directory / "tokenizer")
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        parts = {
+            name: build_component(
+                "wan-tiny", name, overrides={"vocab_size": vocab_size} if name == "text_encoder" else None
+            )
+            for name in ("transformer", "vae", "text_encoder", "scheduler")
+        }
+    save_wan_components(parts, directory)
+    # scored small so that CPU tests are fast; the Wan family's other settings apply
+    settings = {"prior": {"resolution": [TINY_WAN_SIDE, TINY_WAN_SIDE]}}
+    (directory / "livesketch.json").write_text(json.dumps(settings, indent=1) + "\n", encoding="utf-8")
+    (directory / "README.md").write_text(
+        "# livesketch tiny Wan prior\n\nA randomly initialised WanPipeline checkpoint for tests and dry runs "
+        f"(a T5 tokenizer of {vocab_size} pieces). Its motion means nothing.\n",
+        encoding="utf-8",
+    )
+    return directory
+
+
+def make_tiny(directory: str | Path, *, seed: int = 0, family: str = "modelscope") -> Path:
+    """Write the tiny checkpoint of ``family`` (``modelscope`` or ``wan``) into ``directory``
+    (created if needed) and return its path.
 
     The same ``seed`` gives the same weights.
     """
+    if family not in FAMILIES:
+        raise ValueError(f"unknown prior family {family!r}; choose one of {', '.join(FAMILIES)}")
+    if family == "wan":
+        return make_tiny_wan(directory, seed=seed)
     quiet_libraries()
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
