@@ -130,12 +130,13 @@ class CostMode(TorchDispatchMode):
         return sum(v for (p, d), v in self.flops.items() if phase in (None, p) and device in (None, d))
 
 
-def _efficient_attention(q, k, v, attn_mask=None, dropout_p=0.0, is_causal=False, scale=None, **_):
+def _efficient_attention(query, key, value, attn_mask=None, dropout_p=0.0, is_causal=False, scale=None, **_):
+    """``F.scaled_dot_product_attention``'s signature (diffusers' Wan attention names its arguments)."""
     if attn_mask is not None and attn_mask.dtype == torch.bool:
-        attn_mask = torch.zeros(attn_mask.shape, dtype=q.dtype, device=q.device)
-    backward = torch.is_grad_enabled() and any(t.requires_grad for t in (q, k, v))
+        attn_mask = torch.zeros(attn_mask.shape, dtype=query.dtype, device=query.device)
+    backward = torch.is_grad_enabled() and any(t.requires_grad for t in (query, key, value))
     return _aten._scaled_dot_product_efficient_attention(
-        q, k, v, attn_mask, backward, dropout_p, is_causal, scale=scale
+        query, key, value, attn_mask, backward, dropout_p, is_causal, scale=scale
     )[0]
 
 

@@ -8,6 +8,11 @@
 4. ``animate``: ``--steps`` steps of :func:`livesketch.animate` per recipe on a full-size
    ModelScope at random weights built on the GPU (text encoder included), the whole optimiser
    loop as users run it; ms per step extrapolated to the recipe's steps.
+5. ``wan``: the same for a full-size Wan 2.1 T2V 1.3B at random weights in bfloat16 (umT5-XXL
+   included: the prompt is embedded first, its peak reported apart, and the encoder released), with
+   the Wan family's recommended settings (fast recipe, 17 frames, flow SDS), at 256 x 256 with the
+   VAE checkpointed chunk by chunk (the configuration ``bench flops`` puts under 10 PFLOP and 8 GB)
+   and at the recommended 480 x 480 with checkpointing left to ``auto``.
 
 On a machine without CUDA it exits 2 with one line.
 """
@@ -104,6 +109,68 @@ def animate_steps(recipe: str, steps: int, device) -> dict:
     return result
 
 
+#: (resolution, checkpointing) of the Wan runs
+WAN_RUNS = (((256, 256), "on"), ((480, 480), "auto"))
+
+
+def wan_animate(steps: int, device, resolution: tuple[int, int], checkpointing: str, arch: str = "wan") -> dict:
+    """``steps`` steps of animate on a random-weight Wan prior at ``resolution``: ms per step, the
+    extrapolated animation, and on CUDA the peak memory of the prompt's embedding and of the steps
+    (``arch`` ``wan-tiny`` runs the same code on a CPU, for tests)."""
+    import torch
+
+    from livesketch.bench.random_prior import random_prior
+    from livesketch.bench.sds import bench_sketch
+    from livesketch.optim.animate import animate
+    from livesketch.optim.config import AnimateConfig
+    from livesketch.prior.recommended import family_settings
+
+    device = torch.device(device)
+    cuda = device.type == "cuda"
+
+    def peak_mb() -> float | None:
+        return round(torch.cuda.max_memory_allocated(device) / 2**20, 1) if cuda else None
+
+    if cuda:
+        torch.cuda.empty_cache()
+        torch.cuda.reset_peak_memory_stats(device)
+    settings = family_settings("wan")["animate"]
+    t0 = time.perf_counter()
+    prior = random_prior(
+        arch,
+        device=device,
+        dtype=torch.bfloat16 if cuda else torch.float32,
+        frames=settings["frames"],
+        checkpointing=checkpointing,
+        text_encoder=True,
+        resolution=resolution,
+    )
+    build_s = time.perf_counter() - t0
+    prompt = "A cat is dancing."
+    prior.encode_prompt(prompt)  # embedded once, the text encoder released; animate reuses it
+    prompt_peak = peak_mb()
+    if cuda:
+        torch.cuda.reset_peak_memory_stats(device)
+    config = AnimateConfig(**{**settings, "steps": steps, "device": str(device), "checkpoint_every": 10**9})
+    animation = animate(bench_sketch(), prompt, prior=prior, config=config)
+    per_step = animation.info["timings_ms"]["per_step"][1:] or animation.info["timings_ms"]["per_step"]
+    ms = statistics.median(per_step)
+    result = {
+        "resolution": list(resolution),
+        "frames": config.frames,
+        "recipe": config.recipe,
+        "steps_timed": len(per_step),
+        "ms_per_step": round(ms, 1),
+        "animation_s": round(ms * settings["steps"] / 1000.0, 1),
+        "build_s": round(build_s, 1),
+        "checkpointed": prior.checkpointed,
+        "peak_prompt_gpu_mb": prompt_peak,
+        "peak_gpu_mb": peak_mb(),
+    }
+    del prior, animation
+    return result
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the checks in order and print one JSON line."""
     import torch
@@ -133,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         torch.cuda.empty_cache()
         result["sds"].append(sds.measure("modelscope", device=str(device), recipe=recipe, encoder=encoder, repeat=3))
     result["animate"] = [animate_steps(r, args.steps, device) for r in RECIPES]
+    result["wan"] = [wan_animate(args.steps, device, side, policy) for side, policy in WAN_RUNS]
     result["wall_s"] = round(time.perf_counter() - t0, 1)
     print(json.dumps(result))
     return 0

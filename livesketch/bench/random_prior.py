@@ -1,9 +1,11 @@
-"""A :class:`DiffusersPrior` of a real architecture at random weights, for benchmarks.
+"""A prior of a real architecture at random weights, for benchmarks.
 
 Random weights cost exactly what trained ones cost, so speed, memory and FLOPs are measured
 without a download. The networks are created directly in the run dtype on the device (``meta``:
-shapes only). With ``text_encoder`` the prior can also encode prompts (a random CLIP text encoder
-behind the tiny checkpoint's tokenizer), so ``animate`` runs on it unchanged.
+shapes only). With ``text_encoder`` the prior can also encode prompts (a random text encoder of
+the architecture behind the tiny checkpoint's tokenizer of its family), so ``animate`` runs on it
+unchanged. A TextToVideoSD architecture gives a :class:`DiffusersPrior`, a Wan one a
+:class:`~livesketch.prior.wan_prior.WanPrior` with its family's recommended flow-SDS settings.
 """
 
 from __future__ import annotations
@@ -13,9 +15,9 @@ from pathlib import Path
 
 import torch
 
-from livesketch.prior.architecture import build_component
+from livesketch.prior.architecture import ARCH_FAMILY, build_component
 from livesketch.prior.diffusers_prior import DiffusersPrior
-from livesketch.prior.loading import native_resolution
+from livesketch.prior.loading import WAN_RESOLUTION, native_resolution
 
 
 def random_prior(
@@ -28,11 +30,14 @@ def random_prior(
     chunk_size: int = 4,
     checkpointing: str = "auto",
     text_encoder: bool = False,
-) -> DiffusersPrior:
-    """``arch``'s UNet and encoder (``vae``, or ``taesd``: its tiny encoder) at random weights."""
+    resolution: tuple[int, int] | None = None,
+):
+    """``arch``'s denoiser and encoder (``vae``, or ``taesd``: its tiny encoder) at random weights;
+    ``resolution`` None: the architecture's native one (Wan: ``WAN_RESOLUTION``)."""
+    if ARCH_FAMILY[arch] == "wan":
+        return _random_wan(arch, device, dtype, frames, checkpointing, text_encoder, resolution)
     unet = build_component(arch, "unet", device=device, dtype=dtype)
     vae = build_component(arch, "vae" if encoder == "vae" else "tiny_encoder", device=device, dtype=dtype)
-    resolution = native_resolution(arch, unet, vae)
 
     def load_text_encoder():
         from transformers import CLIPTokenizer
@@ -50,8 +55,35 @@ def random_prior(
         vae=vae,
         scheduler=build_component(arch, "scheduler"),
         text_encoder=load_text_encoder if text_encoder else None,
-        resolution=resolution,
+        resolution=resolution or native_resolution(arch, unet, vae),
         num_frames=frames,
         chunk_size=chunk_size,
+        checkpointing=checkpointing,
+    )
+
+
+def _random_wan(arch, device, dtype, frames, checkpointing, text_encoder, resolution):
+    from livesketch.prior.base import FlowSDSConfig
+    from livesketch.prior.recommended import family_settings
+    from livesketch.prior.wan_prior import WanPrior
+
+    def load_text_encoder():
+        from transformers import AutoTokenizer
+
+        from livesketch.prior.t5_tokenizer import write_tiny_t5_tokenizer
+
+        with tempfile.TemporaryDirectory() as folder:
+            write_tiny_t5_tokenizer(Path(folder))
+            tokenizer = AutoTokenizer.from_pretrained(folder)
+        return tokenizer, build_component(arch, "text_encoder", device=device, dtype=dtype)
+
+    return WanPrior(
+        name=f"{arch} (random weights)",
+        transformer=build_component(arch, "transformer", device=device, dtype=dtype),
+        vae=build_component(arch, "vae", device=device, dtype=dtype),
+        text_encoder=load_text_encoder if text_encoder else None,
+        resolution=resolution or WAN_RESOLUTION,
+        num_frames=frames,
+        sds=FlowSDSConfig(**family_settings("wan")["sds"]),
         checkpointing=checkpointing,
     )
