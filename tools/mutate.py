@@ -1858,6 +1858,45 @@ MUTATIONS = (
         ("tests/test_prior_claims.py::test_no_file_no_statements",),
         "the page states the toy prior's figures for a prior folder without follow.json",
     ),
+    Mutation(
+        "flow-target-sign-flipped",
+        "livesketch/prior/flow_sds.py",
+        (("    return noise - latents\n", "    return latents - noise\n"),),
+        (
+            "tests/test_flow_sds.py::test_the_velocity_target_points_from_the_latents_to_the_noise",
+            "tests/test_flow_sds.py::test_flow_sds_steps_lead_free_latents_to_the_target",
+        ),
+        "flow SDS compares the guided velocity with z - e instead of the flow's e - z",
+    ),
+    Mutation(
+        "flow-timestep-not-scaled",
+        "livesketch/prior/flow_sds.py",
+        (("    return TIMESTEPS * sigma\n", "    return sigma\n"),),
+        (
+            "tests/test_flow_sds.py::test_model_timestep_is_a_thousand_times_the_level",
+            "tests/test_wan_prior.py::test_one_sds_step_passes_1000_s_and_reaches_the_frames",
+        ),
+        "the Wan transformer is given the level s as its timestep instead of 1000 s",
+    ),
+    Mutation(
+        "wan-latents-not-normalised",
+        "livesketch/prior/wan_latents.py",
+        (("    return (latents - mean) * inverse_std\n", "    return latents\n"),),
+        ("tests/test_wan_prior.py::test_latents_are_normalised_as_diffusers_wan_video_to_video_pipeline_does",),
+        "Wan latents reach the transformer without the VAE's latents_mean / latents_std",
+    ),
+    Mutation(
+        "flow-guidance-halves-swapped",
+        "livesketch/prior/flow_sds.py",
+        (
+            (
+                "velocity_uncond, velocity_cond = both.chunk(2)",
+                "velocity_cond, velocity_uncond = both.chunk(2)",
+            ),
+        ),
+        ("tests/test_flow_sds.py::test_one_evaluation_guides_weights_and_hands_the_gradient_to_autograd",),
+        "flow SDS guides away from the prompt: the unconditional and conditional halves swapped",
+    ),
 )
 
 
