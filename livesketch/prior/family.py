@@ -83,6 +83,8 @@ WAN = Family(
     predictions=("flow_prediction",),
 )
 FAMILIES = {f.name: f for f in (MODELSCOPE, WAN)}
+#: the Wan 2.1 prior the page offers beside the default (Apache-2.0, diffusers' WanPipeline layout)
+WAN_PRIOR = "Wan-AI/Wan2.1-T2V-1.3B-Diffusers"
 #: scheduler classes that are flow matching by construction (their config has no prediction_type)
 FLOW_SCHEDULERS = ("FlowMatchEulerDiscreteScheduler", "FlowMatchHeunDiscreteScheduler")
 #: what each family's SDS computes, for the refusal message

@@ -22,14 +22,12 @@ import json
 from pathlib import Path
 
 from livesketch.errors import PriorError
+from livesketch.prior.family import WAN_PRIOR
 
 SETTINGS_FILE = "livesketch.json"
 SECTIONS = ("animate", "sds", "prior")
 #: Hub ids whose family is known without looking (their repositories hold no livesketch.json)
-KNOWN_FAMILIES = {
-    "Wan-AI/Wan2.1-T2V-1.3B-Diffusers": "wan",
-    "Wan-AI/Wan2.1-T2V-14B-Diffusers": "wan",
-}
+KNOWN_FAMILIES = {WAN_PRIOR: "wan", "Wan-AI/Wan2.1-T2V-14B-Diffusers": "wan"}
 #: the families that ship recommended settings in ``configs/<family>/livesketch.json``
 FAMILY_SETTINGS = ("wan",)
 

@@ -17,6 +17,8 @@ from livesketch.prior.checkpoint import default_prior
 TINY = "tiny"
 #: the toy prior shipped with livesketch: offered next to the configured prior, the fallback offline
 TOY = "toy"
+#: the radio value of the Wan 2.1 prior, offered beside the configured one (it stands for WAN_PRIOR)
+WAN = "wan"
 #: environment variables read when the flags are not given
 ENV_PUBLIC_URL = "LIVESKETCH_PUBLIC_URL"
 ENV_TRUSTED_PROXIES = "LIVESKETCH_TRUSTED_PROXIES"

@@ -16,12 +16,13 @@ from pathlib import Path
 
 from livesketch.errors import LiveSketchError
 from livesketch.limits import LIMITS
+from livesketch.prior.family import WAN_PRIOR
 from livesketch.webapp import capacity, prompting
-from livesketch.webapp.config import TOY, AppConfig
+from livesketch.webapp.config import TOY, WAN, AppConfig
 from livesketch.webapp.results import EXPORT_SIDES
 from livesketch.webapp.runs import FIT, RunRequest
 
-#: the prior radio's value for the configured prior (the others are "toy" and "fit")
+#: the prior radio's value for the configured prior (the others are "wan", "toy" and "fit")
 DEFAULT_CHOICE = "default"
 NOT_A_FILE = "The reference video must be an uploaded file: upload a GIF, MP4 or animated SVG."
 #: the video size radio's value for the sketch's own size (the others are EXPORT_SIDES as text)
@@ -52,7 +53,9 @@ def regular_file(path: str | Path) -> bool:
 
 def choice_prior(config: AppConfig, choice: object) -> str:
     """The prior name (or ``"fit"``) a radio value stands for."""
-    return config.prior if choice == DEFAULT_CHOICE else str(choice)
+    if choice == DEFAULT_CHOICE:
+        return config.prior
+    return WAN_PRIOR if choice == WAN else str(choice)
 
 
 def prior_label(config: AppConfig) -> str:
@@ -63,9 +66,18 @@ def prior_label(config: AppConfig) -> str:
     return f"Text-to-video prior: {name}" + (f" (unavailable: {why})" if why else "")
 
 
+def wan_label(config: AppConfig) -> str:
+    """The Wan 2.1 choice as the page names it, and why it is unavailable here when it is."""
+    why = capacity.unavailable(config, WAN_PRIOR)
+    return f"Wan 2.1 T2V 1.3B (flow matching): {WAN_PRIOR}" + (f" (unavailable: {why})" if why else "")
+
+
 def prior_choices(config: AppConfig) -> list[tuple[str, str]]:
-    """(label, value) of the prior radio: the configured prior, the toy one (offline), fit."""
+    """(label, value) of the prior radio: the configured prior, Wan 2.1 (unless it is the configured
+    one), the toy one (offline), fit."""
     choices = [(prior_label(config), DEFAULT_CHOICE)]
+    if config.prior != WAN_PRIOR:
+        choices.append((wan_label(config), WAN))
     if config.prior != TOY:
         choices.append(("Toy prior (offline, small: nine simple motions)", TOY))
     choices.append(("Fit to a reference video (no prior)", FIT))
