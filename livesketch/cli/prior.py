@@ -29,9 +29,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     toy = inner.add_parser(
         "train-toy",
-        help="train the toy prior (procedural line drawings, nine motions) on this machine and write it into DIR",
+        help="train the toy prior (procedural line drawings, nine motions) on this machine and write it into DIR "
+        "(--family wan: in Wan's classes, with the flow objective)",
     )
     toy.add_argument("directory", help="folder to write the checkpoint, its settings, times and loss curve into")
+    toy.add_argument(
+        "--family",
+        choices=("modelscope", "wan"),
+        default="modelscope",
+        help="modelscope: the shipped toy prior's TextToVideoSD classes (default); wan: Wan's classes, flow matching",
+    )
     toy.add_argument("--steps", type=int, default=None, help="UNet training steps (default: the shipped prior's)")
     toy.add_argument(
         "--seed", type=int, default=None, help="seed of the world and the training (default 0, or the --config file's)"
@@ -97,6 +104,13 @@ def _train_toy(args: argparse.Namespace) -> int:
         if not isinstance(settings, dict):
             raise PriorError(f"{args.config} holds no JSON object of training settings; pass a TrainConfig file")
     given = {k: v for k, v in (("seed", args.seed), ("steps", args.steps), ("init", args.init)) if v is not None}
+    if args.family == "wan":
+        from livesketch.prior.toy.train_wan import WanTrainConfig, train_toy_wan
+
+        if args.init is not None or "init" in settings:
+            raise PriorError("--init continues a modelscope toy prior; a Wan toy prior is trained from scratch")
+        print(train_toy_wan(args.directory, WanTrainConfig.from_dict(settings | given)))
+        return 0
     config = TrainConfig.from_dict({k: v for k, v in settings.items() if k != "init"} | given)
     folder = train_toy(args.directory, config)
     print(folder)

@@ -5,11 +5,12 @@ are the published ones; ``tiny`` is this project's test-sized variant with the s
 prior's), and
 ``tiny_encoder.json`` the optional tiny SDS encoder (for ModelScope TAESD's, ``madebyollin/taesd``:
 diffusers' ``AutoencoderTiny`` defaults). The Wan family's architectures (``wan``: Wan 2.1 T2V 1.3B's
-published configs, ``wan-tiny``: the test-sized one) have a ``transformer`` in place of the ``unet``
-and a umT5 text encoder; each component's class is read from its config (``_class_name``, or
-``model_type`` for a text encoder). Built on the ``meta`` device they give parameter counts and
-FLOPs for free; built on a real device they give the real architecture at random weights, for
-benchmarks, created directly in the wanted dtype (no full-precision copy first).
+published configs, ``wan-tiny``: the test-sized one, ``toy-wan``: the toy prior's in Wan's classes)
+have a ``transformer`` in place of the ``unet`` and a umT5 text encoder; each component's class is
+read from its config (``_class_name``, or ``model_type`` for a text encoder). Built on the ``meta``
+device they give parameter counts and FLOPs for free; built on a real device they give the real
+architecture at random weights, for benchmarks, created directly in the wanted dtype (no
+full-precision copy first).
 """
 
 from __future__ import annotations
@@ -32,9 +33,16 @@ from diffusers import (
 )
 from transformers import CLIPTextConfig, CLIPTextModel, UMT5Config, UMT5EncoderModel
 
-ARCHITECTURES = ("modelscope", "tiny", "toy", "wan", "wan-tiny")
+ARCHITECTURES = ("modelscope", "tiny", "toy", "wan", "wan-tiny", "toy-wan")
 #: the family (``livesketch.prior.family``) of each architecture
-ARCH_FAMILY = {"modelscope": "modelscope", "tiny": "modelscope", "toy": "modelscope", "wan": "wan", "wan-tiny": "wan"}
+ARCH_FAMILY = {
+    "modelscope": "modelscope",
+    "tiny": "modelscope",
+    "toy": "modelscope",
+    "wan": "wan",
+    "wan-tiny": "wan",
+    "toy-wan": "wan",
+}
 COMPONENTS = ("unet", "transformer", "vae", "text_encoder", "scheduler", "tiny_encoder")
 #: diffusers model and scheduler classes by the ``_class_name`` their configs carry
 MODEL_CLASSES = {
