@@ -213,23 +213,9 @@ def load_prior(
 
     quiet_libraries()
 
-    def component(cls, sub: str):
-        def load():
-            model = cls.from_pretrained(
-                folder,
-                subfolder=sub,
-                torch_dtype=torch_dtype,
-                variant=variants[sub],
-                use_safetensors=checkpoint.formats[sub] == "safetensors",
-                local_files_only=True,
-            )
-            return materialised(model, f"{checkpoint.name}/{sub}").to(device)
-
-        return _load(checkpoint, sub, load)
-
-    unet = component(UNet3DConditionModel, "unet")
+    unet = _component(checkpoint, UNet3DConditionModel, "unet", device, torch_dtype)
     if encoder == "vae":
-        vae = component(AutoencoderKL, "vae")
+        vae = _component(checkpoint, AutoencoderKL, "vae", device, torch_dtype)
     else:
         from livesketch.prior.encoders import load_tiny_encoder
 
