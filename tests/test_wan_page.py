@@ -61,6 +61,11 @@ def test_choosing_wan_applies_its_recommended_settings(tmp_path):
     services.runner.shutdown()
     config = AnimateConfig.for_prior(WAN_PRIOR, seed=3)  # what the CLI and the page build
     assert (config.recipe, config.frames, config.steps, config.seed) == ("fast", 17, own["steps"], 3)
+
+    class Loaded:  # a loaded Wan prior under a name the settings know nothing of
+        family, name = "wan", "someone/wan-copy"
+
+    assert AnimateConfig.for_prior(Loaded()).recipe == "fast"
     jobs = tmp_path / "jobs.jsonl"
     job = {"sketch": str(EXAMPLES / "fish.svg"), "prompt": "A fish swimming.", "prior": WAN_PRIOR, "steps": 9}
     jobs.write_text(json.dumps(job) + "\n")

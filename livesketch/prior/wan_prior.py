@@ -54,6 +54,9 @@ def prompt_embeddings(tokenizer, text_encoder, prompts: list[str], length: int, 
 class WanPrior:
     """A frozen Wan transformer + causal VAE encoder scoring rendered frames with flow-matching SDS."""
 
+    #: the family whose recommended settings apply to it (``recommended.py``), whatever its name
+    family = "wan"
+
     def __init__(
         self,
         *,
@@ -207,7 +210,7 @@ class WanPrior:
         """Name, family, resolution, frames, device, dtype and parameter counts (JSON-ready)."""
         return {
             "name": self.name,
-            "family": "wan",
+            "family": self.family,
             "resolution": list(self.resolution),
             "num_frames": self.num_frames,
             "scored_frames": self.scored_frames,
