@@ -163,9 +163,10 @@ class WanPrior:
         return encode_video(self.vae, video, checkpointed=self.checkpointed)
 
     def predict_velocity(self, noisy: torch.Tensor, timesteps: torch.Tensor, embeddings: torch.Tensor) -> torch.Tensor:
-        """The transformer's velocity for (B, C, T, h, w) noisy latents at timesteps 1000 s."""
+        """The transformer's velocity for (B, C, T, h, w) noisy latents at timesteps 1000 s (kept in
+        float32, as WanPipeline passes them: bfloat16 would round 747.3 to 748)."""
         return self.transformer(
-            noisy.to(self.dtype), timesteps.to(self.dtype), encoder_hidden_states=embeddings.to(self.dtype)
+            noisy.to(self.dtype), timesteps.float(), encoder_hidden_states=embeddings.to(self.dtype)
         ).sample
 
     def sds_step(
