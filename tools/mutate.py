@@ -203,7 +203,7 @@ MUTATIONS = (
     Mutation(
         "follow-guidance-halves-swap",
         "livesketch/prior/sds.py",
-        (("noise_uncond, noise_cond = both.chunk(2)", "noise_cond, noise_uncond = both.chunk(2)"),),
+        (("noise_uncond, noise_cond = predict_both(", "noise_cond, noise_uncond = predict_both("),),
         (FOLLOW,),
         "classifier-free guidance with the halves swapped, seen end to end",
     ),
@@ -288,7 +288,7 @@ MUTATIONS = (
     Mutation(
         "guidance-halves-swap",
         "livesketch/prior/sds.py",
-        (("noise_uncond, noise_cond = both.chunk(2)", "noise_cond, noise_uncond = both.chunk(2)"),),
+        (("noise_uncond, noise_cond = predict_both(", "noise_cond, noise_uncond = predict_both("),),
         ("tests/test_prior_sds.py",),
         "control: classifier-free guidance with the halves swapped",
     ),
@@ -1934,8 +1934,8 @@ MUTATIONS = (
         "livesketch/prior/flow_sds.py",
         (
             (
-                "velocity_uncond, velocity_cond = both.chunk(2)",
-                "velocity_cond, velocity_uncond = both.chunk(2)",
+                "velocity_uncond, velocity_cond = predict_both(",
+                "velocity_cond, velocity_uncond = predict_both(",
             ),
         ),
         ("tests/test_flow_sds.py::test_one_evaluation_guides_weights_and_hands_the_gradient_to_autograd",),

@@ -38,23 +38,12 @@ def random_prior(
         return _random_wan(arch, device, dtype, frames, checkpointing, text_encoder, resolution)
     unet = build_component(arch, "unet", device=device, dtype=dtype)
     vae = build_component(arch, "vae" if encoder == "vae" else "tiny_encoder", device=device, dtype=dtype)
-
-    def load_text_encoder():
-        from transformers import CLIPTokenizer
-
-        from livesketch.prior.tokenizer import write_tiny_tokenizer
-
-        with tempfile.TemporaryDirectory() as folder:
-            write_tiny_tokenizer(Path(folder))
-            tokenizer = CLIPTokenizer.from_pretrained(folder)
-        return tokenizer, build_component(arch, "text_encoder", device=device, dtype=dtype)
-
     return DiffusersPrior(
         name=f"{arch} (random weights)",
         unet=unet,
         vae=vae,
         scheduler=build_component(arch, "scheduler"),
-        text_encoder=load_text_encoder if text_encoder else None,
+        text_encoder=_text_encoder_loader(arch, device, dtype) if text_encoder else None,
         resolution=resolution or native_resolution(arch, unet, vae),
         num_frames=frames,
         chunk_size=chunk_size,
@@ -67,23 +56,32 @@ def _random_wan(arch, device, dtype, frames, checkpointing, text_encoder, resolu
     from livesketch.prior.recommended import family_settings
     from livesketch.prior.wan_prior import WanPrior
 
-    def load_text_encoder():
-        from transformers import AutoTokenizer
-
-        from livesketch.prior.t5_tokenizer import write_tiny_t5_tokenizer
-
-        with tempfile.TemporaryDirectory() as folder:
-            write_tiny_t5_tokenizer(Path(folder))
-            tokenizer = AutoTokenizer.from_pretrained(folder)
-        return tokenizer, build_component(arch, "text_encoder", device=device, dtype=dtype)
-
     return WanPrior(
         name=f"{arch} (random weights)",
         transformer=build_component(arch, "transformer", device=device, dtype=dtype),
         vae=build_component(arch, "vae", device=device, dtype=dtype),
-        text_encoder=load_text_encoder if text_encoder else None,
+        text_encoder=_text_encoder_loader(arch, device, dtype) if text_encoder else None,
         resolution=resolution or WAN_RESOLUTION,
         num_frames=frames,
         sds=FlowSDSConfig(**family_settings("wan")["sds"]),
         checkpointing=checkpointing,
     )
+
+
+def _text_encoder_loader(arch: str, device: str | torch.device, dtype: torch.dtype):
+    """A function that builds (tokenizer, text encoder) when called: the tiny checkpoint's tokenizer
+    of ``arch``'s family (CLIP's, or T5's for Wan) and ``arch``'s text encoder at random weights."""
+
+    def load():
+        from transformers import AutoTokenizer, CLIPTokenizer
+
+        from livesketch.prior.t5_tokenizer import write_tiny_t5_tokenizer
+        from livesketch.prior.tokenizer import write_tiny_tokenizer
+
+        wan = ARCH_FAMILY[arch] == "wan"
+        with tempfile.TemporaryDirectory() as folder:
+            (write_tiny_t5_tokenizer if wan else write_tiny_tokenizer)(Path(folder))
+            tokenizer = (AutoTokenizer if wan else CLIPTokenizer).from_pretrained(folder)
+        return tokenizer, build_component(arch, "text_encoder", device=device, dtype=dtype)
+
+    return load

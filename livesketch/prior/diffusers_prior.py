@@ -13,27 +13,39 @@ convolution algorithms are searched once. ``load_prior`` (loading.py) builds one
 from __future__ import annotations
 
 import contextlib
-import gc
 from collections.abc import Callable, Iterator
-from typing import Any
 
 import torch
 from diffusers import AutoencoderKL, AutoencoderTiny, DDIMScheduler, UNet3DConditionModel
 from diffusers.models.attention_processor import AttnProcessor2_0
 from transformers import CLIPTextModel, CLIPTokenizer
 
-from livesketch.errors import PriorError
 from livesketch.prior.base import PromptEmbedding, SDSConfig
 from livesketch.prior.frames import fit_frames
+from livesketch.prior.frozen import FrozenPrior
 from livesketch.prior.latents import choose_grad_frames, encode_latents
 from livesketch.prior.memory import free_bytes, saved_bytes_per_frame, should_checkpoint
-from livesketch.prior.prompts import read_prompt
 from livesketch.prior.sds import SDSStep, check_config, score_distillation
 
 TextEncoderLoader = Callable[[], tuple[CLIPTokenizer, CLIPTextModel]]
 
 
-class DiffusersPrior:
+def prompt_embeddings(
+    tokenizer: CLIPTokenizer, text_encoder: CLIPTextModel, prompts: list[str], device: torch.device
+) -> torch.Tensor:
+    """(len(prompts), 77, D) CLIP last hidden states as TextToVideoSDPipeline computes them: each
+    prompt padded to the tokenizer's ``model_max_length``."""
+    tokens = tokenizer(
+        prompts,
+        padding="max_length",
+        max_length=tokenizer.model_max_length,
+        truncation=True,
+        return_tensors="pt",
+    )
+    return text_encoder(tokens.input_ids.to(device))[0]
+
+
+class DiffusersPrior(FrozenPrior):
     """A frozen TextToVideoSD UNet + VAE scoring rendered frames with SDS (implements ``Prior``)."""
 
     def __init__(
@@ -60,13 +72,11 @@ class DiffusersPrior:
         changes it for a run).
         """
         check_config(sds, scheduler.config.num_train_timesteps)
-        self.name = name
-        self._clock: Any = None  # a StepClock while clocked() is open
+        super().__init__(name, num_frames, text_encoder)
         self.unet = unet.eval().requires_grad_(False)
         self.vae = vae.eval().requires_grad_(False)
         self.scheduler = scheduler
         self.resolution = resolution
-        self.num_frames = num_frames
         self.sds = sds
         self.chunk_size = chunk_size
         should_checkpoint(checkpointing, 0, 0)  # rejects an unknown policy now
@@ -78,8 +88,6 @@ class DiffusersPrior:
         if self.device.type == "cuda":
             torch.backends.cudnn.benchmark = True
             self.vae.to(memory_format=torch.channels_last)
-        self._load_text_encoder = text_encoder
-        self._prompts: dict[tuple[str, str], PromptEmbedding] = {}
         for model in (self.unet, self.vae):
             if hasattr(model, "set_attn_processor"):  # TAESD has no attention
                 model.set_attn_processor(AttnProcessor2_0())
@@ -94,33 +102,9 @@ class DiffusersPrior:
         """The UNet/VAE compute dtype."""
         return self.unet.dtype
 
-    def encode_prompt(self, prompt: str, negative_prompt: str = "") -> PromptEmbedding:
-        """Embed the prompt and the negative (empty by default) prompt; cached per pair.
-
-        The text encoder is loaded for this and freed afterwards: it is not needed for SDS.
-        """
-        key = (prompt, negative_prompt)
-        if key not in self._prompts:
-            if self._load_text_encoder is None:
-                raise PriorError(f"prior {self.name} was built without a text encoder; pass a PromptEmbedding instead")
-            tokenizer, text_encoder = self._load_text_encoder()
-            tokens = tokenizer(
-                [negative_prompt, prompt],
-                padding="max_length",
-                max_length=tokenizer.model_max_length,
-                truncation=True,
-                return_tensors="pt",
-            )
-            with torch.no_grad():
-                hidden = text_encoder.to(self.device)(tokens.input_ids.to(self.device))[0].to(self.dtype)
-            del text_encoder
-            gc.collect()
-            if self.device.type == "cuda":
-                torch.cuda.empty_cache()
-            self._prompts[key] = PromptEmbedding(
-                cond=hidden[1:2], uncond=hidden[0:1], read=read_prompt(tokenizer, prompt)
-            )
-        return self._prompts[key]
+    def _embed(self, tokenizer: CLIPTokenizer, text_encoder: CLIPTextModel, prompts: list[str]) -> torch.Tensor:
+        """CLIP's last hidden states (len(prompts), 77, D), as the pipeline makes them."""
+        return prompt_embeddings(tokenizer, text_encoder, prompts, self.device)
 
     @property
     def checkpointed(self) -> bool:
@@ -182,38 +166,12 @@ class DiffusersPrior:
         generator: torch.Generator | None = None,
     ) -> SDSStep:
         """One SDS evaluation on rendered frames, with everything that went into it."""
-        if frames.dim() != 4 or frames.shape[1] != 3:
-            raise PriorError(f"frames must be (F, 3, H, W), got {tuple(frames.shape)}; render RGB frames")
-        if frames.shape[0] != self.num_frames:
-            raise PriorError(
-                f"prior {self.name} was loaded for {self.num_frames} frames but got {frames.shape[0]}; "
-                "load it with num_frames matching the animation"
-            )
-        with self._clock.part("encode") if self._clock is not None else contextlib.nullcontext():
+        self._check_frames(frames)
+        with self._timed_encode():
             latents = self.encode_frames(frames, generator)
         return score_distillation(
             latents, self.predict_noise, prompt, guidance_scale, self.scheduler, self.sds, generator
         )
-
-    @contextlib.contextmanager
-    def clocked(self, clock: Any) -> Iterator[None]:
-        """Time the VAE encode as ``encode`` on ``clock`` (a :class:`livesketch.optim.timing.StepClock`)
-        while the block runs, so a profiled run tells the encoder from the UNet."""
-        self._clock = clock
-        try:
-            yield
-        finally:
-            self._clock = None
-
-    def sds_loss(
-        self,
-        frames: torch.Tensor,
-        prompt: PromptEmbedding,
-        guidance_scale: float,
-        generator: torch.Generator | None = None,
-    ) -> torch.Tensor:
-        """A scalar whose gradient w.r.t. ``frames`` is the SDS gradient (through the VAE encoder)."""
-        return self.sds_step(frames, prompt, guidance_scale, generator).loss
 
     def summary(self) -> dict:
         """Name, resolution, frames, device, dtype and parameter counts (JSON-ready)."""

@@ -11,8 +11,8 @@ The SDS gradient on z is
 
 the guided velocity minus the velocity that would lead back to exactly this z (rectified-flow SDS,
 whose loss is w(s) ||v_hat - (e - z)||^2 / 2 with v_hat held fixed). The network is never
-differentiated; the gradient reaches z through the same surrogate as epsilon SDS
-(``sds.sds_surrogate``).
+differentiated: it runs once on the batch [unconditional, conditional] (``sds.predict_both``, as in
+epsilon SDS), and the gradient reaches z through the same surrogate (``sds.sds_surrogate``).
 
 Relation to epsilon SDS. The noise the velocity implies is e_hat = z_s + (1 - s) v_hat, so
 
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import torch
 
 from livesketch.prior.base import FlowSDSConfig, PromptEmbedding
-from livesketch.prior.sds import sds_surrogate
+from livesketch.prior.sds import draw_noise, predict_both, sds_surrogate
 
 FLOW_WEIGHTINGS = ("1-alpha_bar", "1-s", "uniform")
 #: the flow schedulers' num_train_timesteps: the network's timestep is this times s
@@ -150,16 +150,12 @@ def flow_score_distillation(
     """
     check_flow_config(config)
     sigma = sample_sigma(config, generator).to(latents.device)
-    noise_device = generator.device if generator is not None else latents.device
-    noise = torch.randn(latents.shape, generator=generator, device=noise_device).to(latents.device)
-    batch = latents.shape[0]
+    noise = draw_noise(latents, generator)
     with torch.no_grad():
         clean = latents.detach().float()
         noisy = noisy_latents(clean, noise, sigma)
         timestep = model_timestep(sigma)
-        embeddings = torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)])
-        both = predict_velocity(torch.cat([noisy, noisy]), timestep.expand(2 * batch), embeddings).float()
-        velocity_uncond, velocity_cond = both.chunk(2)
+        velocity_uncond, velocity_cond = predict_both(predict_velocity, noisy, timestep, prompt)
         velocity = guided_velocity(velocity_uncond, velocity_cond, guidance_scale)
         gradient = flow_sds_gradient(velocity, clean, noise, flow_weight(sigma, config.weighting))
     loss = sds_surrogate(latents.float(), gradient)

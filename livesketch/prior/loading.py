@@ -31,7 +31,6 @@ from livesketch.prior.sds import WEIGHTINGS
 
 if TYPE_CHECKING:
     from diffusers import AutoencoderKL, UNet3DConditionModel
-    from transformers import CLIPTextModel, CLIPTokenizer
 
     from livesketch.prior.diffusers_prior import DiffusersPrior
     from livesketch.prior.wan_prior import WanPrior
@@ -199,7 +198,7 @@ def load_prior(
         return _load_wan(
             checkpoint, device, resolve_dtype(dtype, device, "wan"), num_frames, sds, resolution, checkpointing
         )
-    folder, variants = checkpoint.folder, checkpoint.variants
+    folder = checkpoint.folder
     if sds is None:
         sds = SDSConfig(**recommended(folder)["sds"])
     if not isinstance(sds, SDSConfig):
@@ -222,33 +221,14 @@ def load_prior(
         vae = load_tiny_encoder(encoder, device=device, dtype=torch_dtype)
     scheduler = _load(checkpoint, "scheduler", lambda: DDIMScheduler.from_pretrained(folder, subfolder="scheduler"))
 
-    def text_encoder() -> tuple[CLIPTokenizer, CLIPTextModel]:
-        tokenizer = _load(
-            checkpoint,
-            "tokenizer",
-            lambda: CLIPTokenizer.from_pretrained(folder, subfolder="tokenizer", local_files_only=True),
-        )
-        encoder = _load(
-            checkpoint,
-            "text_encoder",
-            lambda: CLIPTextModel.from_pretrained(
-                folder,
-                subfolder="text_encoder",
-                dtype=torch_dtype,  # transformers 5 name (torch_dtype is deprecated there)
-                variant=variants["text_encoder"],
-                use_safetensors=checkpoint.formats["text_encoder"] == "safetensors",
-                attn_implementation="sdpa",
-                local_files_only=True,
-            ),
-        )
-        return tokenizer, encoder.eval()
-
     return DiffusersPrior(
         name=checkpoint.name,
         unet=unet,
         vae=vae,
         scheduler=scheduler,
-        text_encoder=text_encoder,
+        text_encoder=_text_encoder_loader(
+            checkpoint, CLIPTokenizer, CLIPTextModel, torch_dtype, attn_implementation="sdpa"
+        ),
         resolution=resolution or recommended_resolution(folder) or native_resolution(checkpoint.name, unet, vae),
         num_frames=num_frames,
         sds=sds,
@@ -272,6 +252,36 @@ def _component(checkpoint: Checkpoint, cls, sub: str, device: torch.device, dtyp
         return materialised(model, f"{checkpoint.name}/{sub}").to(device)
 
     return _load(checkpoint, sub, load)
+
+
+def _text_encoder_loader(checkpoint: Checkpoint, tokenizer_class, encoder_class, dtype: torch.dtype, **options):
+    """A function that loads (tokenizer, text encoder in eval mode) of ``checkpoint`` from its local
+    folder when called: the prior calls it only to embed prompts. ``options`` go to the encoder's
+    ``from_pretrained``; ``materialised`` refuses an encoder whose files lack weights its config needs."""
+    folder = checkpoint.folder
+
+    def load():
+        tokenizer = _load(
+            checkpoint,
+            "tokenizer",
+            lambda: tokenizer_class.from_pretrained(folder, subfolder="tokenizer", local_files_only=True),
+        )
+        encoder = _load(
+            checkpoint,
+            "text_encoder",
+            lambda: encoder_class.from_pretrained(
+                folder,
+                subfolder="text_encoder",
+                dtype=dtype,  # transformers 5 name (torch_dtype is deprecated there)
+                variant=checkpoint.variants["text_encoder"],
+                use_safetensors=checkpoint.formats["text_encoder"] == "safetensors",
+                local_files_only=True,
+                **options,
+            ),
+        )
+        return tokenizer, materialised(encoder, f"{checkpoint.name}/text_encoder").eval()
+
+    return load
 
 
 def _load_wan(
@@ -303,31 +313,11 @@ def _load_wan(
     transformer = _component(checkpoint, WanTransformer3DModel, "transformer", device, dtype)
     vae = _component(checkpoint, AutoencoderKLWan, "vae", device, dtype)
 
-    def text_encoder():
-        tokenizer = _load(
-            checkpoint,
-            "tokenizer",
-            lambda: AutoTokenizer.from_pretrained(folder, subfolder="tokenizer", local_files_only=True),
-        )
-        encoder = _load(
-            checkpoint,
-            "text_encoder",
-            lambda: UMT5EncoderModel.from_pretrained(
-                folder,
-                subfolder="text_encoder",
-                dtype=dtype,
-                variant=checkpoint.variants["text_encoder"],
-                use_safetensors=checkpoint.formats["text_encoder"] == "safetensors",
-                local_files_only=True,
-            ),
-        )
-        return tokenizer, materialised(encoder, f"{checkpoint.name}/text_encoder").eval()
-
     return WanPrior(
         name=checkpoint.name,
         transformer=transformer,
         vae=vae,
-        text_encoder=text_encoder,
+        text_encoder=_text_encoder_loader(checkpoint, AutoTokenizer, UMT5EncoderModel, dtype),
         resolution=resolution or recommended_resolution(folder) or WAN_RESOLUTION,
         num_frames=num_frames,
         sds=sds,

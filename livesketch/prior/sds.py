@@ -86,6 +86,29 @@ def sds_gradient(noise_pred: torch.Tensor, noise: torch.Tensor, weight: torch.Te
     return weight.reshape(-1, *([1] * (noise.dim() - 1))) * (noise_pred - noise)
 
 
+def draw_noise(latents: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    """e ~ N(0, I) shaped like ``latents``, drawn on the generator's device (the latents' without
+    one), then moved to the latents' device."""
+    noise_device = generator.device if generator is not None else latents.device
+    return torch.randn(latents.shape, generator=generator, device=noise_device).to(latents.device)
+
+
+def predict_both(
+    predict: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor],
+    noisy: torch.Tensor,
+    timestep: torch.Tensor,
+    prompt: PromptEmbedding,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The network's unconditional and conditional predictions (float32) for ``noisy`` (B, ...) at
+    ``timestep`` (1,), from one call on the batch [unconditional, conditional] that classifier-free
+    guidance needs."""
+    batch = noisy.shape[0]
+    embeddings = torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)])
+    both = predict(torch.cat([noisy, noisy]), timestep.expand(2 * batch), embeddings).float()
+    uncond, cond = both.chunk(2)
+    return uncond, cond
+
+
 def sds_surrogate(latents: torch.Tensor, gradient: torch.Tensor) -> torch.Tensor:
     """0.5 ||z - stopgrad(z - grad)||^2: a scalar whose gradient w.r.t. ``latents`` is ``gradient``."""
     target = (latents - gradient).detach()
@@ -108,15 +131,11 @@ def score_distillation(
     """
     check_config(config, len(schedule.alphas_cumprod))
     timestep = sample_timestep(config, generator).to(latents.device)
-    noise_device = generator.device if generator is not None else latents.device
-    noise = torch.randn(latents.shape, generator=generator, device=noise_device).to(latents.device)
-    batch = latents.shape[0]
+    noise = draw_noise(latents, generator)
     with torch.no_grad():
         clean = latents.detach()
         noisy = schedule.add_noise(clean, noise.to(clean.dtype), timestep)
-        embeddings = torch.cat([prompt.uncond.expand(batch, -1, -1), prompt.cond.expand(batch, -1, -1)])
-        both = predict_noise(torch.cat([noisy, noisy]), timestep.expand(2 * batch), embeddings).float()
-        noise_uncond, noise_cond = both.chunk(2)
+        noise_uncond, noise_cond = predict_both(predict_noise, noisy, timestep, prompt)
         noise_pred = guided_noise(noise_uncond, noise_cond, guidance_scale)
         gradient = sds_gradient(noise_pred, noise, sds_weight(schedule.alphas_cumprod, timestep, config.weighting))
     loss = sds_surrogate(latents.float(), gradient)

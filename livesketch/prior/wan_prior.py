@@ -14,7 +14,6 @@ checkpoint.
 from __future__ import annotations
 
 import contextlib
-import gc
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -24,8 +23,8 @@ from livesketch.errors import PriorError
 from livesketch.prior.base import FlowSDSConfig, PromptEmbedding
 from livesketch.prior.flow_sds import FlowSDSStep, check_flow_config, flow_score_distillation
 from livesketch.prior.frames import fit_frames
+from livesketch.prior.frozen import FrozenPrior
 from livesketch.prior.memory import free_bytes, meta_twin, saved_activation_bytes, should_checkpoint
-from livesketch.prior.prompts import read_prompt
 from livesketch.prior.wan_latents import causal_frame_count, encode_video, pad_frames, posterior_mean
 
 #: tokens of a prompt the text encoder reads (WanPipeline's max_sequence_length)
@@ -51,7 +50,7 @@ def prompt_embeddings(tokenizer, text_encoder, prompts: list[str], length: int, 
     return hidden * mask.unsqueeze(-1).to(hidden.dtype)
 
 
-class WanPrior:
+class WanPrior(FrozenPrior):
     """A frozen Wan transformer + causal VAE encoder scoring rendered frames with flow-matching SDS."""
 
     #: the family whose recommended settings apply to it (``recommended.py``), whatever its name
@@ -78,19 +77,15 @@ class WanPrior:
         """
         check_flow_config(sds)
         should_checkpoint(checkpointing, 0, 0)  # rejects an unknown policy now
-        self.name = name
-        self._clock: Any = None
+        super().__init__(name, num_frames, text_encoder)
         self.transformer = transformer.eval().requires_grad_(False)
         self.vae = vae.eval().requires_grad_(False)
         vae.decoder = vae.post_quant_conv = None  # SDS never decodes
         self.resolution = resolution
-        self.num_frames = num_frames
         self.sds = sds
         self.checkpointing = checkpointing
         self.text_tokens = text_tokens
         self._checkpointed: bool | None = None
-        self._load_text_encoder = text_encoder
-        self._prompts: dict[tuple[str, str], PromptEmbedding] = {}
 
     @property
     def device(self) -> torch.device:
@@ -107,28 +102,9 @@ class WanPrior:
         """Frames the VAE sees per evaluation: ``num_frames`` padded to 4k + 1."""
         return causal_frame_count(self.num_frames)
 
-    def encode_prompt(self, prompt: str, negative_prompt: str = "") -> PromptEmbedding:
-        """Embed the prompt and the negative (empty by default) prompt; cached per pair.
-
-        The text encoder is loaded for this and released afterwards: it is not needed for SDS.
-        """
-        key = (prompt, negative_prompt)
-        if key not in self._prompts:
-            if self._load_text_encoder is None:
-                raise PriorError(f"prior {self.name} was built without a text encoder; pass a PromptEmbedding instead")
-            tokenizer, text_encoder = self._load_text_encoder()
-            with torch.no_grad():
-                hidden = prompt_embeddings(
-                    tokenizer, text_encoder.to(self.device), [negative_prompt, prompt], self.text_tokens, self.device
-                ).to(self.dtype)
-            del text_encoder
-            gc.collect()
-            if self.device.type == "cuda":
-                torch.cuda.empty_cache()
-            self._prompts[key] = PromptEmbedding(
-                cond=hidden[1:2], uncond=hidden[0:1], read=read_prompt(tokenizer, prompt, self.text_tokens)
-            )
-        return self._prompts[key]
+    def _embed(self, tokenizer, text_encoder, prompts: list[str]) -> torch.Tensor:
+        """umT5's hidden states (len(prompts), text_tokens, D), as WanPipeline makes them."""
+        return prompt_embeddings(tokenizer, text_encoder, prompts, self.text_tokens, self.device)
 
     @property
     def checkpointed(self) -> bool:
@@ -177,35 +153,10 @@ class WanPrior:
         generator: torch.Generator | None = None,
     ) -> FlowSDSStep:
         """One flow-SDS evaluation on rendered frames, with everything that went into it."""
-        if frames.dim() != 4 or frames.shape[1] != 3:
-            raise PriorError(f"frames must be (F, 3, H, W), got {tuple(frames.shape)}; render RGB frames")
-        if frames.shape[0] != self.num_frames:
-            raise PriorError(
-                f"prior {self.name} was loaded for {self.num_frames} frames but got {frames.shape[0]}; "
-                "load it with num_frames matching the animation"
-            )
-        with self._clock.part("encode") if self._clock is not None else contextlib.nullcontext():
+        self._check_frames(frames)
+        with self._timed_encode():
             latents = self.encode_frames(frames)
         return flow_score_distillation(latents, self.predict_velocity, prompt, guidance_scale, self.sds, generator)
-
-    @contextlib.contextmanager
-    def clocked(self, clock: Any) -> Iterator[None]:
-        """Time the VAE encode as ``encode`` on ``clock`` while the block runs."""
-        self._clock = clock
-        try:
-            yield
-        finally:
-            self._clock = None
-
-    def sds_loss(
-        self,
-        frames: torch.Tensor,
-        prompt: PromptEmbedding,
-        guidance_scale: float,
-        generator: torch.Generator | None = None,
-    ) -> torch.Tensor:
-        """A scalar whose gradient w.r.t. ``frames`` is the flow-SDS gradient (through the VAE encoder)."""
-        return self.sds_step(frames, prompt, guidance_scale, generator).loss
 
     def summary(self) -> dict:
         """Name, family, resolution, frames, device, dtype and parameter counts (JSON-ready)."""

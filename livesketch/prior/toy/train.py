@@ -49,7 +49,8 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -155,17 +156,26 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, settings: dict) -> TrainConfig:
         """The config a JSON object of these fields describes (``world`` as a dict of WorldConfig's)."""
-        unknown = set(settings) - {f.name for f in fields(cls)}
-        if unknown:
-            raise PriorError(f"unknown training setting {sorted(unknown)[0]!r}; use the fields of TrainConfig")
-        settings = dict(settings)
-        if isinstance(settings.get("world"), dict):
-            world = settings["world"]
-            bad = set(world) - {f.name for f in fields(WorldConfig)}
-            if bad:
-                raise PriorError(f"unknown world setting {sorted(bad)[0]!r}; use the fields of WorldConfig")
-            settings["world"] = WorldConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in world.items()})
-        return cls(**settings)
+        return config_from_dict(cls, settings, "training")
+
+
+def config_from_dict(cls, settings: dict, kind: str):
+    """The ``cls`` (a training config dataclass with a ``world`` field) a JSON object of its fields
+    describes; ``world`` as a dict of WorldConfig's fields, those it leaves out as in ``cls``'s
+    default world. An unknown field is a PriorError naming ``kind`` (``training``, ``Wan training``)
+    and the class."""
+    unknown = set(settings) - {f.name for f in fields(cls)}
+    if unknown:
+        raise PriorError(f"unknown {kind} setting {sorted(unknown)[0]!r}; use the fields of {cls.__name__}")
+    settings = dict(settings)
+    if isinstance(settings.get("world"), dict):
+        world = settings["world"]
+        bad = set(world) - {f.name for f in fields(WorldConfig)}
+        if bad:
+            raise PriorError(f"unknown world setting {sorted(bad)[0]!r}; use the fields of WorldConfig")
+        changes = {k: tuple(v) if isinstance(v, list) else v for k, v in world.items()}
+        settings["world"] = replace(cls().world, **changes)
+    return cls(**settings)
 
 
 def _bar(total: int, desc: str, progress: bool):
@@ -191,18 +201,26 @@ def _ink_weighted_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tenso
     return ((recon - target).pow(2) * (1.0 + 10.0 * ink.mean(dim=1, keepdim=True))).mean()
 
 
-def train_vae(vae, clips: torch.Tensor, cfg: TrainConfig, gen: torch.Generator, progress: bool) -> list[float]:
-    """Stage 2: fit the autoencoder to frames drawn from ``clips``; returns the loss per step."""
-    frames = clips.flatten(0, 1)
+def fit_autoencoder(
+    vae,
+    samples: torch.Tensor,
+    to_input: Callable[[torch.Tensor], torch.Tensor],
+    cfg,
+    gen: torch.Generator,
+    desc: str,
+    progress: bool,
+) -> list[float]:
+    """Fit ``vae`` to batches of ``cfg.vae_batch`` uint8 ``samples`` (made its input by ``to_input``):
+    the ink-weighted error plus ``cfg.kl_weight`` times the KL term, AdamW at ``cfg.vae_lr`` with a
+    cosine decay over ``cfg.vae_steps`` steps; returns the loss per step."""
     opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae_lr, weight_decay=0.0)
     vae.train()
     losses = []
-    with _bar(cfg.vae_steps, "toy vae", progress) as bar:
+    with _bar(cfg.vae_steps, desc, progress) as bar:
         for step in range(cfg.vae_steps):
             for g in opt.param_groups:
                 g["lr"] = cfg.vae_lr * 0.5 * (1 + math.cos(math.pi * step / cfg.vae_steps))
-            idx = torch.randint(0, len(frames), (cfg.vae_batch,), generator=gen)
-            x = frames[idx].float() / 127.5 - 1.0
+            x = to_input(samples[torch.randint(0, len(samples), (cfg.vae_batch,), generator=gen)])
             posterior = vae.encode(x).latent_dist
             recon = vae.decode(posterior.sample(generator=gen)).sample
             loss = _ink_weighted_loss(recon, x) + cfg.kl_weight * posterior.kl().mean()
@@ -216,24 +234,40 @@ def train_vae(vae, clips: torch.Tensor, cfg: TrainConfig, gen: torch.Generator, 
 
 
 @torch.no_grad()
-def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> tuple[torch.Tensor, torch.Tensor]:
-    """Stage 3: posterior mean and std (N, C, F, h, w) of every clip, unscaled."""
+def posterior_moments(
+    vae, samples: torch.Tensor, to_input: Callable[[torch.Tensor], torch.Tensor], chunk: int, desc: str, progress: bool
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The posterior mean and std of every one of ``samples``, encoded ``chunk`` at a time."""
     vae.eval()
-    n, f = clips.shape[:2]
-    frames = clips.flatten(0, 1)
     means, stds = [], []
-    with _bar(math.ceil(len(frames) / chunk), "toy latents", progress) as bar:
-        for part in frames.split(chunk):
-            posterior = vae.encode(part.float() / 127.5 - 1.0).latent_dist
+    with _bar(math.ceil(len(samples) / chunk), desc, progress) as bar:
+        for part in samples.split(chunk):
+            posterior = vae.encode(to_input(part)).latent_dist
             means.append(posterior.mean)
             stds.append(posterior.std)
             bar.update(1)
+    return torch.cat(means), torch.cat(stds)
 
-    def shape(t: list[torch.Tensor]) -> torch.Tensor:
-        x = torch.cat(t)
+
+def _image(frames: torch.Tensor) -> torch.Tensor:
+    """uint8 frames -> float in [-1, 1], the autoencoder's input."""
+    return frames.float() / 127.5 - 1.0
+
+
+def train_vae(vae, clips: torch.Tensor, cfg: TrainConfig, gen: torch.Generator, progress: bool) -> list[float]:
+    """Stage 2: fit the autoencoder to frames drawn from ``clips``; returns the loss per step."""
+    return fit_autoencoder(vae, clips.flatten(0, 1), _image, cfg, gen, "toy vae", progress)
+
+
+def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 256) -> tuple[torch.Tensor, torch.Tensor]:
+    """Stage 3: posterior mean and std (N, C, F, h, w) of every clip, unscaled."""
+    n, f = clips.shape[:2]
+
+    def shape(x: torch.Tensor) -> torch.Tensor:
         return x.reshape(n, f, *x.shape[1:]).permute(0, 2, 1, 3, 4).contiguous()
 
-    return shape(means), shape(stds)
+    mean, std = posterior_moments(vae, clips.flatten(0, 1), _image, chunk, "toy latents", progress)
+    return shape(mean), shape(std)
 
 
 def _anchor(
@@ -267,7 +301,16 @@ def _anchor(
     return start, noise + ratio * (start - z)
 
 
-def _lr_factor(step: int, cfg: TrainConfig) -> float:
+def _random_streams(seed: int) -> tuple[torch.Generator, np.random.Generator]:
+    """A run's random streams from its seed: torch's global seed (the initial weights), the torch
+    generator of every draw of training, and the numpy generator of the captions (``seed + 1``)."""
+    torch.manual_seed(seed)
+    return torch.Generator().manual_seed(seed), np.random.default_rng(seed + 1)
+
+
+def _lr_factor(step: int, cfg) -> float:
+    """The rate's factor at ``step``: a linear warm-up over ``cfg.warmup`` steps, then a cosine
+    decay to 0.1 at ``cfg.steps``."""
     if step < cfg.warmup:
         return (step + 1) / cfg.warmup
     progress = (step - cfg.warmup) / max(1, cfg.steps - cfg.warmup)
@@ -288,6 +331,29 @@ def _loss_svg(losses: list[float], title: str) -> str:
         f'<text x="{pad}" y="18">{title} (log10 from {lo:.2f} to {hi:.2f})</text>'
         f'<polyline points="{pts}" fill="none" stroke="black" stroke-width="1"/></svg>\n'
     )
+
+
+def descend(opt, loss: torch.Tensor, params: list, lr: float, losses: list[float], bar) -> None:
+    """One AdamW step at rate ``lr`` on ``loss`` with the gradient norm clipped at 1; the loss joins
+    ``losses`` and the bar shows the mean of the last 50."""
+    for g in opt.param_groups:
+        g["lr"] = lr
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(params, 1.0)
+    opt.step()
+    losses.append(float(loss.detach()))
+    bar.update(1)
+    bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}", refresh=False)
+
+
+def write_records(directory: Path, record: dict, curves: dict, curve: str, title: str, recommended: dict) -> None:
+    """A trained folder's records: ``training.json`` (``record``), ``loss.json`` (``curves``),
+    ``loss.svg`` (``curves[curve]`` under ``title``) and ``livesketch.json`` (``recommended``)."""
+    (directory / "training.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    (directory / "loss.json").write_text(json.dumps(curves) + "\n", encoding="utf-8")
+    (directory / "loss.svg").write_text(_loss_svg(curves[curve] or [1.0], title), encoding="utf-8")
+    (directory / "livesketch.json").write_text(json.dumps(recommended, indent=1) + "\n", encoding="utf-8")
 
 
 def _smooth(values: list[float], every: int) -> list[float]:
@@ -327,6 +393,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
 
     from livesketch.optim.provenance import package_versions
     from livesketch.prior.architecture import build_components
+    from livesketch.prior.diffusers_prior import prompt_embeddings
     from livesketch.prior.logs import quiet_libraries
     from livesketch.prior.tiny import save_components
     from livesketch.prior.tokenizer import write_tiny_tokenizer
@@ -344,9 +411,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         raise ValueError(f"unknown motion {sorted(unknown)[0]!r} in motion_weights; choose from {', '.join(names)}")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
-    torch.manual_seed(cfg.seed)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed + 1)
+    gen, rng = _random_streams(cfg.seed)
 
     clips, labels = render_clips(cfg.clips, cfg.seed, cfg.world, progress=progress)
     times["world_s"] = time.perf_counter() - t0
@@ -410,18 +475,11 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
         }
         if cfg.init:
             record["init"] = previous["record"]
-        (directory / "training.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         curves = {"vae": vae_curve, "vae_every": 10, "unet": unet_before + _smooth(losses, 25), "unet_every": 25}
-        (directory / "loss.json").write_text(json.dumps(curves) + "\n", encoding="utf-8")
-        (directory / "loss.svg").write_text(
-            _loss_svg(curves["unet"] or [1.0], "UNet loss per 25 steps"), encoding="utf-8"
-        )
-        (directory / "livesketch.json").write_text(json.dumps(RECOMMENDED, indent=1) + "\n", encoding="utf-8")
+        write_records(directory, record, curves, "unet", "UNet loss per 25 steps", RECOMMENDED)
 
     with _bar(cfg.steps, "toy unet", progress) as bar:
         for step in range(cfg.steps):
-            for g in opt.param_groups:
-                g["lr"] = cfg.lr * _lr_factor(step, cfg)
             if cfg.motion_weights:
                 idx = torch.multinomial(clip_weights, cfg.batch, replacement=True, generator=gen)
             else:
@@ -437,14 +495,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
             for i in idx.tolist():  # one draw per clip, then its caption: the stream the shipped weights used
                 empty.append(rng.uniform() < cfg.uncond_share)
                 prompts.append("" if empty[-1] else caption(names[labels[i]], rng, cfg.world))
-            tokens = tokenizer(
-                prompts,
-                padding="max_length",
-                max_length=tokenizer.model_max_length,
-                truncation=True,
-                return_tensors="pt",
-            )
-            hidden = text(tokens.input_ids)[0]
+            hidden = prompt_embeddings(tokenizer, text, prompts, torch.device("cpu"))
             pred = unet(noisy, timesteps, encoder_hidden_states=hidden).sample
             weight = (1.0 / alphas[timesteps]).clamp(max=cfg.max_weight)
             loss = (weight * (pred - target).pow(2).mean(dim=(1, 2, 3, 4))).mean()
@@ -454,13 +505,7 @@ def train_toy(directory: str | Path, config: TrainConfig = TrainConfig(), progre
                     loss = loss + cfg.text_probe_weight * torch.nn.functional.cross_entropy(
                         probe(hidden.mean(dim=1)), target, ignore_index=-100
                     )
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, 1.0)
-            opt.step()
-            losses.append(float(loss.detach()))
-            bar.update(1)
-            bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}", refresh=False)
+            descend(opt, loss, params, cfg.lr * _lr_factor(step, cfg), losses, bar)
             if (step + 1) % cfg.save_every == 0 and step + 1 < cfg.steps:
                 save(step + 1)
     times["unet_s"] = time.perf_counter() - t

@@ -32,37 +32,33 @@ additions (anchored clips, the text probe, stages continued with ``--init``) are
 
 from __future__ import annotations
 
-import json
-import math
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from livesketch.errors import PriorError
-from livesketch.prior.toy.train import _bar, _corpus, _ink_weighted_loss, _loss_svg, _smooth
+from livesketch.prior.toy.train import RECOMMENDED as TOY_RECOMMENDED
+from livesketch.prior.toy.train import (
+    _bar,
+    _corpus,
+    _lr_factor,
+    _random_streams,
+    _smooth,
+    config_from_dict,
+    descend,
+    fit_autoencoder,
+    posterior_moments,
+    write_records,
+)
 from livesketch.prior.toy.world import MOTIONS, WorldConfig, caption, render_clips
 
 #: what ``animate`` uses with a Wan toy prior (its ``livesketch.json``): the toy prior's settings
 #: at this world's 9 frames, flow SDS at the family's defaults, scored at the world's resolution
 RECOMMENDED = {
-    "animate": {
-        "recipe": "paper",
-        "steps": 100,
-        "frames": 9,
-        "size": 64,
-        "guidance_local": 30.0,
-        "guidance_global": 40.0,
-        "lr_local": 2e-3,
-        "lr_global": 5e-3,
-        "translation": 2.25,
-        "scale": 0.02,
-        "shear": 0.0,
-        "uniform_scale": True,
-        "anchor": "mean",
-    },
+    "animate": {"recipe": "paper"} | TOY_RECOMMENDED["animate"] | {"frames": 9},
     "sds": {"s_min": 0.02, "s_max": 0.98, "shift": 3.0, "weighting": "1-alpha_bar"},
     "prior": {"resolution": [64, 64]},
 }
@@ -103,18 +99,9 @@ class WanTrainConfig:
 
     @classmethod
     def from_dict(cls, settings: dict) -> WanTrainConfig:
-        """The config a JSON object of these fields describes (``world`` as a dict of WorldConfig's)."""
-        unknown = set(settings) - {f.name for f in fields(cls)}
-        if unknown:
-            raise PriorError(f"unknown Wan training setting {sorted(unknown)[0]!r}; use the fields of WanTrainConfig")
-        settings = dict(settings)
-        if isinstance(settings.get("world"), dict):
-            world = {"frames": 9, "resolution": 64} | settings["world"]
-            bad = set(world) - {f.name for f in fields(WorldConfig)}
-            if bad:
-                raise PriorError(f"unknown world setting {sorted(bad)[0]!r}; use the fields of WorldConfig")
-            settings["world"] = WorldConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in world.items()})
-        return cls(**settings)
+        """The config a JSON object of these fields describes (``world`` as a dict of WorldConfig's,
+        over the 9 frames at 64 px)."""
+        return config_from_dict(cls, settings, "Wan training")
 
 
 def _video(clips: torch.Tensor) -> torch.Tensor:
@@ -124,38 +111,12 @@ def _video(clips: torch.Tensor) -> torch.Tensor:
 
 def train_vae(vae, clips: torch.Tensor, cfg: WanTrainConfig, gen: torch.Generator, progress: bool) -> list[float]:
     """Stage 2: fit the causal autoencoder to whole clips; returns the loss per step."""
-    opt = torch.optim.AdamW(vae.parameters(), lr=cfg.vae_lr, weight_decay=0.0)
-    vae.train()
-    losses = []
-    with _bar(cfg.vae_steps, "toy-wan vae", progress) as bar:
-        for step in range(cfg.vae_steps):
-            for g in opt.param_groups:
-                g["lr"] = cfg.vae_lr * 0.5 * (1 + math.cos(math.pi * step / cfg.vae_steps))
-            x = _video(clips[torch.randint(0, len(clips), (cfg.vae_batch,), generator=gen)])
-            posterior = vae.encode(x).latent_dist
-            recon = vae.decode(posterior.sample(generator=gen)).sample
-            loss = _ink_weighted_loss(recon, x) + cfg.kl_weight * posterior.kl().mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            losses.append(float(loss.detach()))
-            bar.update(1)
-            bar.set_postfix(loss=f"{losses[-1]:.4f}", refresh=False)
-    return losses
+    return fit_autoencoder(vae, clips, _video, cfg, gen, "toy-wan vae", progress)
 
 
-@torch.no_grad()
 def encode_clips(vae, clips: torch.Tensor, progress: bool, chunk: int = 32) -> tuple[torch.Tensor, torch.Tensor]:
     """Stage 3: posterior mean and std (N, C, T, h, w) of every clip, not normalised."""
-    vae.eval()
-    means, stds = [], []
-    with _bar(math.ceil(len(clips) / chunk), "toy-wan latents", progress) as bar:
-        for part in clips.split(chunk):
-            posterior = vae.encode(_video(part)).latent_dist
-            means.append(posterior.mean)
-            stds.append(posterior.std)
-            bar.update(1)
-    return torch.cat(means), torch.cat(stds)
+    return posterior_moments(vae, clips, _video, chunk, "toy-wan latents", progress)
 
 
 def latent_statistics(mean: torch.Tensor, std: torch.Tensor) -> tuple[list[float], list[float]]:
@@ -189,9 +150,7 @@ def train_toy_wan(directory: str | Path, config: WanTrainConfig = WanTrainConfig
     names = list(cfg.world.motions)
     times: dict[str, float] = {}
     t0 = time.perf_counter()
-    torch.manual_seed(cfg.seed)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed + 1)
+    gen, rng = _random_streams(cfg.seed)
 
     clips, labels = render_clips(cfg.clips, cfg.seed, cfg.world, progress=progress)
     times["world_s"] = time.perf_counter() - t0
@@ -219,12 +178,6 @@ def train_toy_wan(directory: str | Path, config: WanTrainConfig = WanTrainConfig
     losses: list[float] = []
     t = time.perf_counter()
 
-    def lr_factor(step: int) -> float:
-        if step < cfg.warmup:
-            return (step + 1) / cfg.warmup
-        done = (step - cfg.warmup) / max(1, cfg.steps - cfg.warmup)
-        return 0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * done))
-
     def save(done: int) -> None:
         transformer.eval(), text.eval()
         save_wan_components(parts, directory)
@@ -246,19 +199,12 @@ def train_toy_wan(directory: str | Path, config: WanTrainConfig = WanTrainConfig
                 "transformer": round(float(np.mean(losses[-100:])), 6) if losses else None,
             },
         }
-        (directory / "training.json").write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         curves = {"vae": _smooth(vae_losses, 10), "vae_every": 10, "transformer": _smooth(losses, 25)}
         curves["transformer_every"] = 25
-        (directory / "loss.json").write_text(json.dumps(curves) + "\n", encoding="utf-8")
-        (directory / "loss.svg").write_text(
-            _loss_svg(curves["transformer"] or [1.0], "transformer loss per 25 steps"), encoding="utf-8"
-        )
-        (directory / "livesketch.json").write_text(json.dumps(RECOMMENDED, indent=1) + "\n", encoding="utf-8")
+        write_records(directory, record, curves, "transformer", "transformer loss per 25 steps", RECOMMENDED)
 
     with _bar(cfg.steps, "toy-wan transformer", progress) as bar:
         for step in range(cfg.steps):
-            for g in opt.param_groups:
-                g["lr"] = cfg.lr * lr_factor(step)
             idx = torch.randint(0, len(mean), (cfg.batch,), generator=gen)
             z = normalise(mean[idx] + std[idx] * torch.randn(mean[idx].shape, generator=gen), parts["vae"])
             sigma = shift_sigma(torch.rand((cfg.batch,), generator=gen), cfg.shift)
@@ -272,13 +218,7 @@ def train_toy_wan(directory: str | Path, config: WanTrainConfig = WanTrainConfig
                 noisy_latents(z, noise, sigma), model_timestep(sigma), encoder_hidden_states=hidden
             ).sample
             loss = (pred - velocity_target(z, noise)).pow(2).mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, 1.0)
-            opt.step()
-            losses.append(float(loss.detach()))
-            bar.update(1)
-            bar.set_postfix(loss=f"{np.mean(losses[-50:]):.4f}", refresh=False)
+            descend(opt, loss, params, cfg.lr * _lr_factor(step, cfg), losses, bar)
             if (step + 1) % cfg.save_every == 0 and step + 1 < cfg.steps:
                 save(step + 1)
     times["transformer_s"] = time.perf_counter() - t
