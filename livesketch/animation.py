@@ -236,8 +236,8 @@ def load_animation(
     check_load_arguments(source, canvas, max_bytes, max_elements)
     root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
     keyframes_as_smil(root)
-    strokes, viewbox, warnings, timings = read_strokes(root, canvas, animated=True)
-    sketch = sketch_from_strokes(strokes, viewbox, warnings, canvas)
+    strokes, viewbox, warnings, timings, names = read_strokes(root, canvas, animated=True)
+    sketch = sketch_from_strokes(strokes, viewbox, warnings, canvas, names)
     animated = [s for s in strokes if s.keyframes is not None]
     if not animated:
         return static_animation(sketch, 1)

@@ -28,6 +28,9 @@ class Limits:
         render_size: side in pixels of a picture ``render`` and ``livesketch render`` draw.
         frame_points: control points of all frames an animation is made with by ``resample`` or
             ``static_animation`` (frames x points; 2**26 are 1 GiB of coordinates).
+        groups: named groups (objects) of one sketch; a file with more top-level groups loads
+            ungrouped, with a warning, and a run scores one view per group each step.
+        group_name: characters of a group's name after sanitising (longer ones are cut).
     """
 
     steps: int = 100_000
@@ -40,6 +43,8 @@ class Limits:
     canvas: int = 4096
     render_size: int = 8192
     frame_points: int = 1 << 26
+    groups: int = 16
+    group_name: int = 40
 
 
 LIMITS = Limits()

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from livesketch import checks
+from livesketch import checks, groups
 from livesketch.errors import SketchError
 from livesketch.limits import LIMITS
 
@@ -83,9 +83,14 @@ class Sketch:
             ``()`` is solid (the default). The rasterizer draws every stroke solid.
         dash_offsets: (S,) stroke-dashoffset in canvas pixels (default 0).
         fill_rules: (S,) str, each stroke's :data:`FILL_RULES` keyword (default nonzero).
+        group_names: the names of the sketch's groups (objects of a scene), each safe to write
+            into an output (:mod:`livesketch.groups`) and distinct; ``()`` is an ungrouped sketch.
+        stroke_groups: (S,) int, each stroke's index into ``group_names``, -1 for a stroke in no
+            group (those form the group :meth:`rest_name`). A group's strokes are consecutive, so
+            writing each group's paths inside its own ``<g>`` keeps the drawing order.
 
     The line styles default when not given, so a sketch built from points alone draws and exports
-    round, solid and by the non-zero rule.
+    round, solid and by the non-zero rule, and ungrouped.
     """
 
     points: np.ndarray
@@ -105,9 +110,11 @@ class Sketch:
     dashes: tuple[tuple[float, ...], ...] | None = None
     dash_offsets: np.ndarray | None = None
     fill_rules: np.ndarray | None = None
+    group_names: tuple[str, ...] = ()
+    stroke_groups: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        """Fill in the line styles left out (round, solid, non-zero), one entry per stroke."""
+        """Fill in the line styles left out (round, solid, non-zero, in no group), one entry per stroke."""
         s = len(self.offsets) - 1
         defaults = {
             "linecaps": lambda: np.full(s, "round"),
@@ -116,6 +123,7 @@ class Sketch:
             "dashes": lambda: ((),) * s,
             "dash_offsets": lambda: np.zeros(s),
             "fill_rules": lambda: np.full(s, "nonzero"),
+            "stroke_groups": lambda: np.full(s, -1, dtype=np.int64),
         }
         for name, default in defaults.items():
             if getattr(self, name) is None:
@@ -212,6 +220,89 @@ class Sketch:
         """(2,) the mean of all control points, the centre the global transforms act about."""
         return self.points.mean(axis=0)
 
+    @property
+    def grouped(self) -> bool:
+        """Whether the sketch has named groups."""
+        return bool(self.group_names)
+
+    @property
+    def rest_name(self) -> str:
+        """The name of the group of strokes in no group (``rest`` unless a group has it)."""
+        return groups.rest_name(self.group_names)
+
+    def groups(self) -> list[tuple[str, np.ndarray]]:
+        """(name, stroke indices) of every group in drawing order of its first stroke, the strokes
+        in no group last as :attr:`rest_name` (when there are any); ``[]`` for an ungrouped sketch."""
+        if not self.grouped:
+            return []
+        out = [(name, np.flatnonzero(self.stroke_groups == g)) for g, name in enumerate(self.group_names)]
+        out.sort(key=lambda item: int(item[1][0]))
+        rest = np.flatnonzero(self.stroke_groups < 0)
+        if len(rest):
+            out.append((self.rest_name, rest))
+        return out
+
+    def point_index(self, strokes: np.ndarray) -> np.ndarray:
+        """The indices into ``points`` of the control points of ``strokes`` (stroke indices), in order."""
+        parts = [np.arange(self.offsets[s], self.offsets[s + 1]) for s in np.asarray(strokes, dtype=np.int64)]
+        return np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, dtype=np.int64)
+
+    def subsketch(self, strokes: np.ndarray) -> Sketch:
+        """The sketch of ``strokes`` only (stroke indices, in order), ungrouped, same canvas and viewBox."""
+        idx = np.asarray(strokes, dtype=np.int64)
+        sizes = np.diff(self.offsets)[idx]
+        return replace(
+            self,
+            points=self.points[self.point_index(idx)],
+            offsets=np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+            closed=self.closed[idx],
+            widths=self.widths[idx],
+            colors=self.colors[idx],
+            opacities=self.opacities[idx],
+            fills=self.fills[idx],
+            fill_opacities=self.fill_opacities[idx],
+            warnings=list(self.warnings),
+            linecaps=self.linecaps[idx],
+            linejoins=self.linejoins[idx],
+            miter_limits=self.miter_limits[idx],
+            dashes=tuple(self.dashes[int(s)] for s in idx),
+            dash_offsets=self.dash_offsets[idx],
+            fill_rules=self.fill_rules[idx],
+            group_names=(),
+            stroke_groups=None,
+        )
+
+    def with_groups(self, names: list[str], assignment: np.ndarray) -> Sketch:
+        """This sketch grouped: stroke ``s`` in group ``names[assignment[s]]`` (-1: in none).
+
+        Names are sanitised and made distinct (:mod:`livesketch.groups`). Strokes are reordered,
+        stably, so each group's strokes are consecutive (groups in the order of their first
+        stroke, the ungrouped strokes where they were relative to each other, after the groups);
+        ``names == []`` ungroups. Raises SketchError for an assignment that is not one index per stroke.
+        """
+        assignment = np.asarray(assignment)
+        if (
+            assignment.shape != (self.num_strokes,)
+            or not np.issubdtype(assignment.dtype, np.integer)
+            or (len(assignment) and (assignment.min() < -1 or assignment.max() >= len(names)))
+        ):
+            raise SketchError(f"the group assignment must be one index from -1 to {len(names) - 1} per stroke")
+        if len(names) > LIMITS.groups:
+            raise SketchError(f"a sketch has at most {LIMITS.groups} groups, not {len(names)}; merge some")
+        if not names:
+            return replace(self, warnings=list(self.warnings), group_names=(), stroke_groups=None)
+        first = {int(g): k for k, g in reversed(list(enumerate(assignment.tolist())))}
+        used = sorted((g for g in first if g >= 0), key=first.get)
+        rank = {g: r for r, g in enumerate(used)}
+        key = np.array([rank.get(int(g), len(used)) for g in assignment])
+        order = np.argsort(key, kind="stable")
+        out = self.subsketch(order)
+        safe = groups.unique([groups.sanitise(names[g]) for g in used])
+        out.group_names = tuple(safe)
+        out.stroke_groups = np.array([rank.get(int(g), -1) for g in assignment[order]], dtype=np.int64)
+        out.validate()
+        return out
+
     def with_points(self, points: np.ndarray) -> Sketch:
         """A copy of this sketch whose control points are ``points`` (N, 2), finite numbers."""
         try:
@@ -249,6 +340,26 @@ class Sketch:
             raise SketchError(f"stroke {int(np.argmax(bad))} has a point count that is not a whole number of segments")
         if not np.all(np.isfinite(self.points)):
             raise SketchError("points must be finite")
+        self._validate_groups()
+
+    def _validate_groups(self) -> None:
+        """Group names safe, distinct and at most ``LIMITS.groups``; one index per stroke; every
+        group non-empty and its strokes consecutive."""
+        names, g = self.group_names, np.asarray(self.stroke_groups)
+        if not isinstance(names, tuple) or not all(groups.is_safe(n) for n in names) or len(set(names)) < len(names):
+            raise SketchError(
+                "group_names must be distinct safe names (letters, digits, _ and -); see livesketch.groups"
+            )
+        if len(names) > LIMITS.groups:
+            raise SketchError(f"a sketch has at most {LIMITS.groups} groups, not {len(names)}; merge some")
+        if g.shape != (self.num_strokes,) or not np.issubdtype(g.dtype, np.integer):
+            raise SketchError("stroke_groups must have one group index per stroke")
+        if len(g) and (g.min() < -1 or g.max() >= len(names)):
+            raise SketchError(f"stroke_groups must be indices from -1 to {len(names) - 1}")
+        for k in range(len(names)):
+            where = np.flatnonzero(g == k)
+            if len(where) == 0 or where[-1] - where[0] + 1 != len(where):
+                raise SketchError(f"group {k} must have at least one stroke, all of them consecutive")
 
 
 def _stroke_arrays(strokes: object) -> list[np.ndarray]:

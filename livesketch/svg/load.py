@@ -22,7 +22,7 @@ import numpy as np
 from lxml import etree
 from svgpathtools.parser import parse_transform
 
-from livesketch import checks
+from livesketch import checks, groups
 from livesketch.errors import SketchError
 from livesketch.limits import LIMITS
 from livesketch.sketch import DEFAULT_CANVAS, Sketch, ViewBox
@@ -39,6 +39,13 @@ MIN_EXTENT = 1e-6  # the smallest width, height or viewBox size in user units
 _DOCTYPE = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.I)
 _SHAPES = frozenset(("path", "line", "polyline", "polygon", "rect", "circle", "ellipse"))
 _GROUPS = frozenset(("g", "a", "switch"))
+INKSCAPE_LABEL = "{http://www.inkscape.org/namespaces/inkscape}label"
+#: the warning when a file has more top-level groups than a sketch keeps
+TOO_MANY_GROUPS = (
+    f"the SVG has more than {LIMITS.groups} named top-level groups; "
+    "it was loaded ungrouped (merge groups to animate them separately)"
+)
+RENAMED_GROUPS = "renamed {n} group(s) whose name was not a plain distinct name (letters, digits, _ and -)"
 # Elements that are skipped, and the (fixed) warning each kind earns; nothing from the file is echoed.
 _IGNORED = {
     "text": "ignored {n} text element(s); convert text to paths to animate it",
@@ -255,6 +262,7 @@ class Stroke:
     dashes: tuple[float, ...] = ()  # canvas pixels
     dash_offset: float = 0.0
     fill_rule: str = "nonzero"
+    group: int = -1  # index into the reader's group names; -1: in no group
 
 
 @dataclass
@@ -280,6 +288,8 @@ class _Reader:
         self.timings: list[Keyframes] = []
         self.ignored: Counter = Counter()
         self.pending: list[tuple[Stroke, list[complex], np.ndarray]] = []
+        self.group = -1  # the outermost named <g> being walked
+        self.group_labels: list[str] = []
 
     def walk(self, element: etree._Element, matrix: np.ndarray, parent: Style) -> None:
         """Visit ``element`` and its children under the parent's transform and style."""
@@ -311,8 +321,36 @@ class _Reader:
         if name in _SHAPES:
             self._shape(name, element, matrix, style)
             return
+        label = element.get(INKSCAPE_LABEL) or element.get("id") if name == "g" and self.group < 0 else None
+        if label is not None and label.strip() and element.getparent() is not None:
+            # The outermost named <g> is a group (an object of a scene); everything in it belongs to it.
+            self.group = len(self.group_labels)
+            self.group_labels.append(label)
+            try:
+                for child in element:
+                    self.walk(child, matrix, style)
+            finally:
+                self.group = -1
+            return
         for child in element:
             self.walk(child, matrix, style)
+
+    def group_names(self) -> tuple[list[str], np.ndarray]:
+        """The groups that kept strokes (names sanitised and made distinct) and each stroke's
+        index into them; none at all past ``LIMITS.groups`` (with a warning)."""
+        used = sorted({s.group for s in self.strokes if s.group >= 0})
+        if not used:
+            return [], np.full(len(self.strokes), -1, dtype=np.int64)
+        if len(used) > LIMITS.groups:
+            self.warnings[TOO_MANY_GROUPS] += 1
+            return [], np.full(len(self.strokes), -1, dtype=np.int64)
+        raw = [self.group_labels[g] for g in used]
+        names = groups.unique([groups.sanitise(label) for label in raw])
+        renamed = sum(a != b for a, b in zip(raw, names))
+        if renamed:
+            self.warnings[RENAMED_GROUPS.format(n=renamed)] += 1
+        rank = {g: k for k, g in enumerate(used)}
+        return names, np.array([rank.get(s.group, -1) for s in self.strokes], dtype=np.int64)
 
     def _transform(self, element: etree._Element) -> np.ndarray:
         try:
@@ -417,6 +455,7 @@ class _Reader:
                     dashes=dashes,
                     dash_offset=dash_offset,
                     fill_rule=style.fill_rule,
+                    group=self.group,
                 )
             )
             self.pending.append((self.strokes[-1], subpath.points, matrix))
@@ -539,8 +578,9 @@ def read_strokes(
     animated: bool = False,
     clip_edge: bool = True,
     time_budget_s: float | None = None,
-) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes]]:
-    """Walk a parsed document: its strokes, viewBox mapping, warnings and (optionally) keyframes.
+) -> tuple[list[Stroke], ViewBox, list[str], list[Keyframes], list[str]]:
+    """Walk a parsed document: its strokes (``Stroke.group`` indexing the group names), viewBox
+    mapping, warnings, (optionally) keyframes and the group names (see :class:`Sketch`).
 
     Still sketches are clipped to what the document shows (``clip_edge``; see livesketch.svg.clip);
     an animation's keyframes move its strokes in and out of view, so they never are. Past
@@ -558,11 +598,16 @@ def read_strokes(
             reader.strokes = clip_strokes(reader.strokes, box, reader.warnings, deadline)
     if not reader.strokes:
         raise SketchError("the SVG has no visible paths or shapes to animate; draw at least one stroke")
-    return reader.strokes, reader.viewbox, reader.warning_list(), reader.timings
+    names, assignment = reader.group_names()
+    for stroke, g in zip(reader.strokes, assignment.tolist()):
+        stroke.group = g
+    return reader.strokes, reader.viewbox, reader.warning_list(), reader.timings, names
 
 
-def sketch_from_strokes(strokes: list[Stroke], viewbox: ViewBox, warnings: list[str], canvas: int) -> Sketch:
-    """Assemble collected strokes into a validated :class:`Sketch`."""
+def sketch_from_strokes(
+    strokes: list[Stroke], viewbox: ViewBox, warnings: list[str], canvas: int, group_names: list[str] = ()
+) -> Sketch:
+    """Assemble collected strokes (grouped by ``Stroke.group`` into ``group_names``) into a :class:`Sketch`."""
     sizes = [len(s.points) for s in strokes]
     sketch = Sketch(
         points=np.concatenate([s.points for s in strokes]).astype(np.float64),
@@ -582,6 +627,8 @@ def sketch_from_strokes(strokes: list[Stroke], viewbox: ViewBox, warnings: list[
         dashes=tuple(s.dashes for s in strokes),
         dash_offsets=np.array([s.dash_offset for s in strokes], dtype=np.float64),
         fill_rules=np.array([s.fill_rule for s in strokes]),
+        group_names=tuple(group_names),
+        stroke_groups=np.array([s.group for s in strokes], dtype=np.int64),
     )
     sketch.validate()
     return sketch
@@ -621,5 +668,5 @@ def load_svg(
     if time_budget_s is not None:
         checks.positive(time_budget_s, "time_budget_s", error=SketchError)
     root = parse_document(source, max_bytes=max_bytes, max_elements=max_elements)
-    strokes, viewbox, warnings, _ = read_strokes(root, canvas, clip_edge=clip_edge, time_budget_s=time_budget_s)
-    return sketch_from_strokes(strokes, viewbox, warnings, canvas)
+    strokes, viewbox, warnings, _, names = read_strokes(root, canvas, clip_edge=clip_edge, time_budget_s=time_budget_s)
+    return sketch_from_strokes(strokes, viewbox, warnings, canvas, names)
