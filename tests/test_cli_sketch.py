@@ -40,6 +40,7 @@ def test_inspect_prints_the_summary(capsys, tmp_path) -> None:
         "points": 7 + 9 + 12,
         "closed": 2,
         "filled": 1,
+        "groups": [],
         "warnings": [
             "ignored 1 text element(s); convert text to paths to animate it",
             "butt and square line caps are drawn round in previews, scoring, GIF and MP4; "

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from livesketch.bench import batch, defaults, fit, flops, follow, gpu, io, raster, sds, server, webapp
+from livesketch.bench import batch, defaults, fit, flops, follow, gpu, io, raster, scenes, sds, server, webapp
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench`` and its benchmarks (each benchmark module registers its own)."""
     parser = subparsers.add_parser("bench", help="run a benchmark and print one JSON line")
     inner = parser.add_subparsers(dest="bench", required=True, metavar="BENCHMARK")
-    for module in (flops, gpu, io, raster, sds, fit, webapp, server, defaults, batch, follow):
+    for module in (flops, gpu, io, raster, sds, fit, webapp, server, defaults, batch, follow, scenes):
         module.register(inner)

@@ -19,6 +19,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``inspect`` and ``assemble``."""
     inspect = subparsers.add_parser("inspect", help="print a sketch's structure as JSON")
     inspect.add_argument("sketch", type=Path, help="an SVG file")
+    inspect.add_argument(
+        "--groups",
+        choices=("file", "auto"),
+        default="file",
+        help="file: the groups of the file's top-level named <g>; auto: split the strokes into objects by their "
+        "layout (default file)",
+    )
     inspect.set_defaults(func=run_inspect)
 
     assemble = subparsers.add_parser("assemble", help="build one animated SVG from per-frame SVGs")
@@ -30,11 +37,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     assemble.set_defaults(func=run_assemble)
 
 
-def inspect_summary(path: Path) -> dict:
-    """The JSON-ready summary ``inspect`` prints."""
+def group_rows(sketch) -> list[dict]:
+    """Each group of ``sketch``: its name, stroke count and box (x, y, width, height in the user's units)."""
+    rows = []
+    for name, strokes in sketch.groups():
+        user = sketch.viewbox.to_user(sketch.points[sketch.point_index(strokes)])
+        lo, hi = user.min(axis=0), user.max(axis=0)
+        box = [round(float(v), 2) for v in (lo[0], lo[1], hi[0] - lo[0], hi[1] - lo[1])]
+        rows.append({"id": name, "strokes": len(strokes), "box": box})
+    return rows
+
+
+def inspect_summary(path: Path, groups: str = "file") -> dict:
+    """The JSON-ready summary ``inspect`` prints (the groups as ``groups`` says: the file's, or found)."""
     from livesketch.svg.load import load_svg
 
     sketch = load_svg(path)
+    if groups == "auto":
+        from livesketch.grouping import group_automatically
+
+        sketch = group_automatically(sketch)
     return {
         "width": sketch.viewbox.doc_width,
         "height": sketch.viewbox.doc_height,
@@ -43,13 +65,14 @@ def inspect_summary(path: Path) -> dict:
         "points": sketch.num_points,
         "closed": int(sketch.closed.sum()),
         "filled": int(sketch.filled.sum()),
+        "groups": group_rows(sketch),
         "warnings": list(sketch.warnings),
     }
 
 
 def run_inspect(args: argparse.Namespace) -> int:
     """Print the sketch summary."""
-    print(json.dumps(inspect_summary(args.sketch)))
+    print(json.dumps(inspect_summary(args.sketch, args.groups)))
     return 0
 
 
