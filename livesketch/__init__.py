@@ -16,6 +16,7 @@ from livesketch.errors import AnimationError, LiveSketchError, PriorError, Sketc
 
 if TYPE_CHECKING:
     from livesketch.animation import Animation, load_animation, static_animation
+    from livesketch.grouping import group_automatically
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.optim.fit import FitConfig, fit
@@ -36,6 +37,7 @@ _LAZY = {
     "Animation": "livesketch.animation",
     "load_animation": "livesketch.animation",
     "static_animation": "livesketch.animation",
+    "group_automatically": "livesketch.grouping",
     "render": "livesketch.raster",
     "Prior": "livesketch.prior",
     "PromptEmbedding": "livesketch.prior",

@@ -47,6 +47,13 @@ Design (why it differs from the authors' code, see ../shared/reference/official-
   exactly the still sketch (the reference starts with ~0.6 px local and up to ~9 px global offsets).
 * No dropout: the reference's always-on dropout only adds noise to the optimised result.
 
+Scenes (:class:`GroupedField`): a sketch of several objects gets one such field per moving group
+(object), built on that group's points alone: its own global path (per-frame transform about the
+group's own centre, with the four weights) and its own local path, mean-free and anchored within
+the group. Nothing is shared between groups, so a group's parameters move only its own points and
+one group's score cannot push another (cross-talk comes only from a scene-level score). A group
+that is not animated has no field: its points stay as drawn in every frame.
+
 Ablations (the paper's): ``local=False`` (global path only), ``global_=False`` (local only), and
 :class:`DirectField`, the "no network" baseline that optimises every frame's offsets directly.
 """
@@ -310,6 +317,60 @@ class DirectField(_FieldBase):
     def parts(self) -> dict[str, torch.Tensor]:
         """The offsets are all local."""
         return {"local": self.offsets, "global": torch.zeros_like(self.offsets)}
+
+
+class GroupedField(nn.Module):
+    """Several fields side by side, each moving only its own points (see the module docstring).
+
+    Args:
+        points: (N, 2) all control points of the still sketch.
+        num_frames: F.
+        parts: (name, point indices, field) per moving group; each field is built on
+            ``points[indices]`` (its own centre) and returns (F, len(indices), 2).
+
+    ``forward`` gives (F, N, 2): every group's frames at its points, the points of no part
+    repeated as drawn.
+    """
+
+    def __init__(self, points: np.ndarray, num_frames: int, parts: list[tuple[str, np.ndarray, nn.Module]]) -> None:
+        super().__init__()
+        n = len(points)
+        self.num_frames = int(num_frames)
+        self.names = [name for name, _, _ in parts]
+        self.fields = nn.ModuleList([f for _, _, f in parts])
+        moving = np.concatenate([np.asarray(idx, dtype=np.int64) for _, idx, _ in parts]) if parts else np.zeros(0)
+        still = np.setdiff1d(np.arange(n), moving)
+        order = np.concatenate([moving, still]).astype(np.int64)
+        self.register_buffer("base", torch.as_tensor(np.asarray(points), dtype=torch.float32), persistent=False)
+        self.register_buffer("still", torch.as_tensor(still, dtype=torch.long), persistent=False)
+        self.register_buffer("inverse", torch.as_tensor(np.argsort(order), dtype=torch.long), persistent=False)
+
+    @property
+    def num_points(self) -> int:
+        """N, the control points per frame."""
+        return int(self.base.shape[0])
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """Every part's shared, local and global parameters, joined group by group."""
+        out: dict[str, list[nn.Parameter]] = {"shared": [], "local": [], "global": []}
+        for f in self.fields:
+            for key, params in f.parameter_groups().items():
+                out[key] += params
+        return out
+
+    def _assemble(self, per_part: list[torch.Tensor], still: torch.Tensor) -> torch.Tensor:
+        return torch.cat([*per_part, still], dim=1)[:, self.inverse]
+
+    def parts(self) -> dict[str, torch.Tensor]:
+        """Local and global offsets (F, N, 2); zero at the points of no part."""
+        pieces = [f.parts() for f in self.fields]
+        zeros = torch.zeros(self.num_frames, len(self.still), 2, device=self.base.device)
+        return {key: self._assemble([p[key] for p in pieces], zeros) for key in ("local", "global")}
+
+    def forward(self) -> torch.Tensor:
+        """(F, N, 2) control points of every frame in canvas pixels."""
+        still = self.base[self.still][None].expand(self.num_frames, -1, -1)
+        return self._assemble([f() for f in self.fields], still)
 
 
 def count_parameters(module: nn.Module) -> int:

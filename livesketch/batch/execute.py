@@ -136,4 +136,12 @@ def _optimise(job: BatchJob, folder: Path) -> None:
     from livesketch.prior.cache import cached_prior
 
     prior = cached_prior(job.prior, str(job.config.resolved_device()), job.config.frames)
-    animate(job.sketch, job.prompt, prior=prior, config=job.config, out_dir=folder, resume=True)
+    animate(
+        job.sketch,
+        job.prompt or None,
+        groups=job.groups or None,
+        prior=prior,
+        config=job.config,
+        out_dir=folder,
+        resume=True,
+    )

@@ -2,7 +2,9 @@
 
 A line names a ``sketch`` (an SVG path), a ``prompt``, optionally a ``prior`` (hub id or folder;
 default ``$LIVESKETCH_PRIOR`` or ModelScope) and optionally a ``reference`` video, which makes the
-job a fit instead of an animation. Every other key is a field of AnimateConfig (or FitConfig for a
+job a fit instead of an animation. ``groups`` (animations only) maps group ids of the sketch to
+prompts of their own, ``{"cat": "A cat moving to the left."}``; with it ``prompt`` (the scene's)
+may be left out. Every other key is a field of AnimateConfig (or FitConfig for a
 fit) by its name: ``steps``, ``frames``, ``size``, ``seed``, ``motion``, ``loop``... Relative paths
 are taken from the jobs file's folder. Job ``i`` is line ``i + 1`` (counted from 0, no blank lines
 in between).
@@ -20,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +30,7 @@ from livesketch.errors import LiveSketchError, one_line
 from livesketch.files import UnreadableFile, check_regular, hash_capped, read_capped
 
 #: the keys of a line that are not config fields
-JOB_KEYS = ("sketch", "prompt", "prior", "reference")
+JOB_KEYS = ("sketch", "prompt", "prior", "reference", "groups")
 #: the largest jobs file read (tens of thousands of jobs; /dev/zero is refused before reading)
 MAX_JOBS_BYTES = 16_000_000
 #: the largest sketch: load_svg's own cap, so a job that loads is one that can run
@@ -54,6 +56,7 @@ class BatchJob:
         prior: the prior's hub id or folder; None for a fit.
         reference: the video to fit to; None for an animation.
         config: an AnimateConfig, or a FitConfig for a fit.
+        groups: group id -> prompt of a scene's groups (empty: none).
     """
 
     index: int
@@ -62,6 +65,7 @@ class BatchJob:
     prior: str | None
     reference: Path | None
     config: Any
+    groups: dict[str, str] = field(default_factory=dict)
 
     @property
     def kind(self) -> str:
@@ -77,6 +81,7 @@ class BatchJob:
             "prior": self.prior,
             "reference": self.digest("reference") if self.reference is not None else None,
             "config": asdict(self.config),
+            "groups": self.groups,
         }
         return hashlib.sha256(json.dumps(facts, sort_keys=True, default=str).encode()).hexdigest()[:32]
 
@@ -154,8 +159,9 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
         raise JobsFileError('not a JSON object; write {"sketch": ..., "prompt": ...}')
     sketch = _existing(spec, "sketch", base, required=True)
     reference = _existing(spec, "reference", base, required=False)
+    groups = _groups(spec.get("groups"), reference)
     prompt = spec.get("prompt", "")
-    if not isinstance(prompt, str) or (reference is None and not prompt.strip()):
+    if not isinstance(prompt, str) or (reference is None and not prompt.strip() and not groups):
         raise JobsFileError('"prompt" must be a non-empty string describing the motion')
     cls = FitConfig if reference is not None else AnimateConfig
     # fit's frames default to None (the reference's own count): typed like animate's whole number
@@ -183,7 +189,24 @@ def _job(index: int, line: str, base: Path) -> BatchJob:
     else:
         config = cls(**settings).for_reference(reference)
     config.validate()
-    return BatchJob(index=index, sketch=sketch, prompt=prompt, prior=prior, reference=reference, config=config)
+    return BatchJob(
+        index=index, sketch=sketch, prompt=prompt, prior=prior, reference=reference, config=config, groups=groups
+    )
+
+
+def _groups(value: object, reference: Path | None) -> dict[str, str]:
+    """A line's ``groups``: an object of at most ``LIMITS.groups`` ids, each with a non-empty prompt."""
+    from livesketch.limits import LIMITS
+
+    if value is None:
+        return {}
+    if reference is not None:
+        raise JobsFileError('"groups" is for animations; a fit follows its reference video as one drawing')
+    if not isinstance(value, dict) or not value or len(value) > LIMITS.groups:
+        raise JobsFileError(f'"groups" must be an object of 1 to {LIMITS.groups} group ids, each with its prompt')
+    if not all(isinstance(k, str) and k.strip() and isinstance(v, str) and v.strip() for k, v in value.items()):
+        raise JobsFileError('"groups" must map each group id to a non-empty prompt, e.g. {"cat": "A cat jumping."}')
+    return dict(value)
 
 
 def _parse(line: str) -> Any:

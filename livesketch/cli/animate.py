@@ -15,8 +15,9 @@ import threading
 from pathlib import Path
 
 from livesketch.cli.flags import add_field_flags, field_settings
+from livesketch.errors import AnimationError
 from livesketch.limits import LIMITS
-from livesketch.optim.config import RunSettings
+from livesketch.optim.config import AnimateConfig, RunSettings
 from livesketch.optim.recipes import RECIPES
 
 
@@ -68,7 +69,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_common(
         a, "the recipe's, or the prior's recommended", f"default {RunSettings.frames}, or the prior's recommended"
     )
-    a.add_argument("--prompt", required=True, help="what should happen, e.g. 'The cat is playing.'")
+    a.add_argument(
+        "--prompt",
+        default=None,
+        help="what should happen, e.g. 'The cat is playing.' (with --group: the scene's prompt, optional)",
+    )
+    a.add_argument(
+        "--group",
+        action="append",
+        default=None,
+        metavar="ID=PROMPT",
+        help="animate the sketch's group ID (a top-level <g id> or an automatic object-N) by its own prompt; "
+        "repeat for more groups; groups without one follow --prompt, or stay as drawn without it",
+    )
+    a.add_argument(
+        "--groups",
+        choices=("file", "auto"),
+        default="file",
+        help="file: the groups of the file's top-level named <g>; auto: split the strokes into objects by their "
+        "layout, named object-1, object-2... (livesketch inspect --groups auto lists them) (default file)",
+    )
+    a.add_argument(
+        "--scene-weight",
+        type=float,
+        default=None,
+        help="with --group: weight of a score of the whole scene against --prompt, beside each group's own "
+        f"(default {AnimateConfig.scene_weight:g})",
+    )
     a.add_argument(
         "--prior",
         default=None,
@@ -198,10 +225,27 @@ def _note_reading(prompt: str, prior: str | None) -> None:
         print(f"livesketch: note: {reading.sentence()}", file=sys.stderr)
 
 
+def group_prompts(given: list[str] | None) -> dict[str, str]:
+    """``--group ID=PROMPT`` values as {ID: PROMPT}; one line for a value without ``=``, an empty
+    ID or prompt, or an ID given twice."""
+    out: dict[str, str] = {}
+    for value in given or []:
+        name, sep, text = value.partition("=")
+        name, text = name.strip(), text.strip()
+        if not sep or not name or not text:
+            raise AnimationError("--group takes ID=PROMPT, e.g. --group cat='A cat moving to the left.'")
+        if name in out:
+            raise AnimationError("--group names the same group twice; give each group one prompt")
+        out[name] = text
+    return out
+
+
 def _animate(args: argparse.Namespace) -> int:
     from livesketch.optim.animate import animate
-    from livesketch.optim.config import AnimateConfig
 
+    groups = group_prompts(args.group)
+    if args.prompt is None and not groups:
+        raise AnimationError("give --prompt 'WHAT HAPPENS', or --group ID=PROMPT for the groups of a scene")
     settings = _settings(args)
     settings.update(
         augment=not args.no_augment,
@@ -216,14 +260,29 @@ def _animate(args: argparse.Namespace) -> int:
         settings["steps"] = args.steps
     if args.encoder_grad_frames is not None:
         settings["encoder_grad_frames"] = args.encoder_grad_frames
+    if args.scene_weight is not None:
+        settings["scene_weight"] = args.scene_weight
     config = AnimateConfig.for_prior(args.prior, **settings)
     _check(config, args.out)
-    _note_reading(args.prompt, args.prior)
+    sketch = args.sketch
+    if args.groups == "auto" or groups:  # the groups are checked against the sketch before anything is loaded
+        from livesketch.optim.animate import resolve_groups
+        from livesketch.svg.load import load_svg
+
+        sketch = load_svg(args.sketch)
+        if args.groups == "auto":
+            from livesketch.grouping import group_automatically
+
+            sketch = group_automatically(sketch)
+        groups = resolve_groups(sketch, groups)
+    for text in ([args.prompt] if args.prompt else []) + list(groups.values()):
+        _note_reading(text, args.prior)
     bar = _Bar(config.steps, "animate")
     animation = bar.run(
         lambda cb, cancel: animate(
-            args.sketch,
+            sketch,
             args.prompt,
+            **({"groups": groups} if groups else {}),
             prior=args.prior,
             config=config,
             callback=cb,

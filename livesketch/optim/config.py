@@ -172,6 +172,10 @@ class AnimateConfig(RunSettings):
         encoder_grad_frames: how many frames of each SDS evaluation get gradients through the
             encoder (random ones, the others encoded without); None: the recipe's (and a recipe's
             None: every frame). ``frames`` or more is every frame.
+        group_view, group_crop, scene_weight: how a scene's groups are scored when they have
+            prompts of their own (:mod:`livesketch.optim.views`): each group ``alone`` or in
+            ``context``, cropped to its own window or on the full canvas, plus the scene view
+            with the scene prompt at this weight (0: none).
     """
 
     steps: int | None = None
@@ -184,6 +188,9 @@ class AnimateConfig(RunSettings):
     checkpointing: str = "auto"
     dtype: str = "auto"
     encoder_grad_frames: int | None = None
+    group_view: str = "alone"
+    group_crop: bool = True
+    scene_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if self.steps is None:
@@ -223,6 +230,9 @@ class AnimateConfig(RunSettings):
             checks.number(getattr(self, name), name, 0, LIMITS.guidance, error=AnimationError)
         if self.encoder_grad_frames is not None:
             checks.whole(self.encoder_grad_frames, "encoder_grad_frames", 1, LIMITS.frames, error=AnimationError)
+        checks.choice(self.group_view, "group_view", ("alone", "context"), error=AnimationError)
+        checks.flag(self.group_crop, "group_crop", error=AnimationError)
+        checks.number(self.scene_weight, "scene_weight", 0, LIMITS.weight, error=AnimationError)
 
 
 def _default_prior() -> str:

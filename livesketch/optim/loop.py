@@ -1,10 +1,12 @@
 """The optimisation loop shared by ``animate`` and ``fit``.
 
 Each step runs the run's passes (:mod:`livesketch.optim.passes`) in order, and each pass reads as
-the data flow: the field gives every frame's control points -> the rasterizer draws the frames ->
-(loop: a random circular shift, so the seam from the last frame back to the first is judged like any
-other transition) -> (augment: a random warp) -> the loss -> backward -> the pass's Adam step. The
-field's gradients are zeroed before each pass (the reference code never zeroes its global
+the data flow: the field gives every frame's control points -> the rasterizer draws the frames
+(for a scene of groups, a renderer draws several views, each a clip: :mod:`livesketch.optim.views`)
+-> (loop: a random circular shift, so the seam from the last frame back to the first is judged like
+any other transition; every view by the same shift) -> (augment: a random warp, one per view) ->
+the loss -> backward -> the pass's Adam step. The field's gradients are zeroed before each pass
+(the reference code never zeroes its global
 optimiser, so its global gradients pile up forever).
 
 A NaN or inf in a loss or a gradient stops the run with :class:`~livesketch.errors.AnimationError`
@@ -33,7 +35,7 @@ import torch
 
 from livesketch import checks
 from livesketch.errors import AnimationError
-from livesketch.field import DisplacementField
+from livesketch.field import DisplacementField, GroupedField
 from livesketch.metrics.pictures import write_pictures
 from livesketch.optim.augment import augment as augment_frames
 from livesketch.optim.checkpoint import (
@@ -104,6 +106,7 @@ class Run:
         generators: dict[str, torch.Generator],
         out: Path | None,
         clock: StepClock | None = None,
+        render: Callable[[torch.Tensor], torch.Tensor] | None = None,
     ) -> None:
         from livesketch.raster import Rasterizer
 
@@ -112,7 +115,7 @@ class Run:
         self.device = settings.resolved_device()
         self.clock = clock if clock is not None else StepClock(self.device, settings.profile)
         field_.to(self.device)
-        self.rasterizer = Rasterizer(sketch, size=settings.size)
+        self.rasterizer = render if render is not None else Rasterizer(sketch, size=settings.size)
         for p in passes:
             p.optimizer = torch.optim.Adam(
                 [{"params": ps, "lr": lr, "base_lr": lr} for ps, lr in p.groups], betas=settings.betas, eps=settings.eps
@@ -163,10 +166,24 @@ class Run:
 
         with torch.no_grad():
             frames = self.field().detach().to("cpu", torch.float64).numpy()
+            if isinstance(self.field, GroupedField):  # the groups that do not move stay exactly as drawn
+                still = self.field.still.cpu().numpy()
+                frames[:, still] = self.sketch.points[still]
             glob = _global_transforms(self.field)
+            per_group = (
+                {n: _global_transforms(f) for n, f in zip(self.field.names, self.field.fields)}
+                if isinstance(self.field, GroupedField)
+                else None
+            )
         info = dict(self.info)
         if glob is not None:
             info["global_transforms"] = glob
+        if per_group is not None:
+            info["group_transforms"] = per_group
+        if self.sketch.grouped:  # each group's motion on its own points, as livesketch eval reports it
+            from livesketch.metrics.report import group_rows
+
+            info["group_motion"] = group_rows(self.sketch, frames)
         info.update(
             steps_done=self.steps_done,
             cancelled=cancelled,
@@ -200,12 +217,16 @@ class Run:
                 points = self.field()
             with clock.part("render"):
                 frames = self.rasterizer(points)
+            clips = frames.dim() == 5  # (views, F, 3, H, W): a scene's views
             if p.roll:
                 shift = int(torch.randint(0, self.settings.frames, (1,), generator=self.generators["augment"]))
-                frames = torch.roll(frames, shift, dims=0)
+                frames = torch.roll(frames, shift, dims=1 if clips else 0)
             if p.augment:
                 with clock.part("augment"):
-                    frames = augment_frames(frames, self.generators["augment"])
+                    if clips:
+                        frames = torch.stack([augment_frames(f, self.generators["augment"]) for f in frames])
+                    else:
+                        frames = augment_frames(frames, self.generators["augment"])
             with clock.part(p.timing):
                 loss = p.loss(frames, step)
                 value = float(loss.detach())
@@ -272,8 +293,12 @@ def run_passes(
     generators: dict[str, torch.Generator],
     control: Control | None = None,
     clock: StepClock | None = None,
+    render: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> Any:
     """The optimisation loop shared by animate and fit; returns the Animation.
+
+    ``render`` draws the field's points for the losses (default: the whole sketch at
+    ``settings.size``; a scene's :class:`livesketch.optim.views.SceneViews` gives its views).
 
     ``generators["augment"]`` (CPU) draws warps and loop shifts; every generator's state is saved
     in checkpoints so a resumed run replays exactly. ``info`` is extended and becomes
@@ -284,7 +309,7 @@ def run_passes(
     out = Path(control.out_dir) if control.out_dir is not None else None
     if out is not None:
         prepare_out_dir(out)
-    run = Run(sketch, field_, passes, settings, fingerprint, info, generators, out, clock)
+    run = Run(sketch, field_, passes, settings, fingerprint, info, generators, out, clock, render)
     if control.resume and run.ckpt is not None and run.ckpt.exists():
         run.restore()
     start = run.steps_done

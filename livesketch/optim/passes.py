@@ -14,9 +14,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import numpy as np
 import torch
 
-from livesketch.field import DIRECT_LR_SCALE, DirectField, DisplacementField
+from livesketch.field import DIRECT_LR_SCALE, DirectField, DisplacementField, GroupedField
 from livesketch.optim.config import RunSettings
 
 if TYPE_CHECKING:
@@ -48,24 +49,38 @@ class Pass:
     optimizer: torch.optim.Optimizer | None = field(default=None, repr=False)
 
 
-def build_field(sketch: Sketch, settings: RunSettings) -> torch.nn.Module:
-    """The field for these settings, initialised from ``settings.seed`` (the same on every device)."""
+def build_field(
+    sketch: Sketch, settings: RunSettings, moving: list[tuple[str, np.ndarray]] | None = None
+) -> torch.nn.Module:
+    """The field for these settings, initialised from ``settings.seed`` (the same on every device).
+
+    With ``moving`` ((name, point indices) of the groups that move) a :class:`GroupedField` of one
+    field per group, each on its group's points about its group's centre, built in that order.
+    """
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(settings.seed)
-        if not settings.net:
-            return DirectField(sketch.points, sketch.centre(), sketch.canvas, settings.frames)
-        return DisplacementField(
-            sketch.points,
-            sketch.centre(),
-            sketch.canvas,
-            settings.frames,
-            local=settings.local,
-            global_=settings.global_path,
-            weights=settings.weights(),
-            loop=settings.loop,
-            uniform_scale=settings.uniform_scale,
-            anchor=settings.anchor,
-        )
+        if moving is None:
+            return _field(sketch.points, sketch.canvas, settings)
+        parts = [(name, idx, _field(sketch.points[idx], sketch.canvas, settings)) for name, idx in moving]
+        return GroupedField(sketch.points, settings.frames, parts)
+
+
+def _field(points: np.ndarray, canvas: int, settings: RunSettings) -> torch.nn.Module:
+    """One field on ``points`` about their mean (the direct offsets without a network)."""
+    if not settings.net:
+        return DirectField(points, points.mean(axis=0), canvas, settings.frames)
+    return DisplacementField(
+        points,
+        points.mean(axis=0),
+        canvas,
+        settings.frames,
+        local=settings.local,
+        global_=settings.global_path,
+        weights=settings.weights(),
+        loop=settings.loop,
+        uniform_scale=settings.uniform_scale,
+        anchor=settings.anchor,
+    )
 
 
 def field_groups(field_: torch.nn.Module, lr_local: float, lr_global: float) -> dict[str, list[tuple[list, float]]]:
@@ -74,7 +89,9 @@ def field_groups(field_: torch.nn.Module, lr_local: float, lr_global: float) -> 
     optimiser over everything (fit). The "no network" offsets get ``lr_local * DIRECT_LR_SCALE``.
     """
     g = field_.parameter_groups()
-    local_lr = lr_local * (DIRECT_LR_SCALE if isinstance(field_, DirectField) else 1.0)
+    parts = field_.fields if isinstance(field_, GroupedField) else [field_]
+    direct = bool(parts) and all(isinstance(f, DirectField) for f in parts)
+    local_lr = lr_local * (DIRECT_LR_SCALE if direct else 1.0)
     return {
         "local": [(g["shared"] + g["local"], local_lr)] if g["local"] else [],
         "global": [(g["shared"] + g["global"], lr_global)] if g["global"] else [],

@@ -65,6 +65,34 @@ class Prior(Protocol):
         ...
 
 
+def stack_prompts(prompts: list[PromptEmbedding]) -> PromptEmbedding:
+    """One embedding of a batch: sample ``b`` conditioned on ``prompts[b]`` (the SDS denoiser then
+    runs the whole batch, each sample with its own text, in one call)."""
+    return PromptEmbedding(
+        cond=torch.cat([p.cond for p in prompts]), uncond=torch.cat([p.uncond for p in prompts]), read=None
+    )
+
+
+def batched_sds_loss(
+    prior: Any,
+    clips: torch.Tensor,
+    prompts: list[PromptEmbedding],
+    guidance_scale: float,
+    weights: list[float],
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
+    """``sum_b weights[b] * SDS(clips[b], prompts[b])`` for clips (B, F, 3, H, W): a scene's views.
+
+    A prior with ``sds_loss_batch`` scores every clip in one denoiser call (one timestep for all);
+    any other prior is called once per clip. For one clip of weight 1 both equal ``sds_loss``.
+    """
+    batch = getattr(prior, "sds_loss_batch", None)
+    if callable(batch):
+        return batch(clips, prompts, guidance_scale, weights, generator=generator)
+    losses = [w * prior.sds_loss(c, p, guidance_scale, generator=generator) for c, p, w in zip(clips, prompts, weights)]
+    return torch.stack(losses).sum()
+
+
 def encoder_gradients(prior: Any, frames: int | None) -> contextlib.AbstractContextManager:
     """``prior.encoder_gradients(frames)`` (encoder gradients for ``frames`` frames of each
     evaluation) when the prior encodes frames itself; nothing for a prior without an encoder."""

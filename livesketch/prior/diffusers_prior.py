@@ -23,7 +23,7 @@ from diffusers.models.attention_processor import AttnProcessor2_0
 from transformers import CLIPTextModel, CLIPTokenizer
 
 from livesketch.errors import PriorError
-from livesketch.prior.base import PromptEmbedding, SDSConfig
+from livesketch.prior.base import PromptEmbedding, SDSConfig, stack_prompts
 from livesketch.prior.frames import fit_frames
 from livesketch.prior.latents import choose_grad_frames, encode_latents
 from livesketch.prior.memory import free_bytes, saved_bytes_per_frame, should_checkpoint
@@ -214,6 +214,30 @@ class DiffusersPrior:
     ) -> torch.Tensor:
         """A scalar whose gradient w.r.t. ``frames`` is the SDS gradient (through the VAE encoder)."""
         return self.sds_step(frames, prompt, guidance_scale, generator).loss
+
+    def sds_loss_batch(
+        self,
+        clips: torch.Tensor,
+        prompts: list[PromptEmbedding],
+        guidance_scale: float,
+        weights: list[float],
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
+        """``sum_b weights[b] * SDS(clips[b], prompts[b])`` for clips (B, F, 3, H, W), the UNet run
+        once on the whole batch (each clip encoded as ``sds_step`` does, one timestep for all)."""
+        if clips.dim() != 5 or len(clips) != len(prompts) or len(prompts) != len(weights):
+            raise PriorError("clips must be (B, F, 3, H, W) with one prompt and one weight per clip")
+        for clip in clips:
+            if clip.shape[0] != self.num_frames or clip.shape[1] != 3:
+                raise PriorError(f"each clip must be ({self.num_frames}, 3, H, W), got {tuple(clip.shape)}")
+        with self._clock.part("encode") if self._clock is not None else contextlib.nullcontext():
+            latents = torch.cat([self.encode_frames(clip, generator) for clip in clips])
+        step = score_distillation(
+            latents, self.predict_noise, stack_prompts(prompts), guidance_scale, self.scheduler, self.sds, generator
+        )
+        z = latents.float()
+        per_clip = 0.5 * (z - (z - step.gradient).detach()).pow(2).flatten(1).sum(dim=1)
+        return (per_clip * torch.as_tensor(weights, dtype=per_clip.dtype, device=per_clip.device)).sum()
 
     def summary(self) -> dict:
         """Name, resolution, frames, device, dtype and parameter counts (JSON-ready)."""
