@@ -179,6 +179,8 @@ def run(args: argparse.Namespace) -> int:
         print(format_table(rows, names))
         for name, row in zip(names, rows):
             print(f"{name}: {named(row) + '; ' if 'motion' in row else ''}{row['summary']}")
+            for group in row.get("groups", []):
+                print(f"{name} group {group['id']}: {named(group)}; {group['summary']}")
     if problems:
         print(f"livesketch: error: {'; '.join(problems)}", file=sys.stderr)
         return 2

@@ -19,7 +19,7 @@ import hashlib
 from pathlib import Path
 
 from livesketch.export.animated import Animated, check_playback, keyframe_indices
-from livesketch.export.svg import FOOTER, header, num, path_data, style
+from livesketch.export.svg import FOOTER, grouped_body, header, num, path_data, style
 
 _TIMING = {"linear": "linear", "discrete": "step-end"}
 
@@ -39,15 +39,15 @@ def css_svg(animation: Animated, precision: int = 2, calc_mode: str = "linear") 
     for frame in per_frame:
         digest.update("".join(frame).encode())
     prefix = "ls" + digest.hexdigest()[:8]
-    rules, body = [], []
+    rules = []
     for s in range(sketch.num_strokes):
         name = f"{prefix}-{s}"
         steps = "".join(f'{offset}%{{d:path("{per_frame[k][s]}")}}' for offset, k in zip(offsets, shown))
         rules.append(
             f"@keyframes {name}{{{steps}}}\n#{name}{{animation:{name} {dur}s {_TIMING[calc_mode]} infinite}}\n"
         )
-        body.append(f'<path id="{name}" d="{per_frame[0][s]}" {style(sketch, s)}/>\n')
-    return header(sketch, "<style>\n" + "".join(rules) + "</style>\n") + "".join(body) + FOOTER
+    body = grouped_body(sketch, lambda s: f'<path id="{prefix}-{s}" d="{per_frame[0][s]}" {style(sketch, s)}/>\n')
+    return header(sketch, "<style>\n" + "".join(rules) + "</style>\n") + body + FOOTER
 
 
 def write(animation: Animated, path: str | Path, precision: int = 2, calc_mode: str = "linear") -> Path:

@@ -1,5 +1,7 @@
 """Lottie JSON (the lottie-spec 1.0 schema, Bodymovin 5 for players): one shape layer, one group
-per stroke, each stroke's path keyframed on every frame.
+per stroke, each stroke's path keyframed on every frame. A grouped sketch gets one shape layer per
+group (:meth:`livesketch.Sketch.groups`), named after it, the strokes in no group in the layer of
+the rest group; layers are stacked by their first stroke (the last drawn on top).
 
 Geometry. A stroke's cubic control points ``p0 c1 c2 p1 c1 c2 p2 ...`` become Lottie vertices
 ``v = p0, p1, ...`` with tangents *relative to their vertex*: the out tangent of ``p_k`` is
@@ -34,7 +36,7 @@ import numpy as np
 
 from livesketch.errors import AnimationError
 from livesketch.export.animated import Animated, check_playback, keyframe_indices
-from livesketch.export.svg import decimals, keyword
+from livesketch.export.svg import decimals, group_id, keyword
 from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
 from livesketch.svg.viewbox import viewbox_matrix
 
@@ -195,20 +197,24 @@ def lottie(animation: Animated, precision: int = 2, calc_mode: str = "linear") -
         beziers = (v.tolist(), i.tolist(), o.tolist())
         groups = _groups(sketch, beziers, offsets, moves, keyframe_indices(count, calc_mode), calc_mode)
     w, h, transform = _canvas(sketch)
-    layer = {
-        "ddd": 0,
-        "ind": 1,
-        "ty": 4,
-        "nm": "sketch",
-        "sr": 1,
-        "ks": transform,
-        "ao": 0,
-        "shapes": groups[::-1],
-        "ip": 0,
-        "op": count,
-        "st": 0,
-        "bm": 0,
-    }
+    parts = [(group_id(name), strokes) for name, strokes in sketch.groups()] or [("sketch", range(sketch.num_strokes))]
+    layers = [
+        {
+            "ddd": 0,
+            "ind": k + 1,
+            "ty": 4,
+            "nm": name,
+            "sr": 1,
+            "ks": transform if k == 0 else json.loads(json.dumps(transform)),  # no dict shared between layers
+            "ao": 0,
+            "shapes": [groups[int(s)] for s in strokes][::-1],
+            "ip": 0,
+            "op": count,
+            "st": 0,
+            "bm": 0,
+        }
+        for k, (name, strokes) in enumerate(parts[::-1])
+    ]
     return {
         "v": BODYMOVIN_VERSION,
         "ver": SPEC_VERSION,
@@ -220,7 +226,7 @@ def lottie(animation: Animated, precision: int = 2, calc_mode: str = "linear") -
         "h": h,
         "ddd": 0,
         "assets": [],
-        "layers": [layer],
+        "layers": layers,
     }
 
 

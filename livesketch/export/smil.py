@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from livesketch.export.animated import Animated, check_playback, keyframe_indices
-from livesketch.export.svg import FOOTER, header, num, path_data, style
+from livesketch.export.svg import FOOTER, grouped_body, header, num, path_data, style
 
 
 def animated_svg(animation: Animated, precision: int = 2, calc_mode: str = "linear") -> str:
@@ -20,14 +20,15 @@ def animated_svg(animation: Animated, precision: int = 2, calc_mode: str = "line
     per_frame = path_data(sketch, animation.frames, precision)
     values = [per_frame[k] for k in keyframe_indices(len(per_frame), calc_mode)]
     dur = num(len(per_frame) / animation.fps)
-    body = []
-    for s in range(sketch.num_strokes):
-        body.append(
+
+    def path(s: int) -> str:
+        return (
             f'<path d="{per_frame[0][s]}" {style(sketch, s)}>'
             f'<animate attributeName="d" dur="{dur}s" repeatCount="indefinite" calcMode="{calc_mode}" '
             f'values="{";".join(frame[s] for frame in values)}"/></path>\n'
         )
-    return header(sketch) + "".join(body) + FOOTER
+
+    return header(sketch) + grouped_body(sketch, path) + FOOTER
 
 
 def write(animation: Animated, path: str | Path, precision: int = 2, calc_mode: str = "linear") -> Path:

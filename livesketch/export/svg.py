@@ -4,6 +4,9 @@ The animated writers (:mod:`~livesketch.export.smil`, :mod:`~livesketch.export.c
 per-frame writers build on these. Everything is written from this module's own template: the only
 inputs are numbers (validated finite) and colours rebuilt as ``#rrggbb``, so nothing from a user's
 file can reach the output.
+A grouped sketch's paths are written group by group, each group's inside ``<g id="NAME">`` (names
+re-checked against :mod:`livesketch.groups`' safe charset here, so no other text is written);
+strokes in no group stay outside any named ``<g>``, as in the source.
 Coordinates go back to the user's viewBox units. Every stroke is the same absolute
 ``M x y C ...`` sequence in every frame (closed strokes write their closing cubic, then ``Z``), so
 browsers interpolate between keyframes instead of jumping.
@@ -12,9 +15,11 @@ browsers interpolate between keyframes instead of jumping.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
+from livesketch import groups
 from livesketch.errors import AnimationError
 from livesketch.sketch import FILL_RULES, LINECAPS, LINEJOINS, Sketch
 from livesketch.svg.viewbox import parse_preserve_aspect_ratio
@@ -139,8 +144,39 @@ def style(sketch: Sketch, s: int) -> str:
     return " ".join(parts)
 
 
+def group_runs(sketch: Sketch) -> list[tuple[str | None, range]]:
+    """The strokes in drawing order as runs: (group name, its strokes) for a group, (None, strokes)
+    for consecutive strokes in no group; one run of all strokes for an ungrouped sketch."""
+    if not sketch.grouped:
+        return [(None, range(sketch.num_strokes))]
+    runs: list[tuple[str | None, range]] = []
+    owner = np.asarray(sketch.stroke_groups).tolist()
+    start = 0
+    for s in range(1, sketch.num_strokes + 1):
+        if s == sketch.num_strokes or owner[s] != owner[start]:
+            g = owner[start]
+            runs.append((None if g < 0 else group_id(sketch.group_names[g]), range(start, s)))
+            start = s
+    return runs
+
+
+def group_id(name: str) -> str:
+    """A group's name as it is written (an SVG id, a Lottie layer name), checked safe once more."""
+    if not groups.is_safe(name):
+        raise AnimationError("a group name is not a safe id (letters, digits, _ and -); check Sketch.group_names")
+    return name
+
+
+def grouped_body(sketch: Sketch, path: Callable[[int], str]) -> str:
+    """Every stroke's element (``path(s)``) in drawing order, each group's inside its ``<g id>``."""
+    out = []
+    for name, strokes in group_runs(sketch):
+        body = "".join(path(s) for s in strokes)
+        out.append(body if name is None else f'<g id="{name}">\n{body}</g>\n')
+    return "".join(out)
+
+
 def frame_svg(sketch: Sketch, points: np.ndarray, precision: int = 2) -> str:
     """A static, self-contained SVG of one frame (N, 2) of canvas-pixel points."""
     paths = path_data(sketch, points, precision)[0]
-    body = "".join(f'<path d="{d}" {style(sketch, s)}/>\n' for s, d in enumerate(paths))
-    return header(sketch) + body + FOOTER
+    return header(sketch) + grouped_body(sketch, lambda s: f'<path d="{paths[s]}" {style(sketch, s)}/>\n') + FOOTER

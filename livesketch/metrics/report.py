@@ -7,6 +7,10 @@ ends where it starts, the row also carries the largest excursion over all frames
 (``translation_max_px``, ``rotation_max_deg``, ``scale_range``, ``residual_mean_px``), and the
 summary in words is made from those.
 
+A grouped sketch's row also has ``groups``: per group (:meth:`livesketch.Sketch.groups`) its id,
+stroke count, named motion and summary in words, each measured on the group's own points alone, so
+a cat running left beside a still mouse reads as "left" and "still", not as one blurred motion.
+
 The still baseline is the same measurement of the unmoving sketch repeated for as many frames.
 Its motion figures are 0 by construction; its CLIP consistency is the metric's ceiling (a frame
 identical to the sketch) and its X-CLIP alignment is what the prompt scores with no motion at all.
@@ -132,9 +136,23 @@ def named(row: dict[str, Any]) -> str:
     return PHRASES[row["motion"]]
 
 
+def group_rows(sketch, frames: np.ndarray) -> list[dict[str, Any]]:
+    """Per group of ``sketch``: id, strokes, named motion and summary of its own points' motion."""
+    frames = np.asarray(frames, dtype=np.float64)
+    rows = []
+    for name, strokes in sketch.groups():
+        own = sketch.subsketch(strokes)
+        row = motion_row(own, frames[:, sketch.point_index(strokes)])
+        rows.append({"id": name, "strokes": len(strokes), "motion": row["motion"], "summary": summary(row)})
+    return rows
+
+
 def describe_motion(animation) -> str:
-    """The summary in words of an :class:`~livesketch.animation.Animation`'s motion."""
-    return summary(motion_row(animation.sketch, animation.frames))
+    """The summary in words of an :class:`~livesketch.animation.Animation`'s motion (and, for a
+    grouped sketch, each group's after it: "...; cat: moves 20% of the canvas to the left, ...")."""
+    text = summary(motion_row(animation.sketch, animation.frames))
+    per_group = [f"{r['id']}: {r['summary']}" for r in group_rows(animation.sketch, animation.frames)]
+    return "; ".join([text, *per_group])
 
 
 def name_motion(animation) -> str:
@@ -156,6 +174,8 @@ def evaluate(animation, prompt: str | None = None, *, reference=None, clip=None,
     row = motion_row(animation.sketch, animation.frames)
     row["summary"] = summary(row)
     row["prompt"] = prompt
+    if animation.sketch.grouped:
+        row["groups"] = group_rows(animation.sketch, animation.frames)
     still_row = motion_row(reference, still.frames)
     row.update(clip_consistency=None, xclip_alignment=None)
     still_row.update(clip_consistency=None, xclip_alignment=None)
