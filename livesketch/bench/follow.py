@@ -387,6 +387,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "(ablation; the toy prior's is a similarity)"
         ),
     )
+    p.add_argument(
+        "--scenes",
+        action="store_true",
+        help="scenes of two sketches side by side in <g id> groups, each group its own motion, each measured "
+        "from its own paths (livesketch.bench.scene_follow)",
+    )
+    p.add_argument(
+        "--group-view",
+        choices=("alone", "context"),
+        default=None,
+        help="with --scenes: score each group alone or in the scene around it (default alone)",
+    )
+    p.add_argument(
+        "--no-group-crop",
+        action="store_true",
+        help="with --scenes: score each group on the full canvas, not its window",
+    )
+    p.add_argument(
+        "--scene-weight",
+        type=float,
+        default=None,
+        help="with --scenes: weight of a scene view scored with both groups' motions in one prompt (default 0)",
+    )
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.add_argument(
@@ -416,6 +439,10 @@ def overrides(args: argparse.Namespace) -> dict:
     out = {k: v for k, v in given if v is not None} | field_settings(args)
     if args.affine_global:
         out.update(shear=0.1, uniform_scale=False)
+    scoring = (("group_view", args.group_view), ("scene_weight", args.scene_weight))
+    out |= {k: v for k, v in scoring if v is not None}
+    if args.no_group_crop:
+        out["group_crop"] = False
     return out
 
 
@@ -481,7 +508,20 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
     ran = commit()  # the code that runs: a file changed during the run does not count
-    report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
+    if args.scenes:
+        from livesketch.bench.scene_follow import follow_scenes
+
+        if len(sketches) < 2:
+            raise AnimationError("--scenes pairs the sketches up; give at least two")
+        if args.summary is not None:
+            raise AnimationError("--summary writes a single-sketch prior's follow.json; drop it with --scenes")
+        report = follow_scenes(
+            sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True
+        )
+    else:
+        if args.group_view or args.no_group_crop or args.scene_weight is not None:
+            raise AnimationError("--group-view, --no-group-crop and --scene-weight are for --scenes")
+        report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
     report |= {
         "command": shlex.join(["livesketch", *sys.argv[1:]]),
         "commit": ran,
