@@ -1858,6 +1858,57 @@ MUTATIONS = (
         ("tests/test_prior_claims.py::test_no_file_no_statements",),
         "the page states the toy prior's figures for a prior folder without follow.json",
     ),
+    Mutation(
+        "groups-scored-with-the-scene-prompt",
+        "livesketch/optim/animate.py",
+        (
+            (
+                "return [(name, strokes, prompts.get(name, prompt)) for name, strokes in sketch.groups()]",
+                "return [(name, strokes, prompt or prompts.get(name)) for name, strokes in sketch.groups()]",
+            ),
+        ),
+        ("tests/test_scene_groups.py::test_a_group_without_a_prompt_follows_the_scene_or_stays_as_drawn",),
+        "a group with its own prompt is scored with the scene prompt when there is one",
+    ),
+    Mutation(
+        "group-views-one-prompt",
+        "livesketch/optim/animate.py",
+        (
+            (
+                "texts = [embeddings[text] for text in views.prompts]",
+                "texts = [embeddings[views.prompts[0]] for text in views.prompts]",
+            ),
+        ),
+        ("tests/test_scene_groups.py::test_each_group_follows_its_own_prompt",),
+        "every view of a scene is scored against the first group's prompt",
+    ),
+    Mutation(
+        "group-ids-unsanitised",
+        "livesketch/svg/load.py",
+        (
+            (
+                "names = groups.unique([groups.sanitise(label) for label in raw])",
+                "names = groups.unique(raw)",
+            ),
+        ),
+        (
+            "tests/test_groups.py::test_hostile_ids_are_sanitised_made_distinct_and_said_once",
+            "tests/test_group_outputs.py::test_hostile_ids_reach_no_output_raw",
+        ),
+        "a file's group ids are kept as written (markup, quotes) instead of sanitised",
+    ),
+    Mutation(
+        "groups-not-written",
+        "livesketch/export/svg.py",
+        (
+            (
+                "    if not sketch.grouped:\n        return [(None, range(sketch.num_strokes))]",
+                "    if sketch.grouped or not sketch.grouped:\n        return [(None, range(sketch.num_strokes))]",
+            ),
+        ),
+        ("tests/test_group_outputs.py::test_every_svg_writes_each_groups_paths_inside_its_g",),
+        "the SVG outputs drop the groups: every path written outside any <g id>",
+    ),
 )
 
 

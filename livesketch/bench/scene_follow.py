@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from livesketch.bench.follow import measure, subject
+from livesketch.metrics.motion_classes import ROTATION_DEG, SCALE, TRANSLATION
 
 #: a still group may move at most this share of each motion threshold (as for single sketches)
 STILL_SHARE = 1.0 / 3.0
@@ -59,7 +60,6 @@ def follow_scenes(
 
     import livesketch
     from livesketch.bench.scenes import compose
-    from livesketch.metrics.motion_classes import ROTATION_DEG, SCALE, TRANSLATION
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
@@ -102,6 +102,26 @@ def follow_scenes(
                     }
                 )
             results.append(row)
+    return {
+        "bench": "follow-scenes",
+        "prior": prior,
+        "scenes": len(pairs(sketches)),
+        **summarise(results, motions),
+        "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
+        "scoring": {
+            "group_view": config.group_view,
+            "group_crop": config.group_crop,
+            "scene_weight": config.scene_weight,
+        },
+        "steps": config.steps,
+        "results": results,
+    }
+
+
+def summarise(results: list[dict], motions: list[str]) -> dict:
+    """The figures of per-scene ``results`` (each ``{"groups": [left, right]}``, a group with its
+    ``prompt``, ``measured``, ``translation_pct``, ``rotation_deg`` and ``scale``): accuracy per
+    group and per motion, cross-talk of the still groups, swaps."""
     groups = [g for r in results for g in r["groups"]]
     right = sum(g["measured"] == g["prompt"] for g in groups)
     still = [g for r in results for g in r["groups"] if g["prompt"] == "still"]
@@ -121,9 +141,6 @@ def follow_scenes(
         for r in results
     )
     return {
-        "bench": "follow-scenes",
-        "prior": prior,
-        "scenes": len(pairs(sketches)),
         "motions": motions,
         "animations": len(results),
         "groups": len(groups),
@@ -149,12 +166,4 @@ def follow_scenes(
             },
         },
         "swaps": swaps,
-        "mean_s_per_animation": round(float(np.mean(times)), 2) if times else None,
-        "scoring": {
-            "group_view": config.group_view,
-            "group_crop": config.group_crop,
-            "scene_weight": config.scene_weight,
-        },
-        "steps": config.steps,
-        "results": results,
     }
