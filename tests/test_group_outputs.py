@@ -123,3 +123,15 @@ def test_eval_reports_each_groups_motion(scene, tmp_path, capsys):
     assert main(["eval", str(path), "--no-models"]) == 0
     out = capsys.readouterr().out
     assert "group cat: moving to the right;" in out and "group fish: growing;" in out
+
+
+def test_the_page_takes_a_grouped_sketch_as_one_drawing(scene, tmp_path):
+    from livesketch.webapp.sketches import describe, editor_payload, read_upload
+
+    path = tmp_path / "scene.svg"
+    path.write_text(livesketch.static_animation(scene, 1).frame_svg(0))
+    uploaded = read_upload(path, 5_000_000)
+    assert uploaded.group_names == ("cat", "fish")
+    payload = json.loads(editor_payload(uploaded))
+    assert len(payload["strokes"]) == 26 and "cat" not in json.dumps(payload)  # the editor gets strokes only
+    assert "26 strokes" in describe(uploaded)

@@ -489,39 +489,36 @@ def run_merge(args: argparse.Namespace) -> int:
     return 0
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the benchmark and print one JSON line."""
+def inputs(args: argparse.Namespace) -> tuple[list[tuple[Path, list[Path]]], list[str]]:
+    """The sketch folders with the sketches each gives (``--sketches``, ``--limit``) and the motions (``--motions``)."""
     from livesketch.errors import AnimationError
     from livesketch.prior.toy import vocabulary
 
-    if args.merge:
-        return run_merge(args)
     sets = []
     for folder in args.sketches or [default_folder()]:
         found = sorted(folder.glob("*.svg"))[: args.limit]
         if not found:
             raise AnimationError(f"no .svg sketches in {folder}; pass --sketches DIR")
         sets.append((folder, found))
-    sketches = [path for _, found in sets for path in found]
     motions = args.motions.split(",") if args.motions else list(vocabulary())
     unknown = [m for m in motions if m not in vocabulary()]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(vocabulary())}")
-    ran = commit()  # the code that runs: a file changed during the run does not count
-    if args.scenes:
-        from livesketch.bench.scene_follow import follow_scenes
+    return sets, motions
 
-        if len(sketches) < 2:
-            raise AnimationError("--scenes pairs the sketches up; give at least two")
-        if args.summary is not None:
-            raise AnimationError("--summary writes a single-sketch prior's follow.json; drop it with --scenes")
-        report = follow_scenes(
-            sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True
-        )
-    else:
-        if args.group_view or args.no_group_crop or args.scene_weight is not None:
-            raise AnimationError("--group-view, --no-group-crop and --scene-weight are for --scenes")
-        report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark and print one JSON line (``--scenes``: livesketch.bench.scene_follow's)."""
+    from livesketch.errors import AnimationError
+
+    if args.merge:
+        return run_merge(args)
+    if args.group_view or args.no_group_crop or args.scene_weight is not None:
+        raise AnimationError("--group-view, --no-group-crop and --scene-weight are for --scenes")
+    sets, motions = inputs(args)
+    sketches = [path for _, found in sets for path in found]
+    ran = commit()  # the code that runs: a file changed during the run does not count
+    report = follow(sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True)
     report |= {
         "command": shlex.join(["livesketch", *sys.argv[1:]]),
         "commit": ran,

@@ -18,13 +18,17 @@ for a single sketch); *swaps*: how often both groups do each other's motion.
 
 from __future__ import annotations
 
+import argparse
+import json
+import shlex
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from livesketch.bench.follow import measure, subject
+from livesketch.bench.follow import commit, inputs, measure, overrides, subject
 from livesketch.metrics.motion_classes import ROTATION_DEG, SCALE, TRANSLATION
 
 #: a still group may move at most this share of each motion threshold (as for single sketches)
@@ -167,3 +171,28 @@ def summarise(results: list[dict], motions: list[str]) -> dict:
         },
         "swaps": swaps,
     }
+
+
+def run(args: argparse.Namespace) -> int:
+    """``bench follow --scenes``: run the scenes and print one JSON line."""
+    from livesketch.errors import AnimationError
+
+    if args.merge or args.summary is not None:
+        raise AnimationError("--merge and --summary make a single-sketch prior's follow.json; drop them with --scenes")
+    sets, motions = inputs(args)
+    sketches = [path for _, found in sets for path in found]
+    if len(sketches) < 2:
+        raise AnimationError("--scenes pairs the sketches up; give at least two")
+    ran = commit()
+    report = follow_scenes(
+        sketches, motions, prior=args.prior, overrides=overrides(args), out_dir=args.out, progress=True
+    )
+    report |= {
+        "command": shlex.join(["livesketch", *sys.argv[1:]]),
+        "commit": ran,
+        "sets": [{"folder": str(folder), "sketches": [p.name for p in found]} for folder, found in sets],
+    }
+    if not args.results:
+        report.pop("results")
+    print(json.dumps(report))
+    return 0

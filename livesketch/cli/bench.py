@@ -4,7 +4,21 @@ from __future__ import annotations
 
 import argparse
 
-from livesketch.bench import batch, defaults, fit, flops, follow, gpu, io, raster, scenes, sds, server, webapp
+from livesketch.bench import (
+    batch,
+    defaults,
+    fit,
+    flops,
+    follow,
+    gpu,
+    io,
+    raster,
+    scene_follow,
+    scenes,
+    sds,
+    server,
+    webapp,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -13,3 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     inner = parser.add_subparsers(dest="bench", required=True, metavar="BENCHMARK")
     for module in (flops, gpu, io, raster, sds, fit, webapp, server, defaults, batch, follow, scenes):
         module.register(inner)
+    inner.choices["follow"].set_defaults(func=_follow)
+
+
+def _follow(args: argparse.Namespace) -> int:
+    """``bench follow``: the single sketches, or with ``--scenes`` the scenes of two."""
+    return (scene_follow.run if args.scenes else follow.run)(args)
