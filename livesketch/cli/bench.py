@@ -13,6 +13,7 @@ from livesketch.bench import (
     gpu,
     io,
     raster,
+    scene_cost,
     scene_follow,
     scenes,
     sds,
@@ -25,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``bench`` and its benchmarks (each benchmark module registers its own)."""
     parser = subparsers.add_parser("bench", help="run a benchmark and print one JSON line")
     inner = parser.add_subparsers(dest="bench", required=True, metavar="BENCHMARK")
-    for module in (flops, gpu, io, raster, sds, fit, webapp, server, defaults, batch, follow, scenes):
+    for module in (flops, gpu, io, raster, sds, fit, webapp, server, defaults, batch, follow, scenes, scene_cost):
         module.register(inner)
     inner.choices["follow"].set_defaults(func=_follow)
 

@@ -14,7 +14,11 @@ by ``scene_weight``, for what the groups do together.
 The alternatives are kept for measuring (``livesketch bench follow --scenes``, docs/groups.md):
 ``context`` renders the whole scene in the group's crop with the other groups' points held fixed
 (no gradient reaches them through this view), and ``crop=False`` scores each group on the full
-canvas. All views of a step go to the prior in one batch (:func:`livesketch.prior.base.batched_sds_loss`):
+canvas. The defaults are alone, cropped and no scene view: on the full canvas an object at half
+size is scored as a small subject and can be read as another motion; the scene view's prompt
+pulls every group at once, so it moves groups told to stay still a little; and alone makes a
+group's result independent of what the other groups are told, at the cost of its own strokes
+only. All views of a step go to the prior in one batch (:func:`livesketch.prior.base.batched_sds_loss`):
 one denoiser call for every group, so another group adds a render, an encode and a larger batch,
 not another call.
 """
