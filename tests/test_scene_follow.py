@@ -55,3 +55,18 @@ def test_a_tiny_run_measures_each_group_from_its_own_paths(tmp_path, capsys, one
 def test_the_scoring_flags_are_for_scenes_only(extra, capsys):
     assert main(["bench", "follow", "--sketches", str(EXAMPLES), "--limit", "1", *extra]) == 2
     assert "are for --scenes" in capsys.readouterr().err
+
+
+def test_the_cost_bench_hides_the_batched_call_and_refuses_too_few_steps(capsys):
+    from livesketch.bench.scene_cost import OneCallPerView
+
+    class Batched:
+        name = "b"
+
+        def sds_loss_batch(self):
+            return "batched"
+
+    wrapped = OneCallPerView(Batched())
+    assert wrapped.name == "b" and not hasattr(wrapped, "sds_loss_batch")
+    assert main(["bench", "scene-cost", "--steps", "2"]) == 2
+    assert "at least 3" in capsys.readouterr().err
