@@ -14,7 +14,6 @@ from livesketch.bench import (
     io,
     raster,
     scene_cost,
-    scene_follow,
     scenes,
     sds,
     server,
@@ -32,5 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _follow(args: argparse.Namespace) -> int:
-    """``bench follow``: the single sketches, or with ``--scenes`` the scenes of two."""
-    return (scene_follow.run if args.scenes else follow.run)(args)
+    """``bench follow``: the single sketches, or with ``--scenes`` the scenes of two (imported here:
+    bench.scene_follow builds on bench.follow, which the ``livesketch.cli`` package is imported by)."""
+    if not args.scenes:
+        return follow.run(args)
+    from livesketch.bench import scene_follow
+
+    return scene_follow.run(args)
