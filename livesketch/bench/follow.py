@@ -508,13 +508,9 @@ def inputs(args: argparse.Namespace) -> tuple[list[tuple[Path, list[Path]]], lis
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark and print one JSON line (``--scenes``: livesketch.bench.scene_follow's)."""
-    from livesketch.errors import AnimationError
-
+    """Run the benchmark and print one JSON line (``--scenes`` runs livesketch.bench.scene_follow's instead)."""
     if args.merge:
         return run_merge(args)
-    if args.group_view or args.no_group_crop or args.scene_weight is not None:
-        raise AnimationError("--group-view, --no-group-crop and --scene-weight are for --scenes")
     sets, motions = inputs(args)
     sketches = [path for _, found in sets for path in found]
     ran = commit()  # the code that runs: a file changed during the run does not count

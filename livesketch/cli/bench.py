@@ -34,6 +34,10 @@ def _follow(args: argparse.Namespace) -> int:
     """``bench follow``: the single sketches, or with ``--scenes`` the scenes of two (imported here:
     bench.scene_follow builds on bench.follow, which the ``livesketch.cli`` package is imported by)."""
     if not args.scenes:
+        if args.group_view or args.no_group_crop or args.scene_weight is not None:
+            from livesketch.errors import AnimationError
+
+            raise AnimationError("--group-view, --no-group-crop and --scene-weight are for --scenes")
         return follow.run(args)
     from livesketch.bench import scene_follow
 
