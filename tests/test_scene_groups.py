@@ -304,3 +304,21 @@ def test_batch_lines_take_groups(scene, tmp_path):
         with pytest.raises(JobsFileError, match="groups"):
             load_jobs(jobs)
     assert svg.exists()
+
+
+def test_a_paused_scene_resumes_as_if_it_never_stopped(scene, tmp_path, one_torch_thread):
+    groups = {"cat": "cat moving left", "fish": "fish moving right"}
+    whole = animate(scene, None, groups=groups, prior=DirectionPrior(), config=config(steps=4))
+    out = tmp_path / "run"
+    paused = animate(
+        scene, None, groups=groups, prior=DirectionPrior(), config=config(steps=4), out_dir=out, pause_at=2
+    )
+    assert paused.info["paused"]
+    resumed = animate(
+        scene, None, groups=groups, prior=DirectionPrior(), config=config(steps=4), out_dir=out, resume=True
+    )
+    assert resumed.info["resumed_from"] == 2
+    np.testing.assert_array_equal(resumed.frames, whole.frames)
+    other = {"cat": "cat moving right", "fish": "fish moving right"}
+    with pytest.raises(AnimationError):  # another group prompt is another run: its checkpoint is not taken
+        animate(scene, None, groups=other, prior=DirectionPrior(), config=config(steps=4), out_dir=out, resume=True)
