@@ -1675,7 +1675,7 @@ MUTATIONS = (
     Mutation(
         "cli-no-reading-note",
         "livesketch/cli/animate.py",
-        (("    _note_reading(args.prompt, args.prior)\n", ""),),
+        (("        _note_reading(text, args.prior)\n", "        pass\n"),),
         ("tests/test_cli_animate.py::test_the_toy_prior_says_what_it_understood_before_the_run_and_in_run_json",),
         "animate prints no note of what the prior understood",
     ),
@@ -1940,6 +1940,57 @@ MUTATIONS = (
         ),
         ("tests/test_flow_sds.py::test_one_evaluation_guides_weights_and_hands_the_gradient_to_autograd",),
         "flow SDS guides away from the prompt: the unconditional and conditional halves swapped",
+    ),
+    Mutation(
+        "groups-scored-with-the-scene-prompt",
+        "livesketch/optim/animate.py",
+        (
+            (
+                "return [(name, strokes, prompts.get(name, prompt)) for name, strokes in sketch.groups()]",
+                "return [(name, strokes, prompt or prompts.get(name)) for name, strokes in sketch.groups()]",
+            ),
+        ),
+        ("tests/test_scene_groups.py::test_a_group_without_a_prompt_follows_the_scene_or_stays_as_drawn",),
+        "a group with its own prompt is scored with the scene prompt when there is one",
+    ),
+    Mutation(
+        "group-views-one-prompt",
+        "livesketch/optim/animate.py",
+        (
+            (
+                "texts = [embeddings[text] for text in views.prompts]",
+                "texts = [embeddings[views.prompts[0]] for text in views.prompts]",
+            ),
+        ),
+        ("tests/test_scene_groups.py::test_each_group_follows_its_own_prompt",),
+        "every view of a scene is scored against the first group's prompt",
+    ),
+    Mutation(
+        "group-ids-unsanitised",
+        "livesketch/svg/load.py",
+        (
+            (
+                "names = groups.unique([groups.sanitise(label) for label in raw])",
+                "names = groups.unique(raw)",
+            ),
+        ),
+        (
+            "tests/test_groups.py::test_hostile_ids_are_sanitised_made_distinct_and_said_once",
+            "tests/test_group_outputs.py::test_hostile_ids_reach_no_output_raw",
+        ),
+        "a file's group ids are kept as written (markup, quotes) instead of sanitised",
+    ),
+    Mutation(
+        "groups-not-written",
+        "livesketch/export/svg.py",
+        (
+            (
+                "    if not sketch.grouped:\n        return [(None, range(sketch.num_strokes))]",
+                "    if sketch.grouped or not sketch.grouped:\n        return [(None, range(sketch.num_strokes))]",
+            ),
+        ),
+        ("tests/test_group_outputs.py::test_every_svg_writes_each_groups_paths_inside_its_g",),
+        "the SVG outputs drop the groups: every path written outside any <g id>",
     ),
 )
 

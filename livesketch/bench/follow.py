@@ -443,6 +443,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="K/N",
         help="animate only every N-th pair from the K-th, for N processes or machines (join them with --merge)",
     )
+    p.add_argument(
+        "--scenes",
+        action="store_true",
+        help="scenes of two sketches side by side in <g id> groups, each group its own motion, each measured "
+        "from its own paths (livesketch.bench.scene_follow)",
+    )
+    p.add_argument(
+        "--group-view",
+        choices=("alone", "context"),
+        default=None,
+        help="with --scenes: score each group alone or in the scene around it (default alone)",
+    )
+    p.add_argument(
+        "--no-group-crop",
+        action="store_true",
+        help="with --scenes: score each group on the full canvas, not its window",
+    )
+    p.add_argument(
+        "--scene-weight",
+        type=float,
+        default=None,
+        help="with --scenes: weight of a scene view scored with both groups' motions in one prompt (default 0)",
+    )
     p.add_argument("--out", type=Path, default=None, help="keep every animation.svg under this folder")
     p.add_argument("--results", action="store_true", help="include every pair's measurements in the JSON")
     p.add_argument(
@@ -483,6 +506,10 @@ def overrides(args: argparse.Namespace) -> dict:
     out = {k: v for k, v in given if v is not None} | field_settings(args)
     if args.affine_global:
         out.update(shear=0.1, uniform_scale=False)
+    scoring = (("group_view", args.group_view), ("scene_weight", args.scene_weight))
+    out |= {k: v for k, v in scoring if v is not None}
+    if args.no_group_crop:
+        out["group_crop"] = False
     return out
 
 
@@ -530,24 +557,30 @@ def run_merge(args: argparse.Namespace) -> int:
     return 0
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the benchmark and print one JSON line."""
+def inputs(args: argparse.Namespace) -> tuple[list[tuple[Path, list[Path]]], list[str]]:
+    """The sketch folders with the sketches each gives (``--sketches``, ``--limit``) and the motions (``--motions``)."""
     from livesketch.errors import AnimationError
 
-    if args.merge:
-        return run_merge(args)
     sets = []
     for folder in args.sketches or [default_folder()]:
         found = sorted(folder.glob("*.svg"))[: args.limit]
         if not found:
             raise AnimationError(f"no .svg sketches in {folder}; pass --sketches DIR")
         sets.append((folder, found))
-    sketches = [path for _, found in sets for path in found]
     known = motion_phrases(args.prior)
     motions = args.motions.split(",") if args.motions else list(known)
     unknown = [m for m in motions if m not in known]
     if unknown:
         raise AnimationError(f"unknown motion {unknown[0]!r}; choose from {', '.join(known)}")
+    return sets, motions
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark and print one JSON line (``--scenes`` runs livesketch.bench.scene_follow's instead)."""
+    if args.merge:
+        return run_merge(args)
+    sets, motions = inputs(args)
+    sketches = [path for _, found in sets for path in found]
     ran = commit()  # the code that runs: a file changed during the run does not count
     report = follow(
         sketches,
