@@ -12,13 +12,12 @@ import pytest
 
 from livesketch.errors import PriorError
 from livesketch.prior.toy.world import MOTIONS as WORLD
-from livesketch.prior.toy.world import TEMPLATES
+from livesketch.prior.toy.world import RIGID, TEMPLATES
 from livesketch.vocabulary import declared_vocabulary, prior_folder, prompt_reading, read
 
 TOY = declared_vocabulary("toy")
-#: the motions the shipped weights were trained on (the first six stages drew the nine rigid ones,
-#: the seventh all fifteen the world can draw)
-MOTIONS = dict(WORLD)
+#: the motions the shipped weights were trained on (the six stages drew the nine rigid ones)
+MOTIONS = {name: WORLD[name] for name in RIGID}
 EVERY = ", ".join(MOTIONS.values())
 
 

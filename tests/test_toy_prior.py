@@ -4,9 +4,8 @@
   classified as what they are: the classifier and the clip generator agree.
 * The toy prior loads by name with its recommended settings, and those become the defaults.
 * End to end (text -> text encoder -> UNet3D -> guidance -> SDS -> VAE encoder -> rasterizer ->
-  field): the bird animated with the toy prior under "moving to the left / right", "moving up",
-  "staying still", "rotating clockwise", "bouncing up and down" and "swaying from side to side"
-  (a bend only the local path can make), the cat under "staying still", measured from the
+  field): two example sketches animated with the toy prior under "moving to the left / right",
+  "moving up" and "staying still", and one of them under the two rotations, measured from the
   animation's control points.
 """
 
@@ -19,7 +18,6 @@ import pytest
 
 import livesketch
 from livesketch.bench.follow import measure, measure_svg
-from livesketch.metrics.motion_classes import NON_RIGID
 from livesketch.metrics.motion_classes import rigid_motion as classify
 from livesketch.optim.animate import animate
 from livesketch.optim.config import AnimateConfig
@@ -30,7 +28,6 @@ from livesketch.prior.toy.world import CANVAS, POSED_AT, SUBJECTS, TEMPLATES, Wo
 
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
-#: the bird's one-way motions (the cat is told only "staying still")
 MOTIONS = ("left", "right", "up", "still")
 #: "right" must end further right than "left", and "up" higher than where it started, by this
 #: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 1.08
@@ -44,14 +41,6 @@ SHIFT_MARGIN = 0.10
 #: counterclockwise; the prior before the fourth stage followed none of the paper's 20 sketches'
 #: 40 rotations)
 TURNED, TURN, TURN_DEG = "bird.svg", "clockwise", 15.0
-#: a motion that goes and comes back, and one that bends the drawing (the local path's), on the
-#: bird: named as prompted by the fifteen rules, their look (what their own generators leave) kept
-#: (the cat under "swaying from side to side" stayed still with the seventh stage; the bird's sway
-#: was explained 70 % by its generators, the top moving 12.7 % of the side: docs/toy-prior.md)
-GOES_AND_COMES_BACK = {("bird.svg", "bouncing"), ("bird.svg", "swaying")}
-#: the look the motions named above must keep: the rms residual their own generators leave, % of
-#: the side (the issue's 1.5 % average over a run's pairs)
-LOOK_PCT = 1.5
 
 
 @pytest.mark.parametrize("posed_at", POSED_AT)
@@ -61,10 +50,7 @@ def test_the_worlds_motions_are_classified_as_themselves(motion, posed_at, tmp_p
     frames = motion_points(sketch.points, motion, 8, np.random.default_rng(0), WorldConfig(posed_at=posed_at))
     svg = livesketch.Animation(sketch, frames).write_svg(tmp_path / "animation.svg")
     assert measure_svg(svg).motion == motion
-    # a similarity per frame leaves no residual; a bend none after its own generators
-    assert measure(frames, CANVAS, prompted=motion).look_pct < 1e-4
-    if motion not in NON_RIGID:
-        assert measure(frames, CANVAS).residual_pct < 1e-6
+    assert measure(frames, CANVAS).residual_pct < 1e-6  # rigid motions leave no residual
 
 
 @pytest.mark.parametrize("motion", ["left", "up", "clockwise", "growing", "shrinking"])
@@ -163,53 +149,46 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
 
-@pytest.mark.timeout(900)  # eight 100-step animations: ~3 min idle on 2 cores, more on a loaded box
+@pytest.mark.timeout(900)  # nine 100-step animations: ~3 min idle on 2 cores, more on a loaded box
 def test_the_prompt_drives_the_motion_end_to_end(prior):
-    """Left goes left and right goes right, up goes up, still stays still, clockwise turns
-    clockwise, a bounce goes up and down and comes back, a sway bends the drawing side to side.
+    """Left goes left and right goes right, up goes up, still stays still, clockwise turns clockwise.
 
-    At the recommended settings (100 steps), measured from the animation's control points: the
-    bird's right x shift above its left one by a margin (not each against the threshold), up's y
-    shift upwards by the margin, its clockwise turn at least ``TURN_DEG`` degrees first to last
-    frame; both sketches' "staying still" classified still and keeping the drawing's size and
-    place (the first frame within 10 % of the input's size and 5 % of the side of its place;
-    with no anchor the prior left it 94 % off the size, still classified still); the one-way
-    motions keep the look: the similarity-fit residual from the input sketch to each frame is
-    below 3 % of the side on average (with the paper's affine global path and a local rate of
-    5e-3 the drawing was squashed, slanted or stretched in every frame, which the residual from
-    frame 0 cannot see). The bird's bounce and its sway (the local path's: no similarity
-    makes it) are named as prompted by the fifteen rules of
-    :mod:`livesketch.metrics.motion_classes`, and what their own generators leave is below
-    ``LOOK_PCT``. Injected bugs it catches (``tools/mutate.py``, the ``follow-*`` mutations):
-    swapped guidance halves, a flipped SDS sign, frames and channels mixed up before the UNet, the
-    text embedding dropped, and the local path zeroed, detached from the optimiser or fed
-    another axis's context.
+    The shipped toy prior carries translation, rotation, stillness and scale through score
+    distillation (docs/toy-prior.md); this check uses the first three. At the
+    recommended settings (100 steps), measured from the animation's control points: right's x
+    shift above left's by a margin (not each against the threshold), up's y shift upwards by the
+    margin, still classified still; and the drawing keeps its look: the similarity-fit residual
+    from the input sketch to each frame is below 3 % of the side on average (measured 0.06 %;
+    0.97 % before the clip was anchored at its mean pose; with the paper's affine global path and
+    a local rate of 5e-3, 7.7 %: squashed, slanted or stretched in every frame, which the
+    residual from frame 0 cannot see); and "staying still"
+    keeps the drawing's size and place (its first frame within 10 % of the input's size and 5 % of
+    the side of its place; measured 0.27 % and 1.9 %, 0.02 % and 0.39 %; with no anchor 94 % and
+    68 % off the size, still classified still). Injected bugs it catches
+    (``tools/mutate.py``, the ``follow-*`` mutations): swapped guidance halves, a flipped SDS sign,
+    frames and channels mixed up before the UNet, the text embedding dropped. The bird's clockwise
+    turn, first to last frame, is at least ``TURN_DEG`` degrees clockwise.
     """
     phrases = vocabulary()
     config = AnimateConfig.for_prior(TOY)
-    runs = [(SKETCHES[0], m) for m in (*MOTIONS, TURN)] + [(SKETCHES[1], "still")] + sorted(GOES_AND_COMES_BACK)
     got = {}
-    for name, motion in runs:
-        sketch = livesketch.load_svg(EXAMPLES / name)
-        animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
-        got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points, prompted=motion)
-    one_way = [m.input_residual_pct for (_, motion), m in got.items() if (_, motion) not in GOES_AND_COMES_BACK]
-    assert float(np.mean(one_way)) < 3.0, {k: round(m.input_residual_pct, 2) for k, m in got.items()}
-    bird = SKETCHES[0]
-    shift = got[bird, "right"].translation_pct[0] - got[bird, "left"].translation_pct[0]
-    assert shift > 100 * SHIFT_MARGIN, f"{bird}: right {got[bird, 'right']}, left {got[bird, 'left']}"
-    assert got[bird, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{bird} under 'moving up': {got[bird, 'up']}"
-    assert got[TURNED, TURN].rotation_deg > TURN_DEG, f"{TURNED} under 'rotating clockwise': {got[TURNED, TURN]}"
     for name in SKETCHES:
+        sketch = livesketch.load_svg(EXAMPLES / name)
+        for motion in MOTIONS + ((TURN,) if name == TURNED else ()):
+            animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
+            got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points)
+    look = float(np.mean([m.input_residual_pct for m in got.values()]))
+    assert look < 3.0, {k: round(m.input_residual_pct, 2) for k, m in got.items()}
+    for name in SKETCHES:
+        shift = got[name, "right"].translation_pct[0] - got[name, "left"].translation_pct[0]
+        assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"
+        assert got[name, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{name} under 'moving up': {got[name, 'up']}"
+        assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
         kept = got[name, "still"]
-        assert kept.motion == "still", f"{name} under 'staying still': {kept}"
         assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, (
             f"{name} under 'staying still' left the drawing's size or place: {kept}"
         )
-    for name, motion in sorted(GOES_AND_COMES_BACK):
-        made = got[name, motion]
-        assert made.motion == motion, f"{name} under {phrases[motion]!r}: named {made.motion}"
-        assert made.look_pct < LOOK_PCT, f"{name} under {phrases[motion]!r}: look {made.look_pct:.2f} %"
+    assert got[TURNED, TURN].rotation_deg > TURN_DEG, f"{TURNED} under 'rotating clockwise': {got[TURNED, TURN]}"
 
 
 def test_the_vocabulary_benchmark_measures_ink_moves_and_spread():

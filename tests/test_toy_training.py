@@ -140,3 +140,21 @@ def test_the_stage_files_are_the_settings_the_shipped_weights_record():
                 assert {k: config["world"][k] for k in value} == value, path.name
             else:
                 assert config[key] == value, (path.name, key)
+
+
+def test_stage_seven_continues_the_shipped_prior_on_all_fifteen_motions(tmp_path):
+    """stage7.json's settings, shrunk to 15 clips and 2 steps, continue the shipped weights: its
+    world draws the fifteen motions, its weights name them, and the folder records the fifteen
+    phrases as its vocabulary."""
+    from dataclasses import replace
+
+    from livesketch.prior.toy.world import MOTIONS
+
+    settings = json.loads((STAGES / "stage7.json").read_text(encoding="utf-8"))["config"]
+    config = TrainConfig.from_dict(settings)
+    assert config.world.motions == tuple(MOTIONS) and set(config.motion_weights) == set(MOTIONS)
+    smoke = replace(config, steps=2, clips=15, batch=2, save_every=100, init=str(toy_folder()))
+    out = train_toy(tmp_path / "stage7", smoke, progress=False)
+    record = json.loads((out / "training.json").read_text())
+    assert record["vocabulary"] == MOTIONS and record["steps_done"] == 2 and record["init"]["steps_done"] == 1000
+    assert load_prior(str(out), device="cpu", num_frames=8).resolution == (32, 32)

@@ -234,51 +234,6 @@ MUTATIONS = (
         "the prompt's text embedding never reaches the UNet (the empty prompt's in its place)",
     ),
     Mutation(
-        "follow-local-zeroed",
-        "livesketch/field.py",
-        (("            local = self._anchored(local)\n", "            local = self._anchored(local) * 0.0\n"),),
-        (FOLLOW,),
-        "the local path's offsets are zeroed: no per-point motion, only the global transform",
-    ),
-    Mutation(
-        "follow-local-detached",
-        "livesketch/field.py",
-        (
-            (
-                "local = self.px * self.local_mlp(torch.cat([f, context], dim=-1))",
-                "local = self.px * self.local_mlp(torch.cat([f, context], dim=-1)).detach()",
-            ),
-        ),
-        (FOLLOW,),
-        "the local offsets are detached: the optimiser never moves the local path",
-    ),
-    Mutation(
-        "follow-local-frame-point-swapped",
-        "livesketch/field.py",
-        (
-            (
-                "context = f.mean(dim=1, keepdim=True).expand_as(f)",
-                "context = f.mean(dim=0, keepdim=True).expand_as(f)",
-            ),
-        ),
-        (FOLLOW,),
-        "the local head's per-frame context is taken over frames instead of points (frame and point axes swapped)",
-    ),
-    Mutation(
-        "follow-local-token-layout-swapped",
-        "livesketch/field.py",
-        (
-            (
-                "local = self.px * self.local_mlp(torch.cat([f, context], dim=-1))",
-                "local = self.px * self.local_mlp(torch.cat([f, context], dim=-1))"
-                ".transpose(0, 1).reshape(f.shape[0], f.shape[1], 2)",
-            ),
-        ),
-        (FOLLOW,),
-        "the local offsets are read in (point, frame) order where (frame, point) belongs: tokens get others' offsets",
-    ),
-    # Controls: bugs the suite already caught when the audit was made; they must stay killed.
-    Mutation(
         "sds-sign-flip",
         "livesketch/prior/sds.py",
         (("* (noise_pred - noise)", "* (noise - noise_pred)"),),
