@@ -4,9 +4,9 @@
   classified as what they are: the classifier and the clip generator agree.
 * The toy prior loads by name with its recommended settings, and those become the defaults.
 * End to end (text -> text encoder -> UNet3D -> guidance -> SDS -> VAE encoder -> rasterizer ->
-  field): two example sketches animated with the toy prior under "moving to the left / right",
-  "moving up" and "staying still", and one of them under the two rotations, measured from the
-  animation's control points.
+  field): two example sketches animated with the toy prior under "moving to the left / right"
+  and "staying still", one of them also under "moving up" and "rotating clockwise", measured from
+  the animation's control points.
 """
 
 from __future__ import annotations
@@ -29,6 +29,9 @@ from livesketch.prior.toy.world import CANVAS, POSED_AT, SUBJECTS, TEMPLATES, Wo
 EXAMPLES = Path(livesketch.__file__).parent / "examples"
 SKETCHES = ("bird.svg", "cat.svg")
 MOTIONS = ("left", "right", "up", "still")
+#: the sketch "moving up" is checked on (the other is told only left, right and still, to keep the
+#: suite's time; both went up in every measurement, 0.43 and 0.47 of the side)
+UP = "bird.svg"
 #: "right" must end further right than "left", and "up" higher than where it started, by this
 #: share of the canvas side (measured at the recommended 100 steps, two threads: right - left 1.08
 #: for bird, 0.86 for cat; up 0.43 and 0.47; before the mean-pose anchor 0.72, 0.88, 0.46, 0.48;
@@ -149,7 +152,7 @@ def test_the_toy_prior_loads_by_name_with_its_recommended_settings(prior):
     assert AnimateConfig.for_prior("damo-vilab/text-to-video-ms-1.7b").frames == 24  # no file: the paper's
 
 
-@pytest.mark.timeout(900)  # nine 100-step animations: ~3 min idle on 2 cores, more on a loaded box
+@pytest.mark.timeout(900)  # eight 100-step animations: ~3 min idle on 2 cores, more on a loaded box
 def test_the_prompt_drives_the_motion_end_to_end(prior):
     """Left goes left and right goes right, up goes up, still stays still, clockwise turns clockwise.
 
@@ -174,7 +177,7 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     got = {}
     for name in SKETCHES:
         sketch = livesketch.load_svg(EXAMPLES / name)
-        for motion in MOTIONS + ((TURN,) if name == TURNED else ()):
+        for motion in [m for m in MOTIONS if m != "up" or name == UP] + ([TURN] if name == TURNED else []):
             animation = animate(sketch, f"A {Path(name).stem} {phrases[motion]}.", prior=prior, config=config)
             got[name, motion] = measure(np.asarray(animation.frames), float(sketch.canvas), sketch.points)
     look = float(np.mean([m.input_residual_pct for m in got.values()]))
@@ -182,12 +185,12 @@ def test_the_prompt_drives_the_motion_end_to_end(prior):
     for name in SKETCHES:
         shift = got[name, "right"].translation_pct[0] - got[name, "left"].translation_pct[0]
         assert shift > 100 * SHIFT_MARGIN, f"{name}: right {got[name, 'right']}, left {got[name, 'left']}"
-        assert got[name, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{name} under 'moving up': {got[name, 'up']}"
         assert got[name, "still"].motion == "still", f"{name} under 'staying still': {got[name, 'still']}"
         kept = got[name, "still"]
         assert kept.start_size_pct < 10.0 and kept.start_shift_pct < 5.0, (
             f"{name} under 'staying still' left the drawing's size or place: {kept}"
         )
+    assert got[UP, "up"].translation_pct[1] < -100 * SHIFT_MARGIN, f"{UP} under 'moving up': {got[UP, 'up']}"
     assert got[TURNED, TURN].rotation_deg > TURN_DEG, f"{TURNED} under 'rotating clockwise': {got[TURNED, TURN]}"
 
 
