@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from livesketch.bench.follow import commit, inputs, measure, overrides, subject
+from livesketch.bench.follow import commit, inputs, measure, motion_phrases, overrides, subject
 from livesketch.metrics.motion_classes import ROTATION_DEG, SCALE, TRANSLATION
 
 #: a still group may move at most this share of each motion threshold (as for single sketches)
@@ -67,9 +67,8 @@ def follow_scenes(
     from livesketch.optim.animate import animate
     from livesketch.optim.config import AnimateConfig
     from livesketch.prior import load_prior
-    from livesketch.prior.toy import vocabulary
 
-    phrases = vocabulary()
+    phrases = motion_phrases(prior)
     config = AnimateConfig.for_prior(prior, **(overrides or {}))
     loaded = load_prior(prior, device=config.device, num_frames=config.frames)
     scene_term = config.scene_weight > 0
